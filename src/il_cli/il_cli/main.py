@@ -1,0 +1,55 @@
+"""`il`: the project's command line. Every command takes --seed where randomness is involved.
+
+DDS discovery stays on this machine unless --discovery-range says otherwise: every process `il` starts
+inherits ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a ROS_DOMAIN_ID of its own.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+DISCOVERY_RANGES = ('LOCALHOST', 'SUBNET', 'OFF', 'SYSTEM_DEFAULT')
+
+
+class CliError(Exception):
+    """A user error: printed as one line, exit code 2, no traceback."""
+
+
+def ros_environment(discovery_range: str | None) -> None:
+    """Keep DDS on loopback by default and give this run a domain of its own."""
+    if discovery_range is not None:
+        os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = discovery_range
+    else:
+        os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    # 1..100 from the PID: concurrent runs on one machine rarely share a domain (0 is everyone's default)
+    os.environ.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 100 + 1))
+    os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from . import bench, match
+    parser = argparse.ArgumentParser(prog='il', description=__doc__.splitlines()[0])
+    parser.add_argument('--discovery-range', choices=DISCOVERY_RANGES, default=None,
+                        help='DDS discovery range for every process started (default LOCALHOST)')
+    sub = parser.add_subparsers(dest='command', required=True, metavar='COMMAND')
+    match.add_parser(sub)
+    bench.add_parser(sub)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    ros_environment(args.discovery_range)
+    try:
+        return int(args.run(args) or 0)
+    except CliError as e:
+        print(f'il {args.command}: error: {e}', file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == '__main__':
+    sys.exit(main())

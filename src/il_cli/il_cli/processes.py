@@ -1,0 +1,87 @@
+"""Start ROS 2 nodes as OS processes, watch them, and stop every one of them by PID."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
+
+
+@dataclass
+class NodeProcess:
+    name: str                      # fully qualified node name, e.g. /left/p1/chase
+    argv: list[str]
+    log_path: Path
+    popen: subprocess.Popen | None = None
+    reported: bool = False         # its exit was already reported
+
+    def tail(self, lines: int = 5) -> list[str]:
+        try:
+            with open(self.log_path, errors='replace') as f:
+                return list(deque(f, maxlen=lines))
+        except OSError:
+            return []
+
+
+def python_node(module: str, node_name: str, namespace: str, params: dict) -> list[str]:
+    """argv that runs `module`'s main() as a ROS 2 node with a name, namespace and parameters."""
+    argv = [sys.executable, '-m', module, '--ros-args', '-r', f'__node:={node_name}']
+    if namespace:
+        argv += ['-r', f'__ns:={namespace}']
+    for key, value in params.items():
+        if isinstance(value, bool):
+            value = 'true' if value else 'false'
+        argv += ['-p', f'{key}:={value}']
+    return argv
+
+
+@dataclass
+class ProcessGroup:
+    """Every process this run started. Each runs in its own session, so a Ctrl-C on the terminal reaches
+    only us, and we stop the children ourselves, by PID, in order."""
+
+    log_dir: Path
+    nodes: list[NodeProcess] = field(default_factory=list)
+
+    def start(self, name: str, argv: list[str], env: dict | None = None) -> NodeProcess:
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        log_path = self.log_dir / (name.strip('/').replace('/', '.') + '.log')
+        node = NodeProcess(name=name, argv=argv, log_path=log_path)
+        with open(log_path, 'w') as log:
+            node.popen = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                          env=env or os.environ.copy(), start_new_session=True)
+        self.nodes.append(node)
+        return node
+
+    def newly_dead(self) -> list[NodeProcess]:
+        """Processes that exited since the last call."""
+        dead = []
+        for node in self.nodes:
+            if not node.reported and node.popen.poll() is not None:
+                node.reported = True
+                dead.append(node)
+        return dead
+
+    def alive(self) -> list[NodeProcess]:
+        return [n for n in self.nodes if n.popen.poll() is None]
+
+    def stop_all(self, grace_s: float = 3.0) -> None:
+        """SIGINT (the nodes exit cleanly on it), then SIGTERM, then SIGKILL, each to the PID we started."""
+        for sig, wait in ((signal.SIGINT, grace_s), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
+            alive = self.alive()
+            if not alive:
+                return
+            for node in alive:
+                try:
+                    os.kill(node.popen.pid, sig)
+                except ProcessLookupError:
+                    pass
+            end = time.monotonic() + wait
+            while time.monotonic() < end and self.alive():
+                time.sleep(0.05)
+        for node in self.nodes:
+            node.popen.wait()

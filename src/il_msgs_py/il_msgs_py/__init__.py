@@ -1,0 +1,1 @@
+"""The il message contract. Submodules: field, contract, messages (ROS-free); qos, markers (need ROS)."""

@@ -1,0 +1,118 @@
+"""Topic names, QoS settings and the constants every il node agrees on.
+
+No ROS imports here (the simulator core uses this); il_msgs_py.qos turns QOS into rclpy profiles.
+"""
+from dataclasses import dataclass
+
+SCHEMA_VERSION = 1
+SIDES = ('left', 'right')
+MAX_PLAYERS = 11
+MAX_MESSAGE_CHARS = 65536
+VIEW_WIDTHS = ('narrow', 'normal', 'wide')
+PLAY_MODES = (
+    'before_kick_off', 'kick_off_l', 'kick_off_r', 'play_on', 'kick_in_l', 'kick_in_r',
+    'corner_kick_l', 'corner_kick_r', 'goal_kick_l', 'goal_kick_r', 'free_kick_l', 'free_kick_r',
+    'goal_l', 'goal_r', 'time_over')
+
+CLOCK_TOPIC = '/clock'
+GAME_TOPIC = '/game'
+WORLD_TOPIC = '/world'
+WORLD_MARKERS_TOPIC = '/world_markers'
+SIM_STATS_TOPIC = '/sim/stats'
+
+
+def _check_side(side) -> str:
+    if side not in SIDES:
+        raise ValueError(f'side must be one of {SIDES}, got {side!r}')
+    return side
+
+
+def player_namespace(side: str, unum: int) -> str:
+    """'/left/p3' for side 'left', uniform number 3."""
+    _check_side(side)
+    if isinstance(unum, bool) or not isinstance(unum, int) or not 1 <= unum <= MAX_PLAYERS:
+        raise ValueError(f'unum must be an int in 1..{MAX_PLAYERS}, got {unum!r}')
+    return f'/{side}/p{unum}'
+
+
+def percept_topic(side: str, unum: int) -> str:
+    return player_namespace(side, unum) + '/percept'
+
+
+def command_topic(side: str, unum: int) -> str:
+    return player_namespace(side, unum) + '/command'
+
+
+def skill_topic(side: str, unum: int) -> str:
+    return player_namespace(side, unum) + '/skill'
+
+
+def strategy_topic(side: str) -> str:
+    return f'/{_check_side(side)}/strategy'
+
+
+@dataclass(frozen=True)
+class QosSpec:
+    reliability: str  # 'reliable' | 'best_effort'
+    durability: str  # 'volatile' | 'transient_local'
+    depth: int  # history is always keep_last
+
+
+QOS = {
+    # reliable so that both reliable and best-effort (rclpy's own time source) subscribers match
+    'clock': QosSpec('reliable', 'volatile', 1),
+    # latest value kept for late joiners
+    'latched': QosSpec('reliable', 'transient_local', 1),
+    # the last 10 s of play kept for late joiners: a logger that starts with the match misses nothing while
+    # its reader is still being matched (a reliable writer only resends what is still in its history)
+    'world': QosSpec('reliable', 'transient_local', 100),
+    'markers': QosSpec('reliable', 'volatile', 1),
+    # a stale percept is worthless: never retransmit
+    'percept': QosSpec('best_effort', 'volatile', 5),
+    'command': QosSpec('reliable', 'volatile', 10),
+    'skill': QosSpec('reliable', 'volatile', 5),
+}
+
+
+@dataclass(frozen=True)
+class TopicSpec:
+    name_pattern: str  # {side} in SIDES, {unum} in 1..MAX_PLAYERS
+    msg_type_name: str
+    qos_name: str  # key of QOS
+    publisher: str
+    subscribers: tuple[str, ...]
+    message: str | None  # class in il_msgs_py.messages carried as JSON, None for non-JSON types
+    doc: str
+
+
+_STRING = 'std_msgs/msg/String'
+TOPICS = {
+    'clock': TopicSpec(
+        CLOCK_TOPIC, 'rosgraph_msgs/msg/Clock', 'clock', 'sim', ('every node (use_sim_time)',), None,
+        'Simulated time: cycle * cycle period (100 ms).'),
+    'game': TopicSpec(
+        GAME_TOPIC, _STRING, 'latched', 'sim', ('every player node',), 'GameState',
+        'Referee state: play mode, score, half, team sizes.'),
+    'world': TopicSpec(
+        WORLD_TOPIC, _STRING, 'world', 'sim', ('loggers', 'renderers', 'tests'), 'WorldState',
+        'Ground truth of every object. Never for players.'),
+    'world_markers': TopicSpec(
+        WORLD_MARKERS_TOPIC, 'visualization_msgs/msg/MarkerArray', 'markers', 'sim', ('rviz',), None,
+        'The world drawn for RViz in frame "field".'),
+    'sim_stats': TopicSpec(
+        SIM_STATS_TOPIC, _STRING, 'latched', 'sim', ('monitors', 'tests'), 'SimStats',
+        'Running command counters of the simulator.'),
+    'percept': TopicSpec(
+        '/{side}/p{unum}/percept', _STRING, 'percept', 'sim',
+        ("that player's skill node", "that player's individual-strategy node"), 'Percept',
+        'What one player senses this cycle: body, visual (every 1-3 cycles), aural.'),
+    'command': TopicSpec(
+        '/{side}/p{unum}/command', _STRING, 'command', "that player's skill node", ('sim',), 'Command',
+        "One player's commands for one cycle."),
+    'skill': TopicSpec(
+        '/{side}/p{unum}/skill', _STRING, 'skill', "that player's individual-strategy node",
+        ("that player's skill node",), 'SkillRequest', 'Which skill the player runs, with arguments.'),
+    'strategy': TopicSpec(
+        '/{side}/strategy', _STRING, 'latched', "the side's captain", ('every player node of that side',),
+        'TeamStrategy', 'Team formation and who is captain.'),
+}

@@ -1,0 +1,281 @@
+"""The simulator node: a thin ROS 2 shell around the core with one world (B = 1).
+
+Every cycle it publishes /clock, each player's percept, /game and the ground truth, then gathers the
+players' commands for the next step. In `sync` mode the next cycle starts as soon as every connected player
+(one whose command topic has a publisher) has sent its command for this cycle, or at the command timeout; in
+`realtime` mode one cycle runs per period and a command that arrives late applies to the next cycle.
+"""
+from __future__ import annotations
+
+import math
+import time
+from collections import Counter
+
+import numpy as np
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
+from visualization_msgs.msg import MarkerArray
+
+from il_msgs_py import contract
+from il_msgs_py.markers import clock_message, world_markers
+from il_msgs_py.messages import Catch, Command, ContractError, Dash, Kick, Move, SimStats, Turn
+from il_msgs_py.qos import qos_profile, topic_qos
+
+from .core import physics
+from .core.params import NoiseConfig, ServerParams
+from .core.sim import Simulator
+from .core.state import LEFT, RIGHT, SIDE_NAMES, VIEW_WIDTHS
+
+_BODY_KIND = {Dash: physics.DASH, Turn: physics.TURN, Kick: physics.KICK, Catch: physics.CATCH, Move: physics.MOVE}
+
+
+def command_arguments(body, params: ServerParams) -> tuple[float, float, list[str]]:
+    """(arg1, arg2, names of the arguments that were out of range and will be clamped by the physics)."""
+    if isinstance(body, Dash):
+        args = ((body.power, params.min_dash_power, params.max_dash_power, 'dash.power'),
+                (body.direction, params.minmoment, params.maxmoment, 'dash.direction'))
+    elif isinstance(body, Turn):
+        args = ((body.moment, params.minmoment, params.maxmoment, 'turn.moment'), (0.0, 0.0, 0.0, ''))
+    elif isinstance(body, Kick):
+        args = ((body.power, params.minpower, params.maxpower, 'kick.power'),
+                (body.direction, params.minmoment, params.maxmoment, 'kick.direction'))
+    elif isinstance(body, Catch):
+        args = ((body.direction, params.minmoment, params.maxmoment, 'catch.direction'), (0.0, 0.0, 0.0, ''))
+    else:   # Move: clamped to the field and its margin by the physics
+        hx = params.field.pitch_length / 2 + params.field.pitch_margin
+        hy = params.field.pitch_width / 2 + params.field.pitch_margin
+        args = ((body.x, -hx, hx, 'move.x'), (body.y, -hy, hy, 'move.y'))
+    clamped = [name for value, lo, hi, name in args if name and not lo <= value <= hi]
+    return args[0][0], args[1][0], clamped
+
+
+class SimNode(Node):
+    def __init__(self):
+        super().__init__('sim')
+        p = ServerParams()
+        self.declare_parameter('players_left', 11)
+        self.declare_parameter('players_right', 11)
+        self.declare_parameter('mode', 'sync')              # sync | realtime
+        self.declare_parameter('cycle_period', 0.1)         # seconds of wall time per cycle in realtime mode
+        self.declare_parameter('command_timeout', 1.0)      # sync mode: longest wait for the players, seconds
+        self.declare_parameter('seed', 0)
+        self.declare_parameter('noise_motion', True)
+        self.declare_parameter('noise_kick', True)
+        self.declare_parameter('noise_turn', True)
+        self.declare_parameter('noise_vision', True)
+        self.declare_parameter('half_time', p.half_time)    # cycles per half
+        self.declare_parameter('kick_off_wait', 20)         # cycles before kick-off, for the players' moves
+        self.declare_parameter('max_cycles', 0)             # stop after this many cycles; 0: at time_over
+        self.declare_parameter('wait_for_players', 0)       # start once this many players are connected
+        self.declare_parameter('wait_for_observers', 0)     # ... and /world has this many subscribers (a logger)
+        self.declare_parameter('world_period', 1)           # publish /world every this many cycles
+        self.declare_parameter('markers_period', 5)         # publish /world_markers every this many cycles
+        g = lambda name: self.get_parameter(name).value  # noqa: E731
+        n_left, n_right = int(g('players_left')), int(g('players_right'))
+        if not (0 <= n_left <= 11 and 0 <= n_right <= 11 and n_left + n_right > 0):
+            raise ValueError(f'players_left/players_right must be 0..11 with at least one player, '
+                             f'got {n_left}/{n_right}')
+        self.mode = g('mode')
+        if self.mode not in ('sync', 'realtime'):
+            raise ValueError(f"mode must be 'sync' or 'realtime', got {self.mode!r}")
+        self.period = float(g('cycle_period'))
+        self.timeout = float(g('command_timeout'))
+        self.max_cycles = int(g('max_cycles'))
+        self.wait_for_players = int(g('wait_for_players'))
+        self.wait_for_observers = int(g('wait_for_observers'))
+        self.world_period, self.markers_period = max(1, int(g('world_period'))), max(1, int(g('markers_period')))
+        self.params = ServerParams(half_time=int(g('half_time')), kick_off_wait=int(g('kick_off_wait')))
+        noise = NoiseConfig(motion=g('noise_motion'), kick=g('noise_kick'), turn=g('noise_turn'),
+                            vision=g('noise_vision'))
+        self.sim = Simulator(batch=1, n_left=n_left, n_right=n_right, params=self.params, noise=noise,
+                             seed=int(g('seed')))
+
+        self.clock_pub = self.create_publisher(Clock, contract.CLOCK_TOPIC, topic_qos('clock'))
+        self.game_pub = self.create_publisher(String, contract.GAME_TOPIC, topic_qos('game'))
+        self.world_pub = self.create_publisher(String, contract.WORLD_TOPIC, topic_qos('world'))
+        self.markers_pub = self.create_publisher(MarkerArray, contract.WORLD_MARKERS_TOPIC, topic_qos('world_markers'))
+        self.stats_pub = self.create_publisher(String, contract.SIM_STATS_TOPIC, topic_qos('sim_stats'))
+        w = self.sim.world
+        self.players = [(SIDE_NAMES[s], int(u)) for s, u in zip(w.side, w.unum)]
+        self.percept_pubs = [self.create_publisher(String, contract.percept_topic(s, u), topic_qos('percept'))
+                             for s, u in self.players]
+        self.command_topics = [contract.command_topic(s, u) for s, u in self.players]
+        # Commands are taken on every possible player's topic, so that one for a player who is not on the
+        # field is counted rather than silently lost.
+        for side in contract.SIDES:
+            for unum in range(1, contract.MAX_PLAYERS + 1):
+                self.create_subscription(String, contract.command_topic(side, unum),
+                                         lambda msg, s=side, u=unum: self.on_command(s, u, msg),
+                                         topic_qos('command'))
+
+        self.pending: dict[int, Command] = {}      # player index -> command for the next step
+        self.stats = Counter()
+        self.rejected = Counter()
+        self.logged = set()                         # (player, reason) already logged once
+        self.connected: list[int] = []
+        self.get_logger().info(
+            f'{n_left} v {n_right}, {self.mode} mode, seed {g("seed")}, half_time {self.params.half_time}')
+
+    # -- commands ------------------------------------------------------------------------------------
+    def reject(self, who: str, reason: str, detail: str = '') -> None:
+        self.rejected[reason] += 1
+        if (who, reason) not in self.logged:
+            self.logged.add((who, reason))
+            self.get_logger().warning(f'{who}: {reason} {detail} (further ones are counted, not logged)')
+
+    def on_command(self, side: str, unum: int, msg: String) -> None:
+        self.stats['commands_received'] += 1
+        who = f'{side} {unum}'
+        w = self.sim.world
+        try:
+            p = w.index(LEFT if side == 'left' else RIGHT, unum)
+        except ValueError:
+            self.reject(who, 'no_such_player')
+            return
+        try:
+            cmd = Command.decode(msg)
+        except ContractError as e:
+            self.reject(who, f'malformed:{e.field}', e.reason)
+            return
+        now = int(w.cycle[0])
+        if cmd.cycle > now:
+            self.reject(who, 'future_cycle', f'command for cycle {cmd.cycle} at cycle {now}')
+            return
+        if cmd.cycle < now:
+            self.stats['late'] += 1
+        if p in self.pending and self.pending[p].body is not None and cmd.body is not None:
+            self.reject(who, 'second_body_command', f'at cycle {now}')
+            return
+        if cmd.say is not None and len(cmd.say) > self.params.say_msg_size:
+            self.reject(who, 'say_too_long')
+            cmd = Command(cycle=cmd.cycle, body=cmd.body, turn_neck=cmd.turn_neck, change_view=cmd.change_view)
+        self.pending[p] = cmd
+
+    def actions(self) -> tuple[physics.Actions, dict]:
+        """This cycle's pending commands as the core's arrays."""
+        w = self.sim.world
+        a = physics.Actions.idle(1, w.n_players)
+        says = {}
+        for p, cmd in self.pending.items():
+            who = '%s %d' % self.players[p]
+            if cmd.body is not None:
+                a.kind[0, p] = _BODY_KIND[type(cmd.body)]
+                a.arg1[0, p], a.arg2[0, p], clamped = command_arguments(cmd.body, self.params)
+                for name in clamped:
+                    self.reject(who, f'clamped:{name}')
+            if cmd.turn_neck is not None:
+                a.turn_neck[0, p] = cmd.turn_neck
+            if cmd.change_view is not None:
+                a.change_view[0, p] = VIEW_WIDTHS.index(cmd.change_view)
+            if cmd.say is not None:
+                says[(0, p)] = cmd.say
+        self.stats['commands_applied'] += len(self.pending)
+        self.pending = {}
+        return a, says
+
+    # -- the cycle -----------------------------------------------------------------------------------
+    def publish(self) -> None:
+        sim, w = self.sim, self.sim.world
+        cycle = int(w.cycle[0])
+        self.clock_pub.publish(clock_message(cycle))
+        for pub, percept in zip(self.percept_pubs, sim.percept_messages(0)):
+            pub.publish(percept.encode())
+        self.game_pub.publish(sim.game_state(0).encode())
+        if cycle % self.world_period == 0:
+            self.world_pub.publish(sim.world_state(0).encode())
+        if cycle % self.markers_period == 0:
+            self.markers_pub.publish(world_markers(sim.world_state(0)))
+
+    def publish_stats(self) -> None:
+        s = self.stats
+        self.stats_pub.publish(SimStats(
+            cycles=s['cycles'], commands_received=s['commands_received'], commands_applied=s['commands_applied'],
+            late=s['late'], rejected=dict(self.rejected), waited_timeouts=s['timeouts']).encode())
+
+    def refresh_connected(self) -> None:
+        self.connected = [p for p, t in enumerate(self.command_topics) if self.count_publishers(t) > 0]
+
+    def ready(self) -> bool:
+        """Enough players connected both ways (command publisher and percept subscriber) and observers."""
+        self.refresh_connected()
+        both = [p for p in self.connected if self.percept_pubs[p].get_subscription_count() > 0]
+        return len(both) >= self.wait_for_players and \
+            self.world_pub.get_subscription_count() >= self.wait_for_observers
+
+    def all_in(self) -> bool:
+        cycle = int(self.sim.world.cycle[0])
+        return all(p in self.pending and self.pending[p].cycle == cycle for p in self.connected)
+
+    def finished(self) -> bool:
+        w = self.sim.world
+        return (self.max_cycles and int(w.cycle[0]) >= self.max_cycles) or \
+            contract.PLAY_MODES[w.play_mode[0]] == 'time_over'
+
+    def run(self, executor) -> None:
+        """The main loop: publish, gather commands (sync: until all in or timeout; realtime: one period),
+        step, until time is over."""
+        if self.wait_for_players or self.wait_for_observers:
+            self.get_logger().info(f'waiting for {self.wait_for_players} players and '
+                                   f'{self.wait_for_observers} observers to connect')
+            while rclpy.ok() and not self.ready():
+                executor.spin_once(timeout_sec=0.05)
+        self.refresh_connected()
+        self.publish()
+        next_tick = time.monotonic() + self.period
+        while rclpy.ok() and not self.finished():
+            if self.mode == 'sync':
+                deadline = time.monotonic() + self.timeout
+                while not self.all_in() and time.monotonic() < deadline:
+                    executor.spin_once(timeout_sec=min(0.01, max(0.0, deadline - time.monotonic())))
+                if not self.all_in():
+                    self.stats['timeouts'] += 1
+            else:
+                while time.monotonic() < next_tick:
+                    executor.spin_once(timeout_sec=max(0.0, next_tick - time.monotonic()))
+                next_tick += self.period
+            actions, says = self.actions()
+            report = self.sim.step(actions, says)
+            self.stats['cycles'] += 1
+            for p in np.nonzero(report.refused[0])[0]:
+                self.reject('%s %d' % self.players[p], physics.REFUSED_REASONS[report.refused[0, p]])
+            if report.goals.any():
+                g = self.sim.game_state(0)
+                self.get_logger().info(f'goal at cycle {g.cycle}: {g.score_left}:{g.score_right}')
+            if int(self.sim.world.cycle[0]) % 10 == 0:
+                self.refresh_connected()
+                self.publish_stats()
+            self.publish()
+        self.publish_stats()
+        g = self.sim.game_state(0)
+        self.get_logger().info(
+            f'finished at cycle {g.cycle} ({g.play_mode}), score {g.score_left}:{g.score_right}; '
+            f'{self.stats["commands_received"]} commands, {self.stats["late"]} late, '
+            f'{sum(self.rejected.values())} rejected {dict(self.rejected)}, {self.stats["timeouts"]} timeouts')
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = SimNode()
+        executor = rclpy.executors.SingleThreadedExecutor()
+        executor.add_node(node)
+        node.run(executor)
+        # let the last messages (final /game, stats) reach late subscribers before the process ends
+        end = time.monotonic() + 0.5
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+
+
+if __name__ == '__main__':
+    main()

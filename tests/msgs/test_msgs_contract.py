@@ -1,0 +1,61 @@
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
+
+from il_msgs_py import contract as c
+from il_msgs_py.messages import MESSAGES
+from il_msgs_py.qos import qos_profile, topic_qos
+
+R, BE = ReliabilityPolicy.RELIABLE, ReliabilityPolicy.BEST_EFFORT
+V, TL = DurabilityPolicy.VOLATILE, DurabilityPolicy.TRANSIENT_LOCAL
+EXPECTED_QOS = {  # from the contract as specified, independent of the table
+    'clock': (R, V, 1), 'game': (R, TL, 1), 'world': (R, TL, 100), 'world_markers': (R, V, 1),
+    'sim_stats': (R, TL, 1), 'percept': (BE, V, 5), 'command': (R, V, 10), 'skill': (R, V, 5),
+    'strategy': (R, TL, 1)}
+
+
+def test_player_namespace_and_topics():
+    assert c.player_namespace('left', 3) == '/left/p3'
+    assert c.percept_topic('right', 11) == '/right/p11/percept'
+    assert c.command_topic('left', 1) == '/left/p1/command'
+    assert c.skill_topic('left', 7) == '/left/p7/skill'
+    assert c.strategy_topic('right') == '/right/strategy'
+
+
+@pytest.mark.parametrize('side, unum', [('up', 1), ('left', 0), ('left', 12), ('left', True), ('left', 2.0),
+                                        (None, 1)])
+def test_player_namespace_rejects(side, unum):
+    with pytest.raises(ValueError, match='side|unum'):
+        c.player_namespace(side, unum)
+    with pytest.raises(ValueError):
+        c.strategy_topic('centre')
+
+
+def test_topic_table():
+    assert set(c.TOPICS) == set(EXPECTED_QOS)
+    assert c.TOPICS['percept'].name_pattern.format(side='left', unum=3) == c.percept_topic('left', 3)
+    assert [t.name_pattern for t in c.TOPICS.values()][:5] == [
+        c.CLOCK_TOPIC, c.GAME_TOPIC, c.WORLD_TOPIC, c.WORLD_MARKERS_TOPIC, c.SIM_STATS_TOPIC]
+    for spec in c.TOPICS.values():
+        assert spec.qos_name in c.QOS
+        assert (spec.message in MESSAGES) == (spec.msg_type_name == 'std_msgs/msg/String')
+
+
+@pytest.mark.parametrize('key', sorted(EXPECTED_QOS))
+def test_qos_profiles_follow_the_table(key):
+    profile = topic_qos(key)
+    assert (profile.reliability, profile.durability, profile.depth) == EXPECTED_QOS[key]
+    assert profile.history == HistoryPolicy.KEEP_LAST
+    assert qos_profile(c.TOPICS[key].qos_name) == profile
+
+
+def test_simulator_side_modules_import_no_ros():
+    src = Path(__file__).resolve().parents[2] / 'src' / 'il_msgs_py'
+    env = dict(os.environ, PYTHONPATH=str(src))
+    code = ('import il_msgs_py, il_msgs_py.messages, il_msgs_py.field, il_msgs_py.contract, sys; '
+            "assert not any(m.startswith(('rclpy', 'std_msgs')) for m in sys.modules)")
+    subprocess.run([sys.executable, '-c', code], env=env, check=True)

@@ -1,0 +1,147 @@
+"""The referee: goals, balls out over each line, set plays, kick-offs and halves."""
+import numpy as np
+import pytest
+
+from il_msgs_py.contract import PLAY_MODES
+from il_sim.core.params import NoiseConfig, ServerParams
+from il_sim.core.physics import KICK, Actions
+from il_sim.core.sim import Simulator
+from il_sim.core.state import LEFT, RIGHT
+
+P = ServerParams()
+
+
+def mode(sim, b=0):
+    return PLAY_MODES[sim.world.play_mode[b]]
+
+
+def kick_sim(ball_x, ball_y, body, players=(1, 1), params=P):
+    """Left player 1 stands behind the ball facing `body` and kicks it hard; the rest stand aside."""
+    sim = Simulator(batch=1, n_left=players[0], n_right=players[1], params=params, noise=NoiseConfig.off())
+    sim.set_play_mode('play_on')
+    for u in range(1, players[1] + 1):
+        sim.place_player(RIGHT, u, 0.0, -30.0 + 3 * u)
+    r = np.radians(body)
+    sim.place_player(LEFT, 1, ball_x - 0.5 * np.cos(r), ball_y - 0.5 * np.sin(r), body=body)
+    sim.place_ball(ball_x, ball_y)
+    a = Actions.idle(1, sim.world.n_players)
+    a.kind[0, 0], a.arg1[0, 0] = KICK, 100.0
+    return sim, a
+
+
+def run_until_change(sim, first_action, limit=200):
+    start = mode(sim)
+    sim.step(first_action)
+    idle = Actions.idle(1, sim.world.n_players)
+    for _ in range(limit):
+        if mode(sim) != start:
+            return
+        sim.step(idle)
+    raise AssertionError(f'play mode stayed {start}')
+
+
+def test_goal_counts_and_restarts_with_the_conceding_team():
+    sim, a = kick_sim(45.0, 0.0, 0.0)
+    run_until_change(sim, a)
+    assert mode(sim) == 'goal_l'
+    assert sim.world.score[0].tolist() == [1, 0]
+    idle = Actions.idle(1, 2)
+    report_goals = [sim.step(idle).goals.sum() for _ in range(P.after_goal_wait)]
+    assert mode(sim) == 'kick_off_r'
+    assert sim.world.ball_pos[0].tolist() == [0.0, 0.0]
+    assert sum(report_goals) == 0                          # the goal is counted once
+
+
+def test_ball_wide_of_the_post_is_a_goal_kick_not_a_goal():
+    sim, a = kick_sim(45.0, 9.0, 8.0)
+    run_until_change(sim, a)
+    assert mode(sim) == 'goal_kick_r'
+    assert sim.world.score[0].tolist() == [0, 0]
+    assert sim.world.ball_pos[0, 0] == pytest.approx(P.field.pitch_length / 2 - P.field.goal_area_length)
+    assert sim.world.ball_pos[0, 1] == pytest.approx(P.field.goal_area_width / 2)
+
+
+def test_corner_when_the_defenders_touched_it_last():
+    sim2, a2 = kick_sim(45.0, -12.0, -5.0)
+    sim2.step(a2)
+    sim2.world.last_touch[0] = RIGHT                       # as if deflected by a defender
+    run_until_change(sim2, Actions.idle(1, 2))
+    assert mode(sim2) == 'corner_kick_l'
+    m = P.corner_kick_margin
+    assert sim2.world.ball_pos[0].tolist() == pytest.approx([P.field.pitch_length / 2 - m, -(P.field.pitch_width / 2 - m)])
+
+
+def test_kick_in_to_the_other_side_at_the_crossing_point():
+    sim, a = kick_sim(10.0, 30.0, 90.0)
+    run_until_change(sim, a)
+    assert mode(sim) == 'kick_in_r'
+    assert sim.world.ball_pos[0, 1] == pytest.approx(P.field.pitch_width / 2)
+    assert sim.world.ball_pos[0, 0] == pytest.approx(10.0, abs=0.5)
+
+
+def test_set_play_keeps_opponents_away_and_restarts_on_the_owners_kick():
+    sim = Simulator(batch=1, n_left=1, n_right=1, noise=NoiseConfig.off())
+    sim.set_play_mode('kick_in_l')
+    sim.place_ball(0.0, 34.0)
+    sim.place_player(LEFT, 1, -0.5, 34.0, body=0.0)
+    sim.place_player(RIGHT, 1, 2.0, 33.0)
+    sim.step(Actions.idle(1, 2))
+    d = np.linalg.norm(sim.world.pos[0, 1] - sim.world.ball_pos[0])
+    assert d == pytest.approx(P.set_play_clearance, abs=1e-4)
+    a = Actions.idle(1, 2)
+    a.kind[0, 1], a.arg1[0, 1] = KICK, 100.0              # the opponent may not kick (and is far anyway)
+    sim.step(a)
+    assert mode(sim) == 'kick_in_l'
+    a = Actions.idle(1, 2)
+    a.kind[0, 0], a.arg1[0, 0], a.arg2[0, 0] = KICK, 50.0, -90.0
+    sim.step(a)
+    assert mode(sim) == 'play_on'
+    assert sim.world.ball_pos[0, 1] < 34.0                 # it moved on the kick's own cycle
+
+
+def test_before_kick_off_then_kick_off_then_halves_and_time_over():
+    params = ServerParams(half_time=30, kick_off_wait=3)
+    sim = Simulator(batch=1, n_left=1, n_right=1, params=params, noise=NoiseConfig.off())
+    idle = Actions.idle(1, 2)
+    modes = []
+    for _ in range(70):
+        sim.step(idle)
+        modes.append((int(sim.world.cycle[0]), mode(sim), int(sim.world.half[0])))
+    assert modes[1] == (2, 'before_kick_off', 1)
+    assert modes[2] == (3, 'kick_off_l', 1)
+    assert (30, 'before_kick_off', 2) in modes
+    assert (33, 'kick_off_r', 2) in modes
+    assert modes[-1] == (60, 'time_over', 2)
+    # nothing moves once time is over
+    before = sim.world.pos.copy()
+    sim.step(idle)
+    assert int(sim.world.cycle[0]) == 60 and np.array_equal(before, sim.world.pos)
+
+
+def test_kick_off_puts_players_back_in_their_own_half():
+    sim = Simulator(batch=1, n_left=1, n_right=1, noise=NoiseConfig.off())
+    sim.place_player(LEFT, 1, 5.0, 3.0)
+    sim.place_player(RIGHT, 1, -7.0, 0.0)
+    sim.step(Actions.idle(1, 2))
+    assert mode(sim) == 'kick_off_l'
+    assert sim.world.pos[0, 0, 0] < 0 < sim.world.pos[0, 1, 0]
+
+
+def test_goalie_catch_in_its_area_only():
+    sim = Simulator(batch=1, n_left=1, n_right=1, noise=NoiseConfig.off())
+    sim.set_play_mode('play_on')
+    sim.place_player(RIGHT, 1, 50.0, 0.0, body=180.0)
+    sim.place_player(LEFT, 1, 0.0, 20.0)
+    sim.place_ball(49.2, 0.0)
+    from il_sim.core.physics import CATCH
+    a = Actions.idle(1, 2)
+    a.kind[0, 1], a.arg1[0, 1] = CATCH, 0.0
+    sim.step(a)
+    assert mode(sim) == 'free_kick_r'
+    assert sim.world.goalie_holds[0] == 1
+    # outside its own penalty area the same catch is refused
+    sim.set_play_mode('play_on')
+    sim.place_player(RIGHT, 1, 0.0, 0.0, body=180.0)
+    sim.place_ball(-0.8, 0.0)
+    report = sim.step(a)
+    assert report.refused[0, 1] == 4 and mode(sim) == 'play_on'
