@@ -44,10 +44,12 @@ def vector_rate(n: int, batch: int, percepts: bool, seconds: float, seed: int = 
     sim, a = _setup(n, batch, seed)
     p = sim.params
 
+    visual = vision.compute_visual(sim.world, p, sim.noise, sim.vision_rng, sim.due)
+
     def one():
         sim.step(a)
         if percepts:
-            vision.compute_visual(sim.world, p, sim.noise, sim.rng, sim.due)
+            vision.compute_visual(sim.world, p, sim.noise, sim.vision_rng, sim.due, out=visual)
             vision.body_sense(sim.world, p)
     one()
     steps, t0 = 0, time.perf_counter()

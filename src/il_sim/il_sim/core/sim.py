@@ -34,7 +34,11 @@ class Simulator:
                  params: ServerParams | None = None, noise: NoiseConfig | None = None, seed: int = 0):
         self.params = params or ServerParams()
         self.noise = noise or NoiseConfig()
-        self.rng = np.random.default_rng(seed)
+        # physics and vision draw from streams of their own, so whether percepts are computed (a node every
+        # cycle, a trainer now and then) never changes how the worlds move
+        physics_seed, vision_seed = np.random.SeedSequence(seed).spawn(2)
+        self.rng = np.random.default_rng(physics_seed)
+        self.vision_rng = np.random.default_rng(vision_seed)
         self.world = WorldBatch.new(batch, n_left, n_right, self.params)
         self.due = np.zeros((batch, n_left + n_right), bool)
         self._heard: dict[tuple[int, int], list[Heard]] = {}
@@ -116,8 +120,8 @@ class Simulator:
     def percept_messages(self, b: int = 0) -> list[Percept]:
         """Every player's percept of world b for the cycle just stepped, in player-index order."""
         w = self.world
-        visual = vision.compute_visual(w, self.params, self.noise, self.rng, self.due, worlds=[b])
-        body = vision.body_sense(w, self.params)
+        visual = vision.compute_visual(w, self.params, self.noise, self.vision_rng, self.due, worlds=[b])
+        body = vision.body_sense(w, self.params, worlds=[b])
         heard = {p: tuple(h) for (bb, p), h in self._heard.items() if bb == b}
         return vision.percept_messages(w, visual, body, b, PLAY_MODES[w.play_mode[b]], heard)
 

@@ -32,18 +32,19 @@ With NoiseConfig(vision=False) distances and directions are exact (no quantisati
 identity is lost at random (a player in the cone always has team, number and changes; outside the cone,
 within visible_distance, still none).
 
-Randomness only from the `rng` passed in, so one seed gives identical percepts. Distances are quantised with a
+Randomness only from the `rng` passed in, so one seed gives identical percepts (the random decisions use
+15-bit uniform integers from rng.bit_generator: probabilities are resolved to 1/32768). Distances are quantised with a
 lookup table from k = rint(ln(d) / q) to Q(exp(k q), dist_quantize) (no exp per object); float32 arithmetic may
 differ from the server's double precision only for distances within ~1e-6 of a quantisation boundary.
 """
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+import threading
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from il_msgs_py.contract import PLAY_MODES  # noqa: F401  (play mode names are the caller's)
 from il_msgs_py.messages import BodySense, Heard, Percept, SeenBall, SeenMarker, SeenPlayer, Visual
 
 from .params import NoiseConfig, ServerParams
@@ -55,7 +56,7 @@ __all__ = ['VisualBatch', 'BodySenseBatch', 'visual_due', 'advance_view_phase', 
 _F32 = np.float32
 _RAD2DEG = _F32(180.0 / np.pi)
 _DEG2RAD = _F32(np.pi / 180.0)
-_EPS2 = _F32(1e-20)        # added to squared distances: ln(0) and 0/0 never happen (the server adds EPS to d)
+_EPS2 = _F32(1e-20)        # added to squared distances of ball and players (the server adds EPS to d): no 0/0
 _CHUNK_ELEMENTS = 24576    # observer rows x objects per chunk: keeps the working set in the CPU's L2 cache
 
 _DEFAULT_FIELD = ServerParams().field
@@ -69,8 +70,8 @@ LINE_NAMES: tuple[str, ...] = ('l l', 'l r', 'l t', 'l b')    # order of the 4-a
 class _DistTable:
     """k = rint(ln(d) / q) -> Q(exp(k q), dist_quantize), and the identity-loss thresholds of that distance.
 
-    Index i = k - kmin. Below kmin every distance quantises to 0 (exp(k q) < dist_quantize / 2), so clipping
-    there is exact; the top covers distances up to 1e6 m."""
+    Entry j is k = kmin + j. Below kmin every distance quantises to 0 (exp(k q) < dist_quantize / 2), so
+    clipping there is exact; the top covers distances up to 1e6 m."""
 
     def __init__(self, q: float, params: ServerParams):
         dq = params.dist_quantize
@@ -79,9 +80,11 @@ class _DistTable:
         k = np.arange(self.kmin, kmax + 1, dtype=np.float64)
         dist = np.rint(np.exp(k * q) / dq) * dq
         self.dist = dist.astype(_F32)
-        self.size = len(k)
         self.scale = _F32(0.5 / q)              # applied to ln(d^2)
-        self.offset = _F32(-self.kmin)
+        # rint and the cast to an index in one float add: x + 2^23 rounds x to an integer (half to even, as
+        # rint) and leaves it in the low mantissa bits; below the table the result falls under 2^23 and its
+        # bits under _MAGIC_BITS, a negative index that take(mode='clip') maps to entry 0 (distance 0).
+        self.magic = _F32(2.0 ** 23 - self.kmin)
 
         def prob(far, too_far):
             return np.clip((dist - far) / (too_far - far), 0.0, 1.0)
@@ -90,18 +93,28 @@ class _DistTable:
         p_team = prob(params.team_far_length, params.team_too_far_length)
         # One uniform u per seen player decides both: team known iff u >= p_team; given that (u uniform on
         # [p_team, 1)), number known iff u >= p_team + p_unum (1 - p_team), i.e. with probability 1 - p_unum.
-        self.team_thr = p_team.astype(_F32)
-        self.unum_thr = (1.0 - (1.0 - p_team) * (1.0 - p_unum)).astype(_F32)
-        self.ball_chg_thr = p_unum.astype(_F32)   # the ball's changes are dropped with the unum probability
+        # As thresholds for 15-bit uniform integers (_uniform15): known iff u >= rint(p * 32768); p = 1 gives
+        # 32768, which no u reaches, p = 0 gives 0, which every u does.
+        def thr(prob):
+            return np.rint(prob * 32768.0).astype(np.uint16)
 
-    def index(self, d2: np.ndarray) -> np.ndarray:
-        """Table index of each squared distance (already including _EPS2), int32, clipped to the table."""
-        t = np.log(d2)
+        self.team_thr = thr(p_team)
+        self.unum_thr = thr(1.0 - (1.0 - p_team) * (1.0 - p_unum))
+        self.ball_chg_thr = thr(p_unum)   # the ball's changes are dropped with the unum probability
+
+    def lookup(self, d2: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """Quantised distances of squared distances d2 into out; returns the table indices (int32, may lie
+        outside the table: use take(mode='clip')). Overwrites d2."""
+        t = np.log(d2, out=d2)
         t *= self.scale
-        t += self.offset
-        np.rint(t, out=t)
-        np.clip(t, 0, self.size - 1, out=t)
-        return t.astype(np.int32)
+        t += self.magic
+        idx = t.view(np.int32)
+        idx -= _MAGIC_BITS
+        np.take(self.dist, idx, out=out, mode='clip')
+        return idx
+
+
+_MAGIC_BITS = np.int32(0x4B000000)   # the bits of float32 2^23
 
 
 @dataclass(frozen=True)
@@ -221,6 +234,7 @@ class VisualBatch:
     players_body_dir: np.ndarray  # (B', P, P) float32, the seen player's body direction relative to the face
     players_head_dir: np.ndarray  # (B', P, P) float32, its face direction (body + neck) relative to the face
     digits: dict | None = None    # decimals of quantised values (for messages); None when exact
+    _store: object = field(default=None, repr=False, compare=False)  # the arrays, for compute_visual(out=)
 
     @property
     def ball_near(self) -> np.ndarray:
@@ -249,121 +263,301 @@ def _fix_dir(d: np.ndarray) -> np.ndarray:
 
 
 def _normalize(a: np.ndarray) -> np.ndarray:
-    """Angles into (-180, 180] (new array)."""
-    return a - _F32(360.0) * np.ceil((a - _F32(180.0)) * _F32(1.0 / 360.0))
+    """Angles into (-180, 180] (a new float32 array)."""
+    return _wrap360(np.array(a, _F32))
 
 
-def _quant(x: np.ndarray, q: np.float32) -> np.ndarray:
-    """In place Q(x, q) = rint(x / q) * q."""
+def _wrap360(a: np.ndarray) -> np.ndarray:
+    """In place: angles into (-180, 180] (a += 360 floor((180 - a) / 360), branch-free)."""
+    n = np.subtract(_F32(180.0), a)
+    n *= _F32(1.0 / 360.0)
+    np.floor(n, out=n)
+    n *= _F32(360.0)
+    a += n
+    return a
+
+
+def _quant(x: np.ndarray, q: np.float32, out: np.ndarray | None = None) -> np.ndarray:
+    """Q(x, q) = rint(x / q) * q, in place (or into out)."""
+    out = x if out is None else out
     if q == 1.0:
-        return np.rint(x, out=x)
-    x /= q
-    np.rint(x, out=x)
-    x *= q
-    return x
+        return np.rint(x, out=out)
+    np.divide(x, q, out=out)
+    np.rint(out, out=out)
+    out *= q
+    return out
 
 
-def _sight(dx, dy, cf, sf, hw, c: _Consts, tab: _DistTable, exact: bool):
-    """Direction (rel. to the face), cone mask, squared distance (+eps), distance and table index of objects
-    at offset (dx, dy) from observers facing (cf, sf) = (cos, sin) of the face direction."""
-    lx = dx * cf
-    lx += dy * sf
-    ly = dy * cf
-    ly -= dx * sf
-    ang = np.arctan2(ly, lx, out=ly)
-    ang *= _RAD2DEG
-    in_cone = np.abs(ang, out=lx) < hw
-    d2 = dx * dx
+def _less_half_width(absang: np.ndarray, hw: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """out = absang < hw (hw (R, 1) or (R,)); against a scalar when the chunk has one view width (faster)."""
+    h0 = hw.flat[0]
+    if (hw == h0).all():
+        return np.less(absang, h0, out=out)
+    return np.less(absang, hw, out=out)
+
+
+_OUT_NAMES = tuple(f'{g}_{n}' for g, ns in (
+    ('flags', ('seen', 'dist', 'dir')), ('lines', ('seen', 'dist', 'dir')),
+    ('ball', ('seen', 'in_cone', 'has_chg', 'dist', 'dir', 'dist_chg', 'dir_chg')),
+    ('players', ('seen', 'in_cone', 'team_known', 'unum_known', 'dist', 'dir', 'dist_chg', 'dir_chg',
+                 'body_dir', 'head_dir'))) for n in ns)
+
+
+class _Out:
+    """The percept arrays of observer rows (each its own contiguous array: strided outputs slow every
+    operation down more than separate gathers cost)."""
+
+    def __init__(self, arrays: dict):
+        self.__dict__.update(arrays)
+
+    @classmethod
+    def new(cls, lead: tuple, F: int, P: int) -> '_Out':
+        width = {'flags': (F,), 'lines': (4,), 'ball': (), 'players': (P,)}
+        return cls({name: np.empty(lead + width[name.split('_')[0]],
+                                   bool if name.endswith(('seen', 'in_cone', 'has_chg', 'known')) else _F32)
+                    for name in _OUT_NAMES})
+
+    def rows(self, n: int) -> '_Out':
+        """The first n rows (views)."""
+        return _Out({k: getattr(self, k)[:n] for k in _OUT_NAMES})
+
+    def flat(self) -> '_Out':
+        """Views with the (B, P) leading axes merged into one."""
+        return _Out({k: (a := getattr(self, k)).reshape((-1,) + a.shape[2:]) for k in _OUT_NAMES})
+
+
+_SCRATCH = threading.local()   # per thread: compact rows of partial batches (never handed out)
+
+
+def _scratch(n: int, F: int, P: int) -> _Out:
+    """n compact rows (reused between calls of this thread)."""
+    cache = getattr(_SCRATCH, 'outs', None)
+    if cache is None:
+        cache = _SCRATCH.outs = {}
+    have = cache.get((F, P))
+    if have is None or len(have.flags_seen) < n:
+        have = cache[(F, P)] = _Out.new((max(n, 2 * len(have.flags_seen) if have else n),), F, P)
+    return have.rows(n)
+
+
+
+def _changes(dx, dy, rvx, rvy, inv, dist, c: _Consts, exact: bool, out_dist, out_dir):
+    """calcVel of objects at offset (dx, dy) moving at (rvx, rvy) relative to the observer, inv = 1 / |d|^2:
+    dist_chg = d' Q((v.e)/d, dist_chg_quantize), dir_chg = Q(deg((e_x v_y - e_y v_x)/d), dir_chg_quantize)."""
+    radial = np.multiply(rvx, dx, out=out_dist)
+    t = np.multiply(rvy, dy)
+    radial += t
+    radial *= inv                       # (v . e) / d
+    turn = np.multiply(rvy, dx, out=out_dir)
+    np.multiply(rvx, dy, out=t)
+    turn -= t
+    turn *= inv
+    turn *= _RAD2DEG                    # deg((e_x v_y - e_y v_x) / d), counter-clockwise positive
+    if not exact:
+        _quant(radial, c.dist_chg_q)
+        _quant(turn, c.dir_chg_q)
+    radial *= dist                      # exact: v . e
+    return radial, turn
+
+
+def _sight(dx, dy, fc, hw, c: _Consts, exact: bool, out_dir, out_cone):
+    """Direction relative to the face (into out_dir, in (-180, 180]) and the cone mask (into out_cone) of
+    objects at offset (dx, dy) from observers whose face direction is fc (in (-180, 180])."""
+    rel = np.arctan2(dy, dx)
+    rel *= _RAD2DEG
+    rel -= fc
+    _wrap360(rel)
+    if exact:
+        np.copyto(out_dir, rel)
+    else:
+        _quant(rel, c.dir_q, out=out_dir)
+        _fix_dir(out_dir)
+    _less_half_width(np.abs(rel, out=rel), hw, out_cone)
+    return out_dir
+
+
+def _lines(ox, oy, fc, cf, sf, c: _Consts, exact: bool, o: _Out):
+    """Seen, dist, dir of the boundary lines (into o.lines_*, (N, 4)). Inside the pitch the one line seen is
+    the one the line of sight leaves the pitch through (the vertical one at a corner, first in the server's
+    l, r, t, b order), which is what the server's rule gives there; outside, the server's rule itself."""
+    hx, hy = _F32(c.hx), _F32(c.hy)
+    inside = (np.abs(ox) < hx) & (np.abs(oy) < hy)
+    names = ('lines_seen', 'lines_dist', 'lines_dir')
+    if not inside.all():
+        out_rows = np.flatnonzero(~inside)
+        sub = _Out({k: np.empty((len(out_rows), 4), getattr(o, k).dtype) for k in names})
+        _lines_general(*(a[out_rows] for a in (ox, oy, fc, cf, sf)), c, exact, sub)
+    with np.errstate(divide='ignore', invalid='ignore', over='ignore'):   # (rows outside: replaced below)
+        _lines_inside(ox, oy, fc, cf, sf, hx, hy, c, exact, o)
+    if not inside.all():
+        for k in names:
+            getattr(o, k)[out_rows] = getattr(sub, k)
+
+
+def _lines_inside(ox, oy, fc, cf, sf, hx, hy, c: _Consts, exact: bool, o: _Out):
+    """_lines for observers inside the pitch: the line the line of sight leaves it through."""
+    # distance along the line of sight to the vertical line on the side it faces, (+-hx - ox) / cos(face)
+    # with the sign of cos(face) (+inf when parallel), and likewise to the horizontal one
+    dv = np.copysign(hx, cf)
+    dv -= ox
+    dv /= cf
+    dh = np.copysign(hy, sf)
+    dh -= oy
+    dh /= sf
+    vert = dv <= dh
+    right, top = cf > 0.0, sf > 0.0
+    j = np.where(vert, np.where(right, np.int8(1), np.int8(0)), np.where(top, np.int8(2), np.int8(3)))
+    normal = np.where(vert, np.where(right, _F32(0.0), _F32(180.0)), np.where(top, _F32(90.0), _F32(-90.0)))
+    dist = np.where(vert, dv, dh)
+    s = _wrap360(normal - fc)
+    if not exact:
+        d2 = dist * dist
+        c.land.lookup(d2, dist)
+        _fix_dir(_quant(s, c.dir_q))
+    seen = np.equal(j[:, None], np.arange(4, dtype=np.int8), out=o.lines_seen)
+    np.multiply(dist[:, None], seen, out=o.lines_dist)
+    np.multiply(s[:, None], seen, out=o.lines_dir)
+
+
+def _lines_general(ox, oy, fc, cf, sf, c: _Consts, exact: bool, o: _Out):
+    """Seen, dist, dir of the boundary lines l, r, t, b (into o.lines_*) for observers at (ox, oy) (N,) facing
+    fc (degrees in (-180, 180], with cos and sin cf, sf), by the server's rule, one line at a time."""
+    hx, hy = _F32(c.hx), _F32(c.hy)
+    inside = (np.abs(ox) < hx) & (np.abs(oy) < hy)
+    count = np.zeros(ox.shape, np.int8)
+    cap = np.where(inside, np.int8(1), np.int8(2))   # lines a player may see: 1 inside the pitch, else 2
+    with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
+        tan, cot = sf / cf, cf / sf
+    acf, asf = np.abs(cf), np.abs(sf)
+    # (signed offset from the observer to the line along its normal axis, True for a vertical line, whether
+    # the observer standing exactly on the line counts as inside); the normal towards the line points +axis
+    # where off > 0, -axis where off < 0, and at off == 0 outwards (the server's outward normal)
+    specs = ((-hx - ox, True, False), (hx - ox, True, True), (hy - oy, False, True), (-hy - oy, False, False))
+    for j, (off, vertical, zero_positive) in enumerate(specs):
+        positive = off >= 0.0 if zero_positive else off > 0.0
+        # visible iff the angle s between the line of sight and the normal is within +-90 degrees
+        facing = cf if vertical else sf
+        visible = np.where(positive, facing > 0.0, facing < 0.0)
+        with np.errstate(invalid='ignore', over='ignore'):
+            if vertical:   # the line of sight meets x = X at y = oy + off tan(face)
+                hit = np.abs(oy + off * tan) <= hy
+            else:          # and y = Y at x = ox + off cot(face)
+                hit = np.abs(ox + off * cot) <= hx
+        seen = visible & hit
+        seen &= count < cap
+        count += seen
+        o.lines_seen[:, j] = seen
+        # the normal's direction: vertical lines 0 (+x) or 180, horizontal ones 90 (+y) or -90
+        if vertical:
+            normal = np.where(positive, _F32(0.0), _F32(180.0))
+        else:
+            normal = np.where(positive, _F32(90.0), _F32(-90.0))
+        s = _wrap360(normal - fc)
+        # distance along the line of sight: |off| / cos(s), cos(s) = |cos face| (vertical) or |sin face|
+        with np.errstate(divide='ignore', invalid='ignore'):
+            dist = np.abs(off) / (acf if vertical else asf)
+        dist[~seen] = 0.0
+        if exact:
+            o.lines_dist[:, j] = dist
+            o.lines_dir[:, j] = s
+        else:
+            dist *= dist
+            q = np.empty_like(dist)
+            with np.errstate(divide='ignore'):   # ln 0 for the lines not seen: index below the table, 0
+                c.land.lookup(dist, q)
+            o.lines_dist[:, j] = q
+            o.lines_dir[:, j] = _fix_dir(_quant(s, c.dir_q))
+
+
+def _uniform15(rng: np.random.Generator, shape) -> np.ndarray:
+    """Uniform integers 0..32767 (uint16) from rng's bit generator: 4 per raw 64-bit draw, 3x faster than
+    rng.random. Compared with thresholds rint(p * 32768) they decide with probability p to 1/32768."""
+    n = int(np.prod(shape))
+    u = rng.bit_generator.random_raw((n + 3) // 4).view(np.uint16)[:n].reshape(shape)
+    u >>= 1
+    return u
+
+
+def _players(tgt, me, notself, o: _Out, i0: int, i1: int, shape, c: _Consts, exact: bool, rng):
+    """The players seen by observer rows i0:i1 into o.players_*. tgt: the targets' x, y, vx, vy, body, face;
+    me: the observers' x, y, vx, vy, half width, face; both broadcastable to `shape`,
+    which o's rows i0:i1 are reshaped to; notself: False where observer and target are the same player."""
+    tx, ty, tvx, tvy, tbody, tface = tgt
+    x, y, vx, vy, hw, fc = me
+
+    def out(name):
+        v = getattr(o, f'players_{name}')[i0:i1].view()
+        v.shape = shape   # a view, never a copy (raises if impossible)
+        return v
+
+    dx, dy = np.subtract(tx, x), np.subtract(ty, y)
+    cone = out('in_cone')
+    _sight(dx, dy, fc, hw, c, exact, out('dir'), cone)
+    cone &= notself
+    d2 = np.multiply(dx, dx)
     d2 += dy * dy
     d2 += _EPS2
-    if exact:
-        return _fix_dir(ang), in_cone, d2, np.sqrt(d2), None
-    k = tab.index(d2)
-    return _fix_dir(_quant(ang, c.dir_q)), in_cone, d2, tab.dist.take(k), k
-
-
-def _changes(dx, dy, vx, vy, d2, dist, c: _Consts, exact: bool):
-    """calcVel: (dist_chg, dir_chg) of objects at offset (dx, dy) moving at (vx, vy) relative to the observer."""
+    seen = np.less_equal(d2, c.vis2, out=out('seen'))
+    seen &= notself
+    seen |= cone
+    rvx, rvy = np.subtract(tvx, vx), np.subtract(tvy, vy)
     inv = np.reciprocal(d2)
-    radial = vx * dx
-    radial += vy * dy
-    radial *= inv                       # (v . e) / d
-    turn = vy * dx
-    turn -= vx * dy
-    turn *= inv
-    turn *= _RAD2DEG                    # deg((e_x v_y - e_y v_x) / d)
+    dist = out('dist')
     if exact:
-        radial *= dist                  # v . e
-        return radial, turn
-    _quant(radial, c.dist_chg_q)
-    radial *= dist
-    return radial, _quant(turn, c.dir_chg_q)
-
-
-def _lines(ox, oy, face, cf, sf, c: _Consts, exact: bool):
-    """(R, 4) seen, dist, dir of the boundary lines l, r, t, b for observers at (ox, oy) (R, 1) facing `face`
-    (degrees, with cos and sin cf, sf)."""
-    hx, hy = _F32(c.hx), _F32(c.hy)
-    R = ox.shape[0]
-    # the normal from the observer towards each line (rcssserver: the outward normal, flipped beyond the line)
-    normal = np.empty((R, 4), _F32)
-    normal[:, 0:1] = np.where(ox < -hx, 0.0, 180.0)
-    normal[:, 1:2] = np.where(ox > hx, 180.0, 0.0)
-    normal[:, 2:3] = np.where(oy > hy, -90.0, 90.0)
-    normal[:, 3:4] = np.where(oy < -hy, 90.0, -90.0)
-    s = _normalize(normal - face)
-    visible = np.abs(s) < 90.0
-    # signed offsets to the vertical lines (x) and the horizontal ones (y); where the line of sight meets them
-    off = np.concatenate([-hx - ox, hx - ox, hy - oy, -hy - oy], axis=1)
-    with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
-        hit_y = oy + off[:, :2] * (sf / cf)
-        hit_x = ox + off[:, 2:] * (cf / sf)
-        # distance along the line of sight: |off| / cos(s), where cos(s) = |cos face| or |sin face|
-        dist = np.abs(off) / np.concatenate([np.abs(cf), np.abs(cf), np.abs(sf), np.abs(sf)], axis=1)
-    seen = visible & np.concatenate([np.abs(hit_y) <= hy, np.abs(hit_x) <= hx], axis=1)
-    inside = (np.abs(ox) < hx) & (np.abs(oy) < hy)
-    seen &= np.cumsum(seen, axis=1) <= np.where(inside, 1, 2)
-    dist = np.where(seen, dist, _F32(0.0)).astype(_F32)
-    s = s.astype(_F32)
-    if exact:
-        return seen, dist, _fix_dir(s)
-    d2 = dist * dist
-    d2 += _EPS2
-    return seen, c.land.dist.take(c.land.index(d2)), _fix_dir(_quant(s, c.dir_q))
+        np.sqrt(d2, out=dist)
+        np.copyto(out('team_known'), cone)
+        np.copyto(out('unum_known'), cone)
+    else:
+        k = c.obj.lookup(d2, dist)   # d2 is gone after this
+        u = _uniform15(rng, shape)
+        thr = c.obj.team_thr.take(k, mode='clip')
+        team = np.greater_equal(u, thr, out=out('team_known'))
+        team &= cone
+        c.obj.unum_thr.take(k, out=thr, mode='clip')
+        unum = np.greater_equal(u, thr, out=out('unum_known'))
+        unum &= cone
+    _changes(dx, dy, rvx, rvy, inv, dist, c, exact, out('dist_chg'), out('dir_chg'))
+    for src, name in ((tbody, 'body_dir'), (tface, 'head_dir')):
+        a = np.subtract(src, fc, out=out(name))
+        if not exact:
+            _quant(a, c.dir_q)
+        _wrap360(a)
 
 
 def compute_visual(state: WorldBatch, params: ServerParams, noise: NoiseConfig | None = None,
                    rng: np.random.Generator | None = None, due: np.ndarray | None = None,
-                   worlds=None) -> VisualBatch:
+                   worlds=None, out: VisualBatch | None = None) -> VisualBatch:
     """Visual percepts of the due observers of the given worlds (all by default).
 
     due: (B, P) bool over the whole state (from `advance_view_phase`), None: every observer. worlds: indices
     of the worlds to compute (e.g. [b] for one world's messages), None: all. rng: the only source of
-    randomness (needed with vision noise on)."""
+    randomness (needed with vision noise on). Only due observers are computed; the others' rows are empty.
+    out: a VisualBatch of the same shape whose arrays are overwritten and returned (saves allocating ~0.5 MB
+    per 11v11 world each call); the old values are gone then."""
     noise = noise or NoiseConfig()
     exact = not noise.vision
     if not exact and rng is None:
         raise ValueError('compute_visual needs an rng when vision noise is on')
     c = _consts(params)
     P = state.n_players
+    F = len(c.flag_names)
     wsel = None if worlds is None else np.asarray(worlds, np.intp).reshape(-1)
 
     def sel(a):
         return a if wsel is None else a[wsel]
 
-    pos, vel, body, neck = sel(state.pos), sel(state.vel), sel(state.body), sel(state.neck)
-    view, bpos, bvel = sel(state.view_width), sel(state.ball_pos), sel(state.ball_vel)
+    pos, vel, view = sel(state.pos), sel(state.vel), sel(state.view_width)
+    bpos, bvel = sel(state.ball_pos), sel(state.ball_vel)
     Bw = pos.shape[0]
     due_m = np.ones((Bw, P), bool) if due is None else sel(np.asarray(due, bool))
-    F = len(c.flag_names)
-
-    # per observer, flattened (Bw * P,)
+    # per player of the computed worlds, (Bw, P)
     px = np.ascontiguousarray(pos[..., 0], _F32)
     py = np.ascontiguousarray(pos[..., 1], _F32)
     pvx = np.ascontiguousarray(vel[..., 0], _F32)
     pvy = np.ascontiguousarray(vel[..., 1], _F32)
-    face = (body + neck).astype(_F32)
-    body = body.astype(_F32, copy=False)
+    pbody = _normalize(sel(state.body).astype(_F32))
+    pface = _normalize(sel(state.body) + sel(state.neck)).astype(_F32)
+    # the observer rows: (N,) each
     rows = np.flatnonzero(due_m.ravel())
     N = len(rows)
     full = N == Bw * P
@@ -371,87 +565,126 @@ def compute_visual(state: WorldBatch, params: ServerParams, noise: NoiseConfig |
     self_of = rows % P
 
     def obs(a):
-        return a.reshape(-1)[rows]
+        return a.reshape(-1) if full else a.reshape(-1)[rows]
 
-    ox, oy, ovx, ovy, oface = obs(px), obs(py), obs(pvx), obs(pvy), obs(face)
+    ox, oy, ovx, ovy, oface = obs(px), obs(py), obs(pvx), obs(pvy), obs(pface)
     orad = oface * _DEG2RAD
     ocf, osf = np.cos(orad), np.sin(orad)
     ohw = c.half_width[obs(view)]
+    if out is not None and out.flags_seen.shape == (Bw, P, F) and out.players_seen.shape == (Bw, P, P):
+        dense = out._store
+    else:
+        dense, out = _Out.new((Bw, P), F, P), None
+    # all due: computed straight into the result; else into compact rows, then gathered into it
+    store = dense.flat() if full else _scratch(N + 1, F, P)
+    if N == 0:
+        return _visual_batch(store, dense, rows, Bw, P, due_m, wsel, exact, c, out)
+    o = store if full else store.rows(N)
+    col = (slice(None), None)
+    X, Y, VX, VY, HW, FC = ox[col], oy[col], ovx[col], ovy[col], ohw[col], oface[col]
 
-    alloc = np.empty if full else np.zeros
-    shapes = {'flags': F, 'lines': 4, 'players': P}
-    out = {}
-    for group, n in shapes.items():
-        for name, dt in (('seen', bool), ('dist', _F32), ('dir', _F32)):
-            out[f'{group}_{name}'] = alloc((Bw * P, n), dt)
-    for name in ('in_cone', 'team_known', 'unum_known'):
-        out[f'players_{name}'] = alloc((Bw * P, P), bool)
-    for name in ('dist_chg', 'dir_chg', 'body_dir', 'head_dir'):
-        out[f'players_{name}'] = alloc((Bw * P, P), _F32)
-    for name, dt in (('seen', bool), ('in_cone', bool), ('has_chg', bool), ('dist', _F32), ('dir', _F32),
-                     ('dist_chg', _F32), ('dir_chg', _F32)):
-        out[f'ball_{name}'] = alloc(Bw * P, dt)
+    with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
+        # flags: (lx, ly) = the flag in the observer's face frame, as one small matrix product per chunk
+        A = np.empty((N, 6), _F32)
+        A[:, 0], A[:, 1], A[:, 2] = ocf, osf, -(ox * ocf + oy * osf)
+        A[:, 3], A[:, 4], A[:, 5] = -osf, ocf, ox * osf - oy * ocf
+        Fm = np.stack([c.flag_x, c.flag_y, np.ones(F, _F32)])
+        step = max(1, _CHUNK_ELEMENTS // F)
+        lx_buf, ly_buf, t_buf = (np.empty((min(step, N), F), _F32) for _ in range(3))
+        for i0 in range(0, N, step):
+            i1 = min(N, i0 + step)
+            R = i1 - i0
+            lx, ly, t = lx_buf[:R], ly_buf[:R], t_buf[:R]
+            np.matmul(A[i0:i1, 0:3], Fm, out=lx)
+            np.matmul(A[i0:i1, 3:6], Fm, out=ly)
+            d2 = np.multiply(lx, lx, out=t)
+            d2 += ly * ly
+            if exact:
+                np.sqrt(d2, out=o.flags_dist[i0:i1])
+            else:
+                c.land.lookup(d2, o.flags_dist[i0:i1])
+            ang = np.arctan2(ly, lx, out=ly)
+            ang *= _RAD2DEG
+            # no -180 fix: a flag in the cone has |dir| < 90 (values outside the cone are unspecified)
+            if exact:
+                np.copyto(o.flags_dir[i0:i1], ang)
+            else:
+                _quant(ang, c.dir_q, out=o.flags_dir[i0:i1])
+            _less_half_width(np.abs(ang, out=ang), HW[i0:i1], o.flags_seen[i0:i1])
 
-    fx, fy = c.flag_x[None, :], c.flag_y[None, :]
-    step = max(1, _CHUNK_ELEMENTS // (F + P + 1))
-    for i0 in range(0, N, step):
-        i1 = min(N, i0 + step)
-        at = slice(i0, i1) if full else rows[i0:i1]
-        R = i1 - i0
-        x, y, vx, vy = ox[i0:i1, None], oy[i0:i1, None], ovx[i0:i1, None], ovy[i0:i1, None]
-        cf, sf, hw, fc = ocf[i0:i1, None], osf[i0:i1, None], ohw[i0:i1, None], oface[i0:i1, None]
-        wo = world_of[i0:i1]
-
-        # flags
-        dirs, cone, d2, dist, _ = _sight(fx - x, fy - y, cf, sf, hw, c, c.land, exact)
-        out['flags_seen'][at], out['flags_dist'][at], out['flags_dir'][at] = cone, dist, dirs
-
-        # ball
-        dx, dy = bpos[wo, 0:1] - x, bpos[wo, 1:2] - y
-        dirs, cone, d2, dist, k = _sight(dx, dy, cf, sf, hw, c, c.obj, exact)
-        near = d2 <= c.vis2
-        dchg, achg = _changes(dx, dy, bvel[wo, 0:1] - vx, bvel[wo, 1:2] - vy, d2, dist, c, exact)
-        if exact:
-            has_chg = cone
+        # players, [observer row, target]: whole worlds as (worlds, observer, target) broadcasts when every
+        # observer is due (no gathers), else the rows' targets gathered
+        if full:
+            nb = max(1, _CHUNK_ELEMENTS // (P * P))
+            notself = ~np.eye(P, dtype=bool)
+            for b0 in range(0, Bw, nb):
+                b1 = min(Bw, b0 + nb)
+                i0, i1, sh = b0 * P, b1 * P, (b1 - b0, P, 1)
+                tgt = [a[b0:b1, None, :] for a in (px, py, pvx, pvy, pbody, pface)]
+                me = [a[i0:i1].reshape(sh) for a in (X, Y, VX, VY, HW, FC)]
+                _players(tgt, me, notself, o, i0, i1, (b1 - b0, P, P), c, exact, rng)
         else:
-            has_chg = cone & (rng.random((R, 1), dtype=_F32) >= c.obj.ball_chg_thr.take(k))
-        for name, v in (('seen', cone | near), ('in_cone', cone), ('has_chg', has_chg), ('dist', dist),
-                        ('dir', dirs), ('dist_chg', dchg), ('dir_chg', achg)):
-            out[f'ball_{name}'][at] = v[:, 0]
+            step = max(1, _CHUNK_ELEMENTS // max(P, 8))
+            cols = np.arange(P)
+            for i0 in range(0, N, step):
+                i1 = min(N, i0 + step)
+                wo = world_of[i0:i1]
+                tgt = [a[wo] for a in (px, py, pvx, pvy, pbody, pface)]
+                me = [a[i0:i1] for a in (X, Y, VX, VY, HW, FC)]
+                notself = cols != self_of[i0:i1, None]
+                _players(tgt, me, notself, o, i0, i1, (i1 - i0, P), c, exact, rng)
 
-        # players
-        tx, ty = px[wo], py[wo]
-        dx, dy = tx - x, ty - y
-        dirs, cone, d2, dist, k = _sight(dx, dy, cf, sf, hw, c, c.obj, exact)
-        cone[np.arange(R), self_of[i0:i1]] = False
-        seen = d2 <= c.vis2
-        seen |= cone
-        seen[np.arange(R), self_of[i0:i1]] = False
-        dchg, achg = _changes(dx, dy, pvx[wo] - vx, pvy[wo] - vy, d2, dist, c, exact)
+        # ball: every row at once
+        dx = bpos[world_of, 0] - ox
+        dy = bpos[world_of, 1] - oy
+        _sight(dx, dy, oface, ohw, c, exact, o.ball_dir, o.ball_in_cone)
+        d2 = dx * dx
+        d2 += dy * dy
+        d2 += _EPS2
+        np.less_equal(d2, c.vis2, out=o.ball_seen)
+        o.ball_seen |= o.ball_in_cone
+        rvx, rvy = bvel[world_of, 0] - ovx, bvel[world_of, 1] - ovy
+        inv = np.reciprocal(d2)
         if exact:
-            team = unum = cone
+            np.sqrt(d2, out=o.ball_dist)
+            o.ball_has_chg[:] = o.ball_in_cone
         else:
-            u = rng.random((R, P), dtype=_F32)
-            team = u >= c.obj.team_thr.take(k)
-            team &= cone
-            unum = u >= c.obj.unum_thr.take(k)
-            unum &= cone
-        bdir = body[wo] - fc
-        hdir = face[wo] - fc
-        if not exact:
-            _quant(bdir, c.dir_q)
-            _quant(hdir, c.dir_q)
-        for name, v in (('seen', seen), ('in_cone', cone), ('team_known', team), ('unum_known', unum),
-                        ('dist', dist), ('dir', dirs), ('dist_chg', dchg), ('dir_chg', achg),
-                        ('body_dir', _normalize(bdir)), ('head_dir', _normalize(hdir))):
-            out[f'players_{name}'][at] = v
+            k = c.obj.lookup(d2, o.ball_dist)
+            np.greater_equal(_uniform15(rng, N), c.obj.ball_chg_thr.take(k, mode='clip'), out=o.ball_has_chg)
+            o.ball_has_chg &= o.ball_in_cone
+        _changes(dx, dy, rvx, rvy, inv, o.ball_dist, c, exact, o.ball_dist_chg, o.ball_dir_chg)
 
-        # lines
-        seen, dist, dirs = _lines(x, y, fc, cf, sf, c, exact)
-        out['lines_seen'][at], out['lines_dist'][at], out['lines_dir'][at] = seen, dist, dirs
+        # lines: every row at once
+        _lines(ox, oy, oface, ocf, osf, c, exact, o)
 
-    shaped = {k: v.reshape((Bw, P) + v.shape[1:]) for k, v in out.items()}
-    return VisualBatch(due=due_m, worlds=wsel, exact=exact, digits=None if exact else c.digits, **shaped)
+    return _visual_batch(store, dense, rows, Bw, P, due_m, wsel, exact, c, out)
+
+
+def _visual_batch(o: _Out, dense: _Out, rows, Bw, P, due_m, wsel, exact, c, out) -> VisualBatch:
+    """The VisualBatch of dense; when o holds compact rows (N computed + 1 empty), they are gathered into
+    dense first, the rows not computed from the empty one (masks False, values 0)."""
+    N = len(rows)
+    if N == 0:   # nothing due: clear the masks, the values are unspecified
+        for name in _OUT_NAMES:
+            a = getattr(dense, name)
+            if a.dtype == bool:
+                a.fill(False)
+    elif N != Bw * P:
+        src = np.full(Bw * P, N, np.intp)
+        src[rows] = np.arange(N)
+        flat = dense.flat()
+        for name in _OUT_NAMES:
+            a = getattr(o, name)
+            a[N] = 0
+            np.take(a, src, axis=0, out=getattr(flat, name), mode='clip')
+    digits = None if exact else c.digits
+    if out is None:
+        out = VisualBatch(due=due_m, worlds=wsel, exact=exact, digits=digits,
+                          **{name: getattr(dense, name) for name in _OUT_NAMES})
+        out._store = dense
+    else:
+        out.due, out.worlds, out.exact, out.digits = due_m, wsel, exact, digits
+    return out
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -505,7 +738,10 @@ def body_sense(state: WorldBatch, params: ServerParams, worlds=None) -> BodySens
 def _floats(a: np.ndarray, digits: int | None) -> list:
     """float32 array -> python floats, quantised ones rounded to their grid (8.2, not 8.199999809)."""
     a = a.astype(np.float64)
-    return (a if digits is None else np.round(a, digits)).tolist()
+    if digits is not None:
+        a = np.round(a, digits)
+        a += 0.0   # -0.0 -> 0.0
+    return a.tolist()
 
 
 def percept_messages(state: WorldBatch, visual: VisualBatch, body: BodySenseBatch, b: int,

@@ -1,0 +1,1 @@
+"""Training of the basic skills (torch and the simulator core: never imported at play time)."""

@@ -1,0 +1,170 @@
+"""What every skill's training shares: seeding, a progress bar, supervised MLP training with torch and its
+export to the numpy MLP players run, and the outputs (weights, metrics JSON, learning-curve PNG)."""
+from __future__ import annotations
+
+import json
+import math
+import random
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from ..nets import MLP
+
+ACT = {'tanh': torch.nn.Tanh, 'relu': torch.nn.ReLU}
+
+
+def seed_everything(seed: int) -> np.random.Generator:
+    random.seed(seed)
+    torch.manual_seed(seed)
+    return np.random.default_rng(seed)
+
+
+def progress(total: int, desc: str):
+    """A progress bar on stderr."""
+    return tqdm(total=total, desc=desc, unit='it', dynamic_ncols=True, mininterval=0.5)
+
+
+def torch_model(net: MLP) -> torch.nn.Sequential:
+    """The torch twin of a numpy MLP (same weights), for parity tests and fine-tuning."""
+    layers = []
+    for i, (w, b) in enumerate(zip(net.weights, net.biases)):
+        lin = torch.nn.Linear(w.shape[0], w.shape[1])
+        with torch.no_grad():
+            lin.weight.copy_(torch.from_numpy(w.T.copy()))
+            lin.bias.copy_(torch.from_numpy(b.copy()))
+        layers.append(lin)
+        if i < len(net.weights) - 1:
+            layers.append(ACT[net.activation]())
+    return torch.nn.Sequential(*layers)
+
+
+def torch_forward(net: MLP, x: np.ndarray) -> np.ndarray:
+    model = torch_model(net)
+    with torch.no_grad():
+        z = model((torch.from_numpy(np.asarray(x, np.float32)) - torch.from_numpy(net.mean)) / torch.from_numpy(net.std))
+        z = {'linear': lambda t: t, 'sigmoid': torch.sigmoid, 'softmax': lambda t: torch.softmax(t, -1)}[net.output](z)
+    return z.numpy()
+
+
+def train_mlp(x: np.ndarray, y: np.ndarray, *, hidden: tuple[int, ...], output: str, epochs: int, lr: float,
+              batch_size: int, seed: int, weight_decay: float = 0.0, activation: str = 'tanh',
+              holdout: float = 0.2, mask: np.ndarray | None = None, meta: dict | None = None,
+              desc: str = 'train') -> tuple[MLP, dict]:
+    """Fit an MLP by back-propagation (Adam). output 'sigmoid': y are 0/1 targets per output (binary
+    cross-entropy, only where mask is 1); 'softmax': y are class indices (cross-entropy). Returns the numpy
+    MLP and its learning curve: per epoch, training loss and held-out loss and error (misclassification)."""
+    rng = np.random.default_rng(seed)
+    torch.manual_seed(seed)
+    x = np.asarray(x, np.float32)
+    n = len(x)
+    order = rng.permutation(n)
+    n_hold = int(round(n * holdout))
+    hold, fit = order[:n_hold], order[n_hold:]
+    mean = x[fit].mean(axis=0)
+    std = x[fit].std(axis=0) + 1e-6
+    sizes = (x.shape[1], *hidden, y.shape[1] if output == 'sigmoid' else int(y.max()) + 1)
+    layers = []
+    for i, (a, b) in enumerate(zip(sizes, sizes[1:])):
+        layers.append(torch.nn.Linear(a, b))
+        if i < len(sizes) - 2:
+            layers.append(ACT[activation]())
+    model = torch.nn.Sequential(*layers)
+    opt = torch.optim.Adam(model.parameters(), lr=lr, weight_decay=weight_decay)
+    xt = (torch.from_numpy(x) - torch.from_numpy(mean)) / torch.from_numpy(std)
+    if output == 'sigmoid':
+        yt = torch.from_numpy(np.asarray(y, np.float32))
+        mt = torch.from_numpy(np.ones_like(y, np.float32) if mask is None else np.asarray(mask, np.float32))
+    else:
+        yt = torch.from_numpy(np.asarray(y, np.int64).reshape(-1))
+
+    def loss_and_error(idx):
+        z = model(xt[idx])
+        if output == 'sigmoid':
+            m = mt[idx]
+            loss = (torch.nn.functional.binary_cross_entropy_with_logits(z, yt[idx], reduction='none') * m).sum() / m.sum().clamp(min=1)
+            err = (((z > 0).float() != yt[idx]).float() * m).sum() / m.sum().clamp(min=1)
+        else:
+            loss = torch.nn.functional.cross_entropy(z, yt[idx])
+            err = (z.argmax(-1) != yt[idx]).float().mean()
+        return loss, err
+
+    curve = {'epoch': [], 'train_loss': [], 'holdout_loss': [], 'holdout_error': [], 'train_error': []}
+    fit_t, hold_t = torch.from_numpy(fit), torch.from_numpy(hold)
+    bar = progress(epochs, desc)
+    for epoch in range(epochs):
+        model.train()
+        perm = fit_t[torch.randperm(len(fit_t))]
+        total, count = 0.0, 0
+        for k in range(0, len(perm), batch_size):
+            idx = perm[k:k + batch_size]
+            loss, _ = loss_and_error(idx)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            total += float(loss) * len(idx)
+            count += len(idx)
+        model.eval()
+        with torch.no_grad():
+            hl, he = loss_and_error(hold_t) if n_hold else (torch.tensor(math.nan), torch.tensor(math.nan))
+            _, te = loss_and_error(fit_t)
+        curve['epoch'].append(epoch + 1)
+        curve['train_loss'].append(total / max(count, 1))
+        curve['holdout_loss'].append(float(hl))
+        curve['holdout_error'].append(float(he))
+        curve['train_error'].append(float(te))
+        bar.set_postfix(loss=f'{total / max(count, 1):.4f}', holdout_err=f'{float(he):.3f}')
+        bar.update(1)
+    bar.close()
+    linears = [m for m in model if isinstance(m, torch.nn.Linear)]
+    net = MLP(weights=[l.weight.detach().numpy().T.copy() for l in linears],
+              biases=[l.bias.detach().numpy().copy() for l in linears],
+              mean=mean, std=std, activation=activation, output=output,
+              meta=dict(meta or {}, samples=n, holdout=n_hold))
+    return net, curve
+
+
+def write_metrics(path: Path, metrics: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(metrics, indent=2, sort_keys=True) + '\n')
+
+
+def plot_curves(path: Path, title: str, curves: dict[str, tuple[list, list]], xlabel: str, ylabel: str,
+                reference: dict[str, float] | None = None) -> None:
+    """A learning-curve PNG: each named (x, y) series, plus horizontal reference lines (e.g. the paper's)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(figsize=(7, 4.2), dpi=110)
+    for label, (xs, ys) in curves.items():
+        ax.plot(xs, ys, label=label)
+    for label, value in (reference or {}).items():
+        ax.axhline(value, ls='--', lw=1, color='grey')
+        ax.annotate(label, (ax.get_xlim()[0], value), fontsize=8, va='bottom', color='grey')
+    ax.set_title(title)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def config_dict(cfg) -> dict:
+    return asdict(cfg)
+
+
+def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """95% Wilson score interval of a success rate."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = successes / n
+    d = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / d
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return (c - h, c + h)

@@ -1,0 +1,63 @@
+"""Shared fixtures for tests that start ROS 2 processes.
+
+DDS stays on loopback (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST) and every such test gets a ROS_DOMAIN_ID of
+its own, so tests never see each other's nodes, nor anything else on the machine.
+"""
+import itertools
+import os
+import time
+
+import pytest
+
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+
+# Domains 101..232 are valid for Fast DDS on Linux; ./run picks 1..100 for the session itself. Spread
+# parallel test sessions by PID, then count up per test.
+_domains = itertools.count(101 + (os.getpid() % 8) * 16)
+
+
+class RosGraph:
+    """A ROS 2 context in this test process on the test's own domain, plus the processes it starts."""
+
+    def __init__(self, tmp_path):
+        import rclpy
+        from il_cli.processes import ProcessGroup
+        self.domain = next(_domains)
+        if self.domain > 232:
+            raise RuntimeError('ran out of test domains')
+        self.env = dict(os.environ, ROS_DOMAIN_ID=str(self.domain))
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=self.domain)
+        self.node = rclpy.create_node('test_probe', context=self.context)
+        self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.processes = ProcessGroup(log_dir=tmp_path / 'logs')
+
+    def start(self, name, argv):
+        return self.processes.start(name, argv, env=self.env)
+
+    def spin_until(self, condition, timeout=20.0, what='condition'):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if condition():
+                return
+            self.executor.spin_once(timeout_sec=0.05)
+        logs = '\n'.join(f'--- {n.name}:\n' + ''.join(n.tail(15)) for n in self.processes.nodes)
+        raise AssertionError(f'timed out after {timeout} s waiting for {what}\n{logs}')
+
+    def node_names(self):
+        return {ns.rstrip('/') + '/' + n for n, ns in self.node.get_node_names_and_namespaces()}
+
+    def close(self):
+        self.processes.stop_all()
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()
+
+
+@pytest.fixture
+def ros_graph(tmp_path):
+    graph = RosGraph(tmp_path)
+    yield graph
+    graph.close()

@@ -1,0 +1,113 @@
+"""The simulator node and one scripted player per side, as separate processes, seen through the ROS graph."""
+import json
+
+import pytest
+from std_msgs.msg import String
+
+from il_cli.processes import python_node
+from il_msgs_py import contract
+from il_msgs_py.messages import Command, Dash, GameState, Percept, SimStats, WorldState
+from il_msgs_py.qos import topic_qos
+
+pytestmark = [pytest.mark.node, pytest.mark.timeout(120)]
+
+
+def start_match(graph, players=1, extra=None):
+    params = {'players_left': players, 'players_right': players, 'seed': 1, 'half_time': 100000,
+              'command_timeout': 0.2, **(extra or {})}
+    graph.start('/sim', python_node('il_sim.node', 'sim', '', params))
+    for side in contract.SIDES:
+        for unum in range(1, players + 1):
+            ns = contract.player_namespace(side, unum)
+            graph.start(f'{ns}/chase', python_node('il_skills.chase', 'chase', ns,
+                                                   {'side': side, 'unum': unum, 'use_sim_time': True}))
+
+
+def latest(graph, topic, cls, key):
+    box = {}
+    graph.node.create_subscription(String, topic, lambda m: box.__setitem__(key, cls.decode(m)), topic_qos(key))
+    return box
+
+
+def test_contracted_topics_percepts_commands_and_garbage(ros_graph):
+    g = ros_graph
+    start_match(g)
+    expected_nodes = {'/sim', '/left/p1/chase', '/right/p1/chase'}
+    g.spin_until(lambda: expected_nodes <= g.node_names(), what='all nodes up')
+
+    # every contracted topic exists with its contracted type
+    types = {
+        contract.CLOCK_TOPIC: 'rosgraph_msgs/msg/Clock', contract.GAME_TOPIC: 'std_msgs/msg/String',
+        contract.WORLD_TOPIC: 'std_msgs/msg/String', contract.WORLD_MARKERS_TOPIC: 'visualization_msgs/msg/MarkerArray',
+        contract.SIM_STATS_TOPIC: 'std_msgs/msg/String',
+        contract.percept_topic('left', 1): 'std_msgs/msg/String',
+        contract.percept_topic('right', 1): 'std_msgs/msg/String',
+        contract.command_topic('left', 1): 'std_msgs/msg/String',
+        contract.command_topic('right', 1): 'std_msgs/msg/String',
+    }
+
+    def all_topics():
+        found = dict(g.node.get_topic_names_and_types())
+        return all(t in found and want in found[t] for t, want in types.items())
+    g.spin_until(all_topics, what='every contracted topic with its type')
+    for spec in contract.TOPICS.values():
+        assert spec.msg_type_name in set(types.values()) | {'std_msgs/msg/String'}
+
+    # percepts arrive, decode, and name the player they are for
+    percepts = latest(g, contract.percept_topic('left', 1), Percept, 'percept')
+    worlds = latest(g, contract.WORLD_TOPIC, WorldState, 'world')
+    stats = latest(g, contract.SIM_STATS_TOPIC, SimStats, 'sim_stats')
+    g.spin_until(lambda: 'percept' in percepts and percepts['percept'].see is not None, what='a visual percept')
+    p = percepts['percept']
+    assert (p.side, p.unum) == ('left', 1)
+    assert p.see.flags, 'a player on the field sees field markers'
+
+    # the chase players play: after a while the game has moved on and commands were applied
+    g.spin_until(lambda: 'world' in worlds and worlds['world'].cycle > 60, what='60 cycles')
+    start_cycle = worlds['world'].cycle
+
+    # garbage on a command topic is counted, and the sim keeps running
+    garbage = g.node.create_publisher(String, contract.command_topic('left', 1), topic_qos('command'))
+    unknown = g.node.create_publisher(String, contract.command_topic('left', 7), topic_qos('command'))
+    g.spin_until(lambda: garbage.get_subscription_count() > 0 and unknown.get_subscription_count() > 0,
+                 what='the sim to subscribe')
+    for junk in ('not json', json.dumps({'v': 1, 'type': 'Command', 'cycle': 'x'}),
+                 json.dumps({'v': 99, 'type': 'Command', 'cycle': 1})):
+        garbage.publish(String(data=junk))
+    unknown.publish(Command(cycle=0, body=Dash(100.0)).encode())
+
+    def rejected():
+        r = stats.get('sim_stats')
+        return r is not None and r.rejected.get('malformed:data', 0) >= 1 and r.rejected.get(
+            'malformed:cycle', 0) >= 1 and r.rejected.get('malformed:v', 0) >= 1 and r.rejected.get(
+            'no_such_player', 0) >= 1
+    g.spin_until(rejected, what='rejections counted by reason')
+    g.spin_until(lambda: worlds['world'].cycle > start_cycle + 30, what='the sim to keep stepping')
+    assert g.processes.nodes[0].popen.poll() is None
+    assert stats['sim_stats'].commands_applied > 60
+
+
+def test_commands_move_the_player(ros_graph):
+    """Our own command publisher drives left 1 (no chase player for it): dashing moves it along +x."""
+    g = ros_graph
+    g.start('/sim', python_node('il_sim.node', 'sim', '', {
+        'players_left': 1, 'players_right': 0, 'seed': 1, 'command_timeout': 0.2, 'kick_off_wait': 1,
+        'noise_motion': False, 'wait_for_players': 1}))
+    g.spin_until(lambda: '/sim' in g.node_names(), what='the sim')
+    pub = g.node.create_publisher(String, contract.command_topic('left', 1), topic_qos('command'))
+    box = {}
+
+    def on_percept(msg):
+        p = Percept.decode(msg)
+        box['first'] = box.get('first', p)
+        box['last'] = p
+        body = Dash(100.0) if p.play_mode == 'play_on' or p.play_mode.startswith('kick_off') else None
+        pub.publish(Command(cycle=p.cycle, body=body).encode())
+    g.node.create_subscription(String, contract.percept_topic('left', 1), on_percept, topic_qos('percept'))
+    worlds = latest(g, contract.WORLD_TOPIC, WorldState, 'world')
+    g.spin_until(lambda: 'world' in worlds and worlds['world'].cycle >= 40, what='40 cycles')
+    me = worlds['world'].players[0]
+    # from its bench spot, 39 full dashes take it far along +x at close to top speed
+    assert me.vx == pytest.approx(0.4, abs=0.05)
+    assert box['last'].body.counts['dash'] >= 35
+    assert box['last'].body.stamina < box['first'].body.stamina
