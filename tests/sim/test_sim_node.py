@@ -6,7 +6,7 @@ from std_msgs.msg import String
 
 from il_cli.processes import python_node
 from il_msgs_py import contract
-from il_msgs_py.messages import Command, Dash, GameState, Percept, SimStats, WorldState
+from il_msgs_py.messages import Command, Dash, Percept, SimStats, WorldState
 from il_msgs_py.qos import topic_qos
 
 pytestmark = [pytest.mark.node, pytest.mark.timeout(120)]

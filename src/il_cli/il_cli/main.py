@@ -28,19 +28,23 @@ def ros_environment(discovery_range: str | None) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from . import bench, match
+    from . import bench, match, train
     parser = argparse.ArgumentParser(prog='il', description=__doc__.splitlines()[0])
     parser.add_argument('--discovery-range', choices=DISCOVERY_RANGES, default=None,
                         help='DDS discovery range for every process started (default LOCALHOST)')
     sub = parser.add_subparsers(dest='command', required=True, metavar='COMMAND')
     match.add_parser(sub)
     bench.add_parser(sub)
+    train.add_parser(sub)
     return parser
 
 
 def main(argv=None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, extra = parser.parse_known_args(argv)
+    if extra and args.command != 'train':
+        parser.error(f'unrecognized arguments: {" ".join(extra)}')
+    args.extra = extra
     ros_environment(args.discovery_range)
     try:
         return int(args.run(args) or 0)

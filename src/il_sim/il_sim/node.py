@@ -7,7 +7,6 @@ players' commands for the next step. In `sync` mode the next cycle starts as soo
 """
 from __future__ import annotations
 
-import math
 import time
 from collections import Counter
 
@@ -21,36 +20,14 @@ from visualization_msgs.msg import MarkerArray
 
 from il_msgs_py import contract
 from il_msgs_py.markers import clock_message, world_markers
-from il_msgs_py.messages import Catch, Command, ContractError, Dash, Kick, Move, SimStats, Turn
-from il_msgs_py.qos import qos_profile, topic_qos
+from il_msgs_py.messages import Command, ContractError, SimStats
+from il_msgs_py.qos import topic_qos
 
 from .core import physics
+from .core.commands import set_command
 from .core.params import NoiseConfig, ServerParams
 from .core.sim import Simulator
-from .core.state import LEFT, RIGHT, SIDE_NAMES, VIEW_WIDTHS
-
-_BODY_KIND = {Dash: physics.DASH, Turn: physics.TURN, Kick: physics.KICK, Catch: physics.CATCH, Move: physics.MOVE}
-
-
-def command_arguments(body, params: ServerParams) -> tuple[float, float, list[str]]:
-    """(arg1, arg2, names of the arguments that were out of range and will be clamped by the physics)."""
-    if isinstance(body, Dash):
-        args = ((body.power, params.min_dash_power, params.max_dash_power, 'dash.power'),
-                (body.direction, params.minmoment, params.maxmoment, 'dash.direction'))
-    elif isinstance(body, Turn):
-        args = ((body.moment, params.minmoment, params.maxmoment, 'turn.moment'), (0.0, 0.0, 0.0, ''))
-    elif isinstance(body, Kick):
-        args = ((body.power, params.minpower, params.maxpower, 'kick.power'),
-                (body.direction, params.minmoment, params.maxmoment, 'kick.direction'))
-    elif isinstance(body, Catch):
-        args = ((body.direction, params.minmoment, params.maxmoment, 'catch.direction'), (0.0, 0.0, 0.0, ''))
-    else:   # Move: clamped to the field and its margin by the physics
-        hx = params.field.pitch_length / 2 + params.field.pitch_margin
-        hy = params.field.pitch_width / 2 + params.field.pitch_margin
-        args = ((body.x, -hx, hx, 'move.x'), (body.y, -hy, hy, 'move.y'))
-    clamped = [name for value, lo, hi, name in args if name and not lo <= value <= hi]
-    return args[0][0], args[1][0], clamped
-
+from .core.state import LEFT, RIGHT, SIDE_NAMES
 
 class SimNode(Node):
     def __init__(self):
@@ -161,15 +138,8 @@ class SimNode(Node):
         says = {}
         for p, cmd in self.pending.items():
             who = '%s %d' % self.players[p]
-            if cmd.body is not None:
-                a.kind[0, p] = _BODY_KIND[type(cmd.body)]
-                a.arg1[0, p], a.arg2[0, p], clamped = command_arguments(cmd.body, self.params)
-                for name in clamped:
-                    self.reject(who, f'clamped:{name}')
-            if cmd.turn_neck is not None:
-                a.turn_neck[0, p] = cmd.turn_neck
-            if cmd.change_view is not None:
-                a.change_view[0, p] = VIEW_WIDTHS.index(cmd.change_view)
+            for name in set_command(a, 0, p, cmd, self.params):
+                self.reject(who, f'clamped:{name}')
             if cmd.say is not None:
                 says[(0, p)] = cmd.say
         self.stats['commands_applied'] += len(self.pending)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .params import NoiseConfig, ServerParams
-from .state import COUNT, LEFT, PLAY_MODE, WorldBatch
+from .state import COUNT, LEFT, WorldBatch
 
 NO_BODY, DASH, TURN, KICK, CATCH, MOVE = range(6)
 BODY_KINDS = ('none', 'dash', 'turn', 'kick', 'catch', 'move')

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import math
 import random
-from dataclasses import asdict
+from dataclasses import field
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +15,11 @@ from tqdm import tqdm
 from ..nets import MLP
 
 ACT = {'tanh': torch.nn.Tanh, 'relu': torch.nn.ReLU}
+
+
+def hp(default, help: str):
+    """A hyper-parameter of a training Config: its default and a one-line doc (shown by `il train X --help`)."""
+    return field(default=default, metadata={'help': help})
 
 
 def seed_everything(seed: int) -> np.random.Generator:
@@ -153,10 +158,6 @@ def plot_curves(path: Path, title: str, curves: dict[str, tuple[list, list]], xl
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
-
-
-def config_dict(cfg) -> dict:
-    return asdict(cfg)
 
 
 def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:

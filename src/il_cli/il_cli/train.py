@@ -1,0 +1,81 @@
+"""`il train <policy>` and `il eval <policy>`: every learned policy's training and evaluation command.
+
+Each policy's module (TRAINERS) provides, CleanRL-style, a `Config` dataclass of hyper-parameters (each
+field documented by a comment on its line, offered here as --flag), `train(cfg) -> dict` (writes the weights,
+a metrics JSON and a learning-curve PNG into cfg.out, shows a progress bar) and `evaluate(seed, episodes,
+weights_dir) -> dict` (the comparison the issue asks for; --json prints it on one line).
+"""
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import json
+import typing
+from pathlib import Path
+
+# policy name -> module with Config, train(cfg), evaluate(seed, episodes, weights_dir)
+TRAINERS = {
+    'intercept': 'il_skills.training.intercept',
+    'shoot': 'il_skills.training.shoot',
+    'pass': 'il_skills.training.passing',
+    'dribble': 'il_skills.training.dribble',
+    'anticipate': 'il_skills.training.anticipate',
+}
+
+
+def _module(name: str):
+    return importlib.import_module(TRAINERS[name])
+
+
+def _flag_type(tp):
+    tp = {'int': int, 'float': float, 'str': str, 'bool': bool, 'Path': Path}.get(tp, tp) if isinstance(tp, str) else tp
+    if tp is bool:
+        return lambda v: v.lower() in ('1', 'true', 'yes', 'on')
+    return tp
+
+
+def add_parser(sub) -> None:
+    t = sub.add_parser('train', help='train a learned policy (writes weights, metrics JSON, learning-curve PNG)')
+    tsub = t.add_subparsers(dest='policy', required=True, metavar='POLICY')
+    e = sub.add_parser('eval', help='evaluate a learned policy against its baselines')
+    esub = e.add_subparsers(dest='policy', required=True, metavar='POLICY')
+    for name in TRAINERS:
+        # its flags come from the policy's Config, parsed in run_train (so that `il` never imports torch
+        # unless it trains): add_help=False lets --help reach that parser
+        tsub.add_parser(name, help=f'train {name}', add_help=False).set_defaults(run=run_train, policy=name)
+        q = esub.add_parser(name, help=f'evaluate {name}')
+        q.add_argument('--seed', type=int, default=0)
+        q.add_argument('--episodes', type=int, default=None, help='situations to evaluate (default: the policy\'s)')
+        q.add_argument('--weights-dir', type=Path, default=None, help='default: the shipped weights')
+        q.add_argument('--json', action='store_true', help='print the result as one JSON line')
+        q.set_defaults(run=run_eval, policy=name)
+
+
+def _config_parser(name: str, cfg_cls):
+    import argparse
+    p = argparse.ArgumentParser(prog=f'il train {name}', description=(cfg_cls.__doc__ or '').strip())
+    hints = typing.get_type_hints(cfg_cls)
+    for f in dataclasses.fields(cfg_cls):
+        p.add_argument('--' + f.name.replace('_', '-'), type=_flag_type(hints[f.name]), default=f.default,
+                       help=f.metadata.get('help', '') + f' (default {f.default})')
+    return p
+
+
+def run_train(args) -> int:
+    mod = _module(args.policy)
+    cfg_parser = _config_parser(args.policy, mod.Config)
+    cfg = mod.Config(**vars(cfg_parser.parse_args(args.extra)))
+    metrics = mod.train(cfg)
+    print(json.dumps(metrics, sort_keys=True))
+    return 0
+
+
+def run_eval(args) -> int:
+    mod = _module(args.policy)
+    result = mod.evaluate(seed=args.seed, episodes=args.episodes, weights_dir=args.weights_dir)
+    if args.json:
+        print(json.dumps(result, sort_keys=True))
+    else:
+        for key, value in result.items():
+            print(f'{key:>12}: {value}')
+    return 0

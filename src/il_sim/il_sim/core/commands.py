@@ -1,0 +1,45 @@
+"""A player's Command message into the core's action arrays: the one translation the node and trainers share."""
+from __future__ import annotations
+
+from il_msgs_py.messages import Catch, Command, Dash, Kick, Move, Turn
+from il_msgs_py.server_params import ServerParams
+
+from . import physics
+from .state import VIEW_WIDTHS
+
+BODY_KIND = {Dash: physics.DASH, Turn: physics.TURN, Kick: physics.KICK, Catch: physics.CATCH, Move: physics.MOVE}
+
+
+def _ranges(body, params: ServerParams):
+    """(value, low, high, name) of each argument of a body command, in arg1, arg2 order."""
+    if isinstance(body, Dash):
+        return ((body.power, params.min_dash_power, params.max_dash_power, 'dash.power'),
+                (body.direction, params.minmoment, params.maxmoment, 'dash.direction'))
+    if isinstance(body, Turn):
+        return ((body.moment, params.minmoment, params.maxmoment, 'turn.moment'),)
+    if isinstance(body, Kick):
+        return ((body.power, params.minpower, params.maxpower, 'kick.power'),
+                (body.direction, params.minmoment, params.maxmoment, 'kick.direction'))
+    if isinstance(body, Catch):
+        return ((body.direction, params.minmoment, params.maxmoment, 'catch.direction'),)
+    hx = params.field.pitch_length / 2 + params.field.pitch_margin
+    hy = params.field.pitch_width / 2 + params.field.pitch_margin
+    return ((body.x, -hx, hx, 'move.x'), (body.y, -hy, hy, 'move.y'))
+
+
+def set_command(actions: physics.Actions, b: int, p: int, cmd: Command, params: ServerParams) -> list[str]:
+    """Write cmd (body command, turn_neck, change_view) into row (b, p) of actions. Returns the names of the
+    arguments that are out of range; the physics clamps them, as the server does. `say` is the caller's."""
+    if cmd.body is not None:
+        args = _ranges(cmd.body, params)
+        actions.kind[b, p] = BODY_KIND[type(cmd.body)]
+        actions.arg1[b, p] = args[0][0]
+        actions.arg2[b, p] = args[1][0] if len(args) > 1 else 0.0
+        clamped = [name for value, lo, hi, name in args if not lo <= value <= hi]
+    else:
+        clamped = []
+    if cmd.turn_neck is not None:
+        actions.turn_neck[b, p] = cmd.turn_neck
+    if cmd.change_view is not None:
+        actions.change_view[b, p] = VIEW_WIDTHS.index(cmd.change_view)
+    return clamped
