@@ -51,9 +51,13 @@ skill_requests = st.builds(m.SkillRequest, cycles, names,
                            st.dictionaries(names, nums | st.integers() | names, **small))
 team_strategies = st.builds(m.TeamStrategy, cycles, sides, names, unums)
 
+world_model_summaries = st.builds(m.WorldModelSummary, cycles, sides, unums, names,
+                                  st.sampled_from(('none', *m.BODY_COMMANDS)), nums, nums, nums, nums,
+                                  opt_nums, opt_nums, nums, counters, counters)
+
 MESSAGE_STRATEGIES = {m.Command: commands, m.Percept: percepts, m.GameState: game_states,
                       m.WorldState: world_states, m.SimStats: sim_stats, m.SkillRequest: skill_requests,
-                      m.TeamStrategy: team_strategies}
+                      m.TeamStrategy: team_strategies, m.WorldModelSummary: world_model_summaries}
 any_message = st.one_of(*MESSAGE_STRATEGIES.values())
 
 json_values = st.recursive(

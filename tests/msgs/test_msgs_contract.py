@@ -15,7 +15,7 @@ V, TL = DurabilityPolicy.VOLATILE, DurabilityPolicy.TRANSIENT_LOCAL
 EXPECTED_QOS = {  # from the contract as specified, independent of the table
     'clock': (R, V, 1), 'game': (R, TL, 1), 'world': (R, TL, 100), 'world_markers': (R, V, 1),
     'sim_stats': (R, TL, 1), 'percept': (BE, V, 5), 'command': (R, V, 10), 'skill': (R, V, 5),
-    'strategy': (R, TL, 1)}
+    'strategy': (R, TL, 1), 'world_model': (BE, V, 5)}
 
 
 def test_player_namespace_and_topics():
@@ -24,6 +24,7 @@ def test_player_namespace_and_topics():
     assert c.command_topic('left', 1) == '/left/p1/command'
     assert c.skill_topic('left', 7) == '/left/p7/skill'
     assert c.strategy_topic('right') == '/right/strategy'
+    assert c.world_model_topic('left', 2) == '/left/p2/world_model'
 
 
 @pytest.mark.parametrize('side, unum', [('up', 1), ('left', 0), ('left', 12), ('left', True), ('left', 2.0),

@@ -13,6 +13,10 @@ from il_msgs_py.contract import MAX_MESSAGE_CHARS, SCHEMA_VERSION
 MESSAGE_CLASSES = list(MESSAGE_STRATEGIES)
 
 
+def test_every_message_of_the_contract_has_a_strategy():
+    assert set(MESSAGE_CLASSES) == set(m.MESSAGES.values())
+
+
 def _percept_dict() -> dict:
     player = dict(dist=12.2, dir=-30, side='right', unum=4, distchg=None, dirchg=None, body_dir=None,
                   head_dir=None, in_cone=True)

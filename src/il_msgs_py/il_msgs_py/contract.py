@@ -47,6 +47,10 @@ def skill_topic(side: str, unum: int) -> str:
     return player_namespace(side, unum) + '/skill'
 
 
+def world_model_topic(side: str, unum: int) -> str:
+    return player_namespace(side, unum) + '/world_model'
+
+
 def strategy_topic(side: str) -> str:
     return f'/{_check_side(side)}/strategy'
 
@@ -71,6 +75,8 @@ QOS = {
     'percept': QosSpec('best_effort', 'volatile', 5),
     'command': QosSpec('reliable', 'volatile', 10),
     'skill': QosSpec('reliable', 'volatile', 5),
+    # for people and loggers: losing one is harmless
+    'debug': QosSpec('best_effort', 'volatile', 5),
 }
 
 
@@ -112,6 +118,9 @@ TOPICS = {
     'skill': TopicSpec(
         '/{side}/p{unum}/skill', _STRING, 'skill', "that player's individual-strategy node",
         ("that player's skill node",), 'SkillRequest', 'Which skill the player runs, with arguments.'),
+    'world_model': TopicSpec(
+        '/{side}/p{unum}/world_model', _STRING, 'debug', "that player's skill node", ('people', 'loggers'),
+        'WorldModelSummary', 'What the player believes (self, ball, players tracked) and the skill it runs.'),
     'strategy': TopicSpec(
         '/{side}/strategy', _STRING, 'latched', "the side's captain", ('every player node of that side',),
         'TeamStrategy', 'Team formation and who is captain.'),

@@ -507,5 +507,33 @@ class TeamStrategy(_Message):
                    formation=r('formation', _str), captain=r('captain', _unum))
 
 
+@dataclass(frozen=True)
+class WorldModelSummary(_Message):
+    """What a player's skill node believes and does this cycle (a debug topic), in its team's frame."""
+    cycle: int
+    side: str
+    unum: int
+    skill: str  # the skill it is running ('hold' when it has no valid request)
+    command: str  # the body command it sent: dash, turn, kick, catch, move or none
+    x: float
+    y: float
+    body: float
+    self_conf: float  # 0..1, decays with the cycles since the last good fix
+    ball_x: float | None  # None until the ball was seen once
+    ball_y: float | None
+    ball_conf: float
+    teammates: int  # players it tracks
+    opponents: int
+
+    @classmethod
+    def from_dict(cls, d, path: str = ''):
+        r = _Fields(d, path, cls)
+        return cls(cycle=r('cycle', _int), side=r('side', _str, choices=SIDES), unum=r('unum', _unum),
+                   skill=r('skill', _str), command=r('command', _str, choices=('none', *BODY_COMMANDS)),
+                   **{k: r(k, _num) for k in ('x', 'y', 'body', 'self_conf', 'ball_conf')},
+                   ball_x=r('ball_x', _num, opt=True), ball_y=r('ball_y', _num, opt=True),
+                   teammates=r('teammates', _int), opponents=r('opponents', _int))
+
+
 MESSAGES = {c.__name__: c for c in (Command, Percept, GameState, WorldState, SimStats, SkillRequest,
-                                    TeamStrategy)}
+                                    TeamStrategy, WorldModelSummary)}

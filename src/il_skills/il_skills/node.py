@@ -1,0 +1,126 @@
+"""The skill node (`ros2 run il_skills skills`, one per player): percepts in, one body command per cycle out.
+
+It keeps the player's world model from its own percepts, runs the skill the individual-strategy layer asks
+for on /<side>/p<n>/skill (with its arguments), and publishes the command to the simulator, plus what it
+believes on /<side>/p<n>/world_model. Without a valid request it holds its position facing the ball and says
+why, once. Only numpy at run time: the learned skills are exported weights, never torch.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from std_msgs.msg import String
+
+from il_msgs_py import contract
+from il_msgs_py.messages import Command, ContractError, Percept, SkillRequest, WorldModelSummary
+from il_msgs_py.qos import topic_qos
+
+from .nets import WeightsError
+from .skills import registry
+from .skills.base import SkillError, hold
+from .world_model import WorldModel
+
+
+class SkillNode(Node):
+    def __init__(self):
+        super().__init__('skills')
+        self.declare_parameter('side', 'left')
+        self.declare_parameter('unum', 1)
+        self.declare_parameter('weights_dir', '')       # '' = the shipped weights
+        self.side = self.get_parameter('side').value
+        self.unum = int(self.get_parameter('unum').value)
+        contract.player_namespace(self.side, self.unum)  # validates both, with a clear error
+        weights = self.get_parameter('weights_dir').value
+        self.skills = registry(Path(weights) if weights else None)
+        self.wm = WorldModel(self.side, self.unum)
+        self.request: SkillRequest | None = None
+        self.last_command: Command | None = None
+        self.said: set[str] = set()
+        s, u = self.side, self.unum
+        self.command_pub = self.create_publisher(String, contract.command_topic(s, u), topic_qos('command'))
+        self.summary_pub = self.create_publisher(String, contract.world_model_topic(s, u), topic_qos('world_model'))
+        self.create_subscription(String, contract.percept_topic(s, u), self.on_percept, topic_qos('percept'))
+        self.create_subscription(String, contract.skill_topic(s, u), self.on_skill, topic_qos('skill'))
+        self.get_logger().info(f'{s} {u}: skills {sorted(self.skills)}')
+
+    def say_once(self, key: str, text: str) -> None:
+        if key not in self.said:
+            self.said.add(key)
+            self.get_logger().warning(text + ' (said once)')
+
+    def on_skill(self, msg: String) -> None:
+        try:
+            request = SkillRequest.decode(msg)
+        except ContractError as e:
+            self.say_once(f'bad-request:{e.field}', f'ignoring a malformed skill request: {e}')
+            return
+        if request.skill not in self.skills:
+            self.say_once(f'unknown:{request.skill}', f'unknown skill {request.skill!r}: holding position; '
+                          f'known: {sorted(self.skills)}')
+            return
+        self.request = request
+
+    def on_percept(self, msg: String) -> None:
+        try:
+            percept = Percept.decode(msg)
+        except ContractError as e:
+            self.say_once(f'bad-percept:{e.field}', f'ignoring a malformed percept: {e}')
+            return
+        if (percept.side, percept.unum) != (self.side, self.unum):
+            self.say_once('foreign', f'ignoring a percept for {percept.side} {percept.unum}')
+            return
+        self.wm.update(percept, self.last_command)
+        command, skill = self.decide()
+        self.last_command = command
+        self.command_pub.publish(command.encode())
+        self.summary_pub.publish(self.summary(skill, command).encode())
+
+    def decide(self) -> tuple[Command, str]:
+        """This cycle's command and the name of the skill that made it (hold when none can)."""
+        if self.request is None:
+            self.say_once('no-request', 'no skill request yet: holding position, facing the ball')
+            return hold(self.wm), 'hold'
+        name = self.request.skill
+        try:
+            return self.skills[name].act(self.wm, self.request.args), name
+        except SkillError as e:
+            self.say_once(f'cannot:{name}:{e}', f'cannot serve {name} {self.request.args}: {e}; holding')
+            return hold(self.wm), 'hold'
+
+    def summary(self, skill: str, command: Command) -> WorldModelSummary:
+        wm, me, ball = self.wm, self.wm.me, self.wm.ball
+        return WorldModelSummary(
+            cycle=wm.cycle, side=self.side, unum=self.unum, skill=skill,
+            command=type(command.body).__name__.lower() if command.body is not None else 'none',
+            x=me.x, y=me.y, body=me.body, self_conf=me.conf,
+            ball_x=ball.x if ball else None, ball_y=ball.y if ball else None, ball_conf=ball.conf if ball else 0.0,
+            teammates=len(wm.teammates), opponents=len(wm.opponents))
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = SkillNode()
+        rclpy.spin(node)
+    except WeightsError as e:
+        print(f'il_skills: {e}', file=sys.stderr)
+        return 1
+    except ValueError as e:
+        print(f'il_skills: bad parameter: {e}', file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
