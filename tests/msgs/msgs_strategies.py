@@ -55,9 +55,19 @@ world_model_summaries = st.builds(m.WorldModelSummary, cycles, sides, unums, nam
                                   st.sampled_from(('none', *m.BODY_COMMANDS)), nums, nums, nums, nums,
                                   opt_nums, opt_nums, nums, counters, counters)
 
+arg_maps = st.dictionaries(names, nums | st.integers() | names, **small)
+individual_decisions = st.builds(m.IndividualDecision, cycles, sides, unums, names, names, names, arg_maps,
+                                 arg_maps, names)
+
+say_requests = st.builds(m.SayRequest, cycles, says)
+captain_decisions = st.builds(m.CaptainDecision, cycles, sides, unums, names, counters, arg_maps,
+                              st.dictionaries(names, nums, **small), names, nums)
+
 MESSAGE_STRATEGIES = {m.Command: commands, m.Percept: percepts, m.GameState: game_states,
                       m.WorldState: world_states, m.SimStats: sim_stats, m.SkillRequest: skill_requests,
-                      m.TeamStrategy: team_strategies, m.WorldModelSummary: world_model_summaries}
+                      m.TeamStrategy: team_strategies, m.WorldModelSummary: world_model_summaries,
+                      m.IndividualDecision: individual_decisions,
+                      m.SayRequest: say_requests, m.CaptainDecision: captain_decisions}
 any_message = st.one_of(*MESSAGE_STRATEGIES.values())
 
 json_values = st.recursive(

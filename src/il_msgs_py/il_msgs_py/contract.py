@@ -51,6 +51,18 @@ def world_model_topic(side: str, unum: int) -> str:
     return player_namespace(side, unum) + '/world_model'
 
 
+def decision_topic(side: str, unum: int) -> str:
+    return player_namespace(side, unum) + '/decision'
+
+
+def say_topic(side: str, unum: int) -> str:
+    return player_namespace(side, unum) + '/say'
+
+
+def captain_decision_topic(side: str) -> str:
+    return f'/{_check_side(side)}/captain/decision'
+
+
 def strategy_topic(side: str) -> str:
     return f'/{_check_side(side)}/strategy'
 
@@ -121,6 +133,15 @@ TOPICS = {
     'world_model': TopicSpec(
         '/{side}/p{unum}/world_model', _STRING, 'debug', "that player's skill node", ('people', 'loggers'),
         'WorldModelSummary', 'What the player believes (self, ball, players tracked) and the skill it runs.'),
+    'decision': TopicSpec(
+        '/{side}/p{unum}/decision', _STRING, 'debug', "that player's individual-strategy node", ('people', 'loggers'),
+        'IndividualDecision', 'The individual strategy, the skill chosen, the scores compared, why.'),
+    'say': TopicSpec(
+        '/{side}/p{unum}/say', _STRING, 'skill', "that player's captain node (when it is the captain)",
+        ("that player's skill node",), 'SayRequest', 'A message to say with the next command.'),
+    'captain_decision': TopicSpec(
+        '/{side}/captain/decision', _STRING, 'debug', "the side's captain node", ('people', 'loggers'),
+        'CaptainDecision', 'The state the captain saw, its Q-values and the formation it chose.'),
     'strategy': TopicSpec(
         '/{side}/strategy', _STRING, 'latched', "the side's captain", ('every player node of that side',),
         'TeamStrategy', 'Team formation and who is captain.'),

@@ -535,5 +535,62 @@ class WorldModelSummary(_Message):
                    teammates=r('teammates', _int), opponents=r('opponents', _int))
 
 
+@dataclass(frozen=True)
+class IndividualDecision(_Message):
+    """What a player's individual-strategy layer decided this cycle and why (a debug topic)."""
+    cycle: int
+    side: str
+    unum: int
+    strategy: str  # aggressive_offensive, aggressive_defensive, auxiliary_offensive, auxiliary_defensive
+    formation: str  # the team strategy it plays in
+    skill: str  # the skill it asked for
+    args: dict[str, float | int | str]
+    scores: dict[str, float | int | str]  # what it compared, by name
+    reason: str
+
+    @classmethod
+    def from_dict(cls, d, path: str = ''):
+        r = _Fields(d, path, cls)
+        return cls(cycle=r('cycle', _int), side=r('side', _str, choices=SIDES), unum=r('unum', _unum),
+                   strategy=r('strategy', _str), formation=r('formation', _str), skill=r('skill', _str),
+                   args=r('args', _map, _arg), scores=r('scores', _map, _arg), reason=r('reason', _str))
+
+
+@dataclass(frozen=True)
+class SayRequest(_Message):
+    """Something a player's upper layer (its captain node) wants said: the skill node, the only node that
+    commands the player, sends it with its next command."""
+    cycle: int
+    message: str  # at most SAY_MAX_CHARS printable ASCII characters without " ( )
+
+    @classmethod
+    def from_dict(cls, d, path: str = ''):
+        r = _Fields(d, path, cls)
+        return cls(cycle=r('cycle', _int), message=r('message', _str, pattern=_SAY, max_len=SAY_MAX_CHARS))
+
+
+@dataclass(frozen=True)
+class CaptainDecision(_Message):
+    """A captain's decision (a debug topic): the discretised state it saw, its Q-values, its choice."""
+    cycle: int
+    side: str
+    captain: int
+    policy: str
+    state: int
+    state_parts: dict[str, float | int | str]  # the discretisation, readable
+    q_values: dict[str, float]  # formation -> Q (empty for fixed and random captains)
+    formation: str
+    ball_advance: float  # over the last decision period, metres towards the opponents' goal
+
+    @classmethod
+    def from_dict(cls, d, path: str = ''):
+        r = _Fields(d, path, cls)
+        return cls(cycle=r('cycle', _int), side=r('side', _str, choices=SIDES), captain=r('captain', _unum),
+                   policy=r('policy', _str), state=r('state', _int), state_parts=r('state_parts', _map, _arg),
+                   q_values=r('q_values', _map, _num), formation=r('formation', _str),
+                   ball_advance=r('ball_advance', _num))
+
+
 MESSAGES = {c.__name__: c for c in (Command, Percept, GameState, WorldState, SimStats, SkillRequest,
-                                    TeamStrategy, WorldModelSummary)}
+                                    TeamStrategy, WorldModelSummary, IndividualDecision, SayRequest,
+                                    CaptainDecision)}

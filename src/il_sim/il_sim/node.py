@@ -123,9 +123,15 @@ class SimNode(Node):
             return
         if cmd.cycle < now:
             self.stats['late'] += 1
-        if p in self.pending and self.pending[p].body is not None and cmd.body is not None:
-            self.reject(who, 'second_body_command', f'at cycle {now}')
-            return
+        if p in self.pending:
+            before = self.pending[p]
+            if before.body is not None and cmd.body is not None:
+                self.reject(who, 'second_body_command', f'at cycle {now}')
+                return
+            # a player's nodes may each send a part (the skill node its body command, the captain its say)
+            cmd = Command(cycle=max(before.cycle, cmd.cycle), body=before.body or cmd.body,
+                          turn_neck=cmd.turn_neck if cmd.turn_neck is not None else before.turn_neck,
+                          change_view=cmd.change_view or before.change_view, say=cmd.say or before.say)
         if cmd.say is not None and len(cmd.say) > self.params.say_msg_size:
             self.reject(who, 'say_too_long')
             cmd = Command(cycle=cmd.cycle, body=cmd.body, turn_neck=cmd.turn_neck, change_view=cmd.change_view)

@@ -16,7 +16,7 @@ from rclpy.node import Node
 from std_msgs.msg import String
 
 from il_msgs_py import contract
-from il_msgs_py.messages import Command, ContractError, Percept, SkillRequest, WorldModelSummary
+from il_msgs_py.messages import Command, ContractError, Percept, SayRequest, SkillRequest, WorldModelSummary
 from il_msgs_py.qos import topic_qos
 
 from .nets import WeightsError
@@ -45,6 +45,8 @@ class SkillNode(Node):
         self.summary_pub = self.create_publisher(String, contract.world_model_topic(s, u), topic_qos('world_model'))
         self.create_subscription(String, contract.percept_topic(s, u), self.on_percept, topic_qos('percept'))
         self.create_subscription(String, contract.skill_topic(s, u), self.on_skill, topic_qos('skill'))
+        self.create_subscription(String, contract.say_topic(s, u), self.on_say, topic_qos('say'))
+        self.to_say: str | None = None
         self.get_logger().info(f'{s} {u}: skills {sorted(self.skills)}')
 
     def say_once(self, key: str, text: str) -> None:
@@ -64,6 +66,12 @@ class SkillNode(Node):
             return
         self.request = request
 
+    def on_say(self, msg: String) -> None:
+        try:
+            self.to_say = SayRequest.decode(msg).message
+        except ContractError as e:
+            self.say_once(f'bad-say:{e.field}', f'ignoring a malformed say request: {e}')
+
     def on_percept(self, msg: String) -> None:
         try:
             percept = Percept.decode(msg)
@@ -75,6 +83,10 @@ class SkillNode(Node):
             return
         self.wm.update(percept, self.last_command)
         command, skill = self.decide()
+        if self.to_say is not None:
+            command = Command(cycle=command.cycle, body=command.body, turn_neck=command.turn_neck,
+                              change_view=command.change_view, say=self.to_say)
+            self.to_say = None
         self.last_command = command
         self.command_pub.publish(command.encode())
         self.summary_pub.publish(self.summary(skill, command).encode())

@@ -8,13 +8,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .analytic import Clear, Mark, MoveTo
+from .analytic import CatchBall, Clear, Mark, MoveTo
 from .base import GoTo, Hold
 
 
 def registry(weights_dir: Path | None = None) -> dict:
     """Every skill by name, the learned ones loaded from weights_dir (default: the shipped weights)."""
     from . import anticipate, dribble, intercept, passing, shoot
-    skills = [Hold(), GoTo(), MoveTo(), Mark(), Clear()]
+    skills = [Hold(), GoTo(), MoveTo(), Mark(), Clear(), CatchBall()]
     skills += [m.load(weights_dir) for m in (intercept, shoot, passing, dribble, anticipate)]
     return {s.name: s for s in skills}

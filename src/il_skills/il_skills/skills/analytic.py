@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from il_msgs_py.messages import Command, Move
+from il_msgs_py.messages import Catch, Command, Move
 
 from .. import motion
 from .base import SkillError, hold, number
@@ -83,3 +83,15 @@ class MoveTo:
         if wm.play_mode not in ('before_kick_off', 'goal_l', 'goal_r'):
             raise SkillError(f'move is only obeyed before a kick-off or after a goal, not in {wm.play_mode}')
         return Command(cycle=wm.cycle, body=Move(x, y))
+
+
+class CatchBall:
+    """The goalie's catch, towards the ball (the referee refuses it outside the goalie's own penalty area)."""
+
+    name = 'catch'
+
+    def act(self, wm, args: dict) -> Command:
+        rel = wm.ball_relative()
+        if rel is None:
+            raise SkillError('catch: the ball is not known')
+        return Command(cycle=wm.cycle, body=Catch(rel[1]))

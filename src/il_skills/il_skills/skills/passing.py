@@ -8,9 +8,11 @@ moment of the kick,
      opponent distance (m), opponent direction (deg, relative to the direction of the teammate)],
 
 to P(success): the probability that a pass kicked at the teammate reaches it before the opponent gets the
-ball. (The opponent's direction is measured from the passer-teammate line, so that "on the passing lane" is
-0 whatever way the passer faces; the teammate's direction is relative to the body, as the paper has it.)
-Inputs are clipped to the ranges seen in training (stored in the weights' meta).
+ball. The opponent's direction is measured from the passer-teammate line, so that "on the passing lane" is
+0 whatever way the passer faces; the teammate's direction is relative to the body, as the paper has it.
+A pass and its left-right mirror image are the same problem, so features come in the mirror form with the
+teammate's direction >= 0 (both directions negated when it is negative): the net never has to learn the
+symmetry. Inputs are clipped to the ranges seen in training (stored in the weights' meta).
 
 At play time with m known teammates and n known opponents, S[i][j] = net(teammate i, opponent j) and the
 receiver is i* = argmax_i min_j S[i][j] (the paper's max-min rule). With no opponent known, each teammate
@@ -45,9 +47,13 @@ def features(wm, teammate, opponent) -> np.ndarray:
     team frame, e.g. TrackedPlayer; opponent None: the far-away dummy)."""
     d_t, a_t = wm.relative(teammate.x, teammate.y)
     if opponent is None:
-        return np.array([d_t, a_t, DUMMY_DISTANCE, DUMMY_DIRECTION], np.float32)
-    d_o, a_o = wm.relative(opponent.x, opponent.y)
-    return np.array([d_t, a_t, d_o, motion.normalize(a_o - a_t)], np.float32)
+        d_o, rel = DUMMY_DISTANCE, DUMMY_DIRECTION
+    else:
+        d_o, a_o = wm.relative(opponent.x, opponent.y)
+        rel = motion.normalize(a_o - a_t)
+    if a_t < 0.0:           # the left-right mirror image: the same pass (see the module docstring)
+        a_t, rel = -a_t, -rel
+    return np.array([d_t, a_t, d_o, rel], np.float32)
 
 
 def max_min(S: np.ndarray) -> int:

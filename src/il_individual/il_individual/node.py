@@ -1,0 +1,181 @@
+"""The individual-strategy node (`ros2 run il_individual individual`, one per player).
+
+Every cycle it decides which basic skill its player runs and asks its skill node for it on
+/<side>/p<n>/skill, and says what it compared on /<side>/p<n>/decision. It keeps its own world model from the
+player's percepts (not the skill node's summary: the choice needs every tracked player, which the summary
+leaves out), replaying the commands the skill node sends (it listens to /<side>/p<n>/command too). The home
+areas come from the team strategy: the captain's latched /<side>/strategy topic, or the captain's `say`
+heard in the percepts (so a player keeps the last strategy it heard when the topic is silent), else the
+`formation` parameter.
+
+Implementations behind the same topics, picked by the `policy` parameter: `learned` (the dribble-or-pass net),
+`scripted` (hand-written rules), `random` (a random choice at every branch).
+"""
+from __future__ import annotations
+
+import random
+import sys
+import time
+from pathlib import Path
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from std_msgs.msg import String
+
+from il_msgs_py import contract
+from il_msgs_py.messages import Command, ContractError, IndividualDecision, Percept, SkillRequest, TeamStrategy
+from il_msgs_py.qos import topic_qos
+from il_skills.nets import WeightsError
+from il_skills.skills import registry
+from il_skills.world_model import WorldModel
+
+from . import formations
+from .strategy import Individual, RandomChoice, ScriptedChoice
+
+POLICIES = ('learned', 'scripted', 'random')
+STALE_S = 1.0            # no percept for this long (wall time): the world model is stale
+
+
+def say_message(formation: str) -> str:
+    """What a captain says to announce a formation (the server's say carries at most 10 characters)."""
+    return 'F' + formation[:9]
+
+
+def heard_formation(heard, side: str, names) -> str | None:
+    """The formation a teammate announced in this cycle's hear messages, if any."""
+    for h in heard:
+        if h.sender == side and h.message.startswith('F'):
+            prefix = h.message[1:]
+            match = [n for n in names if n[:9] == prefix]
+            if len(match) == 1:
+                return match[0]
+    return None
+
+
+def make_choice(policy: str, weights_dir: Path | None, rng: random.Random):
+    if policy == 'learned':
+        from .dribble_pass import load
+        return load(weights_dir)
+    if policy == 'scripted':
+        return ScriptedChoice()
+    if policy == 'random':
+        return RandomChoice(rng)
+    raise ValueError(f'policy must be one of {POLICIES}, got {policy!r}')
+
+
+class IndividualNode(Node):
+    def __init__(self):
+        super().__init__('individual')
+        self.declare_parameter('side', 'left')
+        self.declare_parameter('unum', 1)
+        self.declare_parameter('policy', 'learned')
+        self.declare_parameter('formation', 'half_half')
+        self.declare_parameter('formations_dir', '')    # '' = the built-in formations
+        self.declare_parameter('weights_dir', '')       # '' = the shipped weights
+        self.declare_parameter('seed', 0)
+        g = lambda name: self.get_parameter(name).value  # noqa: E731
+        self.side, self.unum = g('side'), int(g('unum'))
+        contract.player_namespace(self.side, self.unum)
+        self.policy = g('policy')
+        self.formations = formations.load_dir(Path(g('formations_dir')) if g('formations_dir') else None)
+        if g('formation') not in self.formations:
+            raise ValueError(f'formation {g("formation")!r} is not one of {sorted(self.formations)}')
+        self.formation = g('formation')
+        weights = Path(g('weights_dir')) if g('weights_dir') else None
+        rng = random.Random(int(g('seed')) * 100 + self.unum + (50 if self.side == 'right' else 0))
+        self.individual = Individual(make_choice(self.policy, weights, rng), registry(weights), rng,
+                                     randomize=self.policy == 'random')
+        self.wm = WorldModel(self.side, self.unum)
+        self.last_command: Command | None = None
+        self.last_percept_wall = None
+        self.said: set[str] = set()
+        s, u = self.side, self.unum
+        self.skill_pub = self.create_publisher(String, contract.skill_topic(s, u), topic_qos('skill'))
+        self.decision_pub = self.create_publisher(String, contract.decision_topic(s, u), topic_qos('decision'))
+        self.create_subscription(String, contract.percept_topic(s, u), self.on_percept, topic_qos('percept'))
+        self.create_subscription(String, contract.command_topic(s, u), self.on_command, topic_qos('command'))
+        self.create_subscription(String, contract.strategy_topic(s), self.on_strategy, topic_qos('strategy'))
+        self.create_timer(STALE_S, self.check_stale)
+        self.get_logger().info(f'{s} {u}: {self.policy} individual strategy, formation {self.formation}')
+
+    def say_once(self, key: str, text: str) -> None:
+        if key not in self.said:
+            self.said.add(key)
+            self.get_logger().warning(text + ' (said once)')
+
+    def set_formation(self, name: str, source: str) -> None:
+        if name not in self.formations:
+            self.say_once(f'unknown-formation:{name}', f'{source} names an unknown formation {name!r}; '
+                          f'keeping {self.formation}')
+            return
+        if name != self.formation:
+            self.get_logger().info(f'formation {self.formation} -> {name} ({source})')
+            self.formation = name
+
+    def on_strategy(self, msg: String) -> None:
+        try:
+            strategy = TeamStrategy.decode(msg)
+        except ContractError as e:
+            self.say_once(f'bad-strategy:{e.field}', f'ignoring a malformed team strategy: {e}')
+            return
+        if strategy.side == self.side:
+            self.set_formation(strategy.formation, f'captain {strategy.captain}')
+
+    def on_command(self, msg: String) -> None:
+        try:
+            self.last_command = Command.decode(msg)
+        except ContractError:
+            pass    # the simulator counts malformed commands; here they only cost dead reckoning
+
+    def check_stale(self) -> None:
+        if self.last_percept_wall is None or time.monotonic() - self.last_percept_wall > STALE_S:
+            self.say_once('stale', f'no percept for over {STALE_S:.0f} s: the world model is stale, '
+                          f'asking the skill node to hold')
+            self.skill_pub.publish(SkillRequest(cycle=self.wm.cycle, skill='hold', args={}).encode())
+        else:
+            self.said.discard('stale')
+
+    def on_percept(self, msg: String) -> None:
+        try:
+            percept = Percept.decode(msg)
+        except ContractError as e:
+            self.say_once(f'bad-percept:{e.field}', f'ignoring a malformed percept: {e}')
+            return
+        if (percept.side, percept.unum) != (self.side, self.unum):
+            return
+        self.last_percept_wall = time.monotonic()
+        self.wm.update(percept, self.last_command)
+        heard = heard_formation(percept.hear, self.side, self.formations)
+        if heard is not None:
+            self.set_formation(heard, 'heard from the captain')
+        d = self.individual.decide(self.wm, self.formations[self.formation])
+        self.skill_pub.publish(SkillRequest(cycle=percept.cycle, skill=d.skill, args=d.args).encode())
+        self.decision_pub.publish(IndividualDecision(
+            cycle=percept.cycle, side=self.side, unum=self.unum, strategy=d.strategy, formation=self.formation,
+            skill=d.skill, args=d.args, scores=d.scores, reason=d.reason or '-').encode())
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = IndividualNode()
+        rclpy.spin(node)
+    except (WeightsError, formations.FormationError) as e:
+        print(f'il_individual: {e}', file=sys.stderr)
+        return 1
+    except ValueError as e:
+        print(f'il_individual: bad parameter: {e}', file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,76 @@
+"""Whole teams playing in a batch of simulated worlds: every player of a side runs its individual strategy
+and its basic skills through its own world model, as the nodes do (without the one-cycle lag between the
+individual node's request and the skill node's command). Used to train and evaluate the layers above the
+skills, with everything below frozen.
+"""
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass
+
+from il_msgs_py.messages import Command
+from il_skills.skills import registry
+from il_skills.skills.base import SkillError, hold
+from il_skills.training.arena import Arena
+
+from .. import formations
+from ..strategy import Individual, RandomChoice, ScriptedChoice
+
+
+@dataclass
+class TeamSpec:
+    """How one side plays: its dribble-or-pass choice ('learned', 'scripted', 'random' or an object with
+    `name` and `choose(wm, pass_success)`) and its starting formation."""
+
+    choice: object = 'scripted'
+    formation: str = 'half_half'
+    weights_dir: object = None
+    seed: int = 0
+    randomize: bool = False           # the random team: random at every branch of the individual layer
+    formations_dir: object = None
+
+
+def make_individual(spec: TeamSpec, side: str) -> Individual:
+    rng = random.Random(spec.seed * 2 + (side == 'right'))
+    choice = spec.choice
+    if choice == 'learned':
+        from ..dribble_pass import load
+        choice = load(spec.weights_dir)
+    elif choice == 'scripted':
+        choice = ScriptedChoice()
+    elif choice == 'random':
+        choice = RandomChoice(rng)
+    return Individual(choice, registry(spec.weights_dir), rng, randomize=spec.randomize)
+
+
+class TeamPlay:
+    """Both sides of every world of an Arena, played by their individual strategies and skills."""
+
+    def __init__(self, arena: Arena, left: TeamSpec, right: TeamSpec):
+        self.arena = arena
+        self.specs = {'left': left, 'right': right}
+        self.individual = {side: make_individual(spec, side) for side, spec in self.specs.items()}
+        self.formations = formations.load_dir(left.formations_dir)
+        self.formation = [{'left': left.formation, 'right': right.formation} for _ in range(arena.batch)]
+        self.players = list(range(arena.n_players))
+
+    def set_formation(self, b: int, side: str, name: str) -> None:
+        if name not in self.formations:
+            raise formations.FormationError(f'unknown formation {name!r}')
+        self.formation[b][side] = name
+
+    def command(self, b: int, p: int) -> Command:
+        """What player p of world b does this cycle: its individual strategy, then the chosen skill."""
+        side = self.arena.sides[p]
+        wm = self.arena.models[b][p]
+        ind = self.individual[side]
+        d = ind.decide(wm, self.formations[self.formation[b][side]])
+        try:
+            return ind.skills[d.skill].act(wm, d.args)
+        except SkillError:
+            return hold(wm)
+
+    def step(self, worlds=None) -> None:
+        worlds = range(self.arena.batch) if worlds is None else worlds
+        self.arena.observe(self.players, worlds)
+        self.arena.step({(b, p): self.command(b, p) for b in worlds for p in self.players})

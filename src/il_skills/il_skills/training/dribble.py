@@ -1,0 +1,452 @@
+"""Training and evaluation of the dribble skill: tabular Q-learning (Q-TD) against an intercepting opponent.
+
+Scenario (one episode): the dribbler (left 1) stands with the ball at its feet in its own half or about
+midfield (x in [x_min, x_max], |y| <= y_max), facing roughly the opponents' goal; one opponent (right 1)
+stands ahead of it at random (opp_min..opp_max m away, within +-opp_spread degrees of the goal direction),
+facing the ball. The opponent plays the learned intercept skill (il_skills.skills.intercept) through its own
+world model; until that skill's weights exist the analytic stand-in motion.interception_point + go_to takes
+its place (the metrics say which one was used). Both act through their world models; everything the
+dribbler decides on comes from its world model, the outcome (distances, loss of the ball) from the truth.
+
+A decision is taken whenever the dribbler's world model finds the ball kickable: the state of
+skills.dribble (goal direction, opponent distance, opponent direction), an action (one of five dribble
+directions), then skills.dribble.kick and chase cycles until the next decision. Rewards, in metres:
+
+- every step: the distance the ball gained towards the centre of the opponents' goal, minus time_cost per
+  cycle the step took;
+- terminal: the ball lost (the opponent within kickable distance of it before the dribbler is; or the ball
+  not back at the dribbler's feet within max_step_cycles): -loss_penalty; the ball out of play: -loss_penalty;
+  the goal area reached (the ball inside the opponents' penalty area): +goal_bonus; the episode's cycle
+  limit (max_cycles): nothing more (the ball was kept).
+
+Q(s, a) += alpha_n (r + gamma max_a' Q(s', a') - Q(s, a)), no bootstrap at terminal states, alpha_n =
+max(alpha, 1 / n(s, a)). Exploration: decision-based early on (the least-tried action of the state, ties by
+chance, while any action of the state has been tried fewer than explore_visits times), then epsilon-greedy
+with epsilon = max(epsilon_min, epsilon * epsilon_decay ** epoch).
+
+An epoch is episodes_per_epoch episodes (played in `batch` worlds at once, each world starting its next
+episode as soon as one ends). Per epoch the min / mean / max distance gained (ball, start of episode to its
+end, towards the goal centre) is recorded. Stopping rule (the paper's): with moving averages over `window`
+epochs of the epoch minima and maxima, training ends at the first epoch where the moving-average max has
+not exceeded its best by more than max_tol for `window` epochs ("the max stopped rising") and the moving
+average min is at least min_threshold ("the min is constantly above the threshold"), after at least
+min_epochs; else after max_epochs (epochs_to_stop is then null).
+
+`evaluate` plays the same situations (same placements, same simulator seed) with the learned policy, with
+"always straight at the goal" (action 0 degrees) and with a random direction per decision, and reports the
+distance gained per episode (min, mean, max) and the rate of episodes in which the ball was kept (goal area
+reached or the cycle limit hit without loss or ball out).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from il_msgs_py.messages import Command
+from il_sim.core.state import PLAY_MODE
+
+from .. import motion, nets
+from ..skills import dribble as skill
+from ..world_model import WorldModel
+from .arena import Arena
+from .common import hp, plot_curves, progress, seed_everything, write_metrics
+
+D, O = 0, 1                     # player indices: the dribbler (left 1), the opponent (right 1)
+N_ACTIONS = len(skill.ACTIONS)
+STRAIGHT = skill.ACTIONS.index(0.0)
+
+
+@dataclass
+class Config:
+    """Q-TD training of the dribble skill against an intercepting opponent."""
+
+    seed: int = hp(0, 'random seed (simulator, placements, exploration)')
+    out: Path = hp(nets.WEIGHTS_DIR, 'where dribble.npz / .metrics.json / .png are written')
+    batch: int = hp(8, 'worlds played at once')
+    episodes_per_epoch: int = hp(8, 'episodes per epoch (min / mean / max distance gained are per epoch)')
+    max_epochs: int = hp(700, 'budget: epochs at most when the stopping rule does not fire')
+    min_epochs: int = hp(100, 'epochs before the stopping rule may fire')
+    window: int = hp(50, 'W: epochs of the moving averages and of "no new max" in the stopping rule')
+    min_threshold: float = hp(20.0, 'm: the moving-average min distance gained must be at least this (paper: 20)')
+    max_tol: float = hp(0.5, 'm: a moving-average max this much above its best counts as still rising')
+    alpha: float = hp(0.1, 'learning rate floor: alpha_n = max(alpha, 1 / visits)')
+    gamma: float = hp(0.9, 'discount per decision')
+    epsilon: float = hp(0.3, 'epsilon-greedy exploration at epoch 0 (after the decision-based phase)')
+    epsilon_decay: float = hp(0.993, 'epsilon multiplied by this each epoch')
+    epsilon_min: float = hp(0.02, 'epsilon floor')
+    explore_visits: int = hp(3, 'decision-based exploration: least-tried action while a state has one tried fewer times')
+    time_cost: float = hp(0.1, 'm of reward lost per cycle')
+    loss_penalty: float = hp(30.0, 'reward lost when the ball is lost or goes out')
+    goal_bonus: float = hp(10.0, 'reward for reaching the penalty area with the ball')
+    max_cycles: int = hp(200, 'cycles per episode at most')
+    max_step_cycles: int = hp(20, 'cycles for a dribble step to get the ball back at the feet, else it is lost')
+    x_min: float = hp(-35.0, 'dribbler start x range, team frame (own half .. midfield)')
+    x_max: float = hp(0.0, 'dribbler start x range, upper end')
+    y_max: float = hp(22.0, 'dribbler start |y| at most')
+    opp_min: float = hp(8.0, 'm: the opponent starts at least this far ahead')
+    opp_max: float = hp(20.0, 'm: the opponent starts at most this far ahead')
+    opp_spread: float = hp(40.0, 'degrees: the opponent starts within this of the goal direction')
+    eval_episodes: int = hp(200, 'situations of the evaluation run at the end of training')
+
+
+# ---------------------------------------------------------------------------------------------------------
+# the opponent
+
+class AnalyticIntercept:
+    """Stand-in for the learned intercept skill (same call shape): the analytic best interception point."""
+
+    name = 'intercept'
+
+    def act(self, wm, args: dict) -> Command:
+        if wm.ball is None:
+            return Command(cycle=wm.cycle)
+        x, y, _ = motion.interception_point(wm)
+        body = motion.go_to(wm, x, y, tolerance=0.0)
+        return Command(cycle=wm.cycle, body=body)
+
+
+def load_interceptor(weights_dir: Path | None = None):
+    """(skill, description): the learned intercept skill when its module and weights exist, else the
+    analytic stand-in."""
+    try:
+        from ..skills import intercept as mod
+    except ImportError:
+        return AnalyticIntercept(), 'analytic stand-in (skills/intercept.py missing)'
+    try:
+        if hasattr(mod, 'load'):
+            s = mod.load(weights_dir)
+        else:
+            cls = next(v for v in vars(mod).values() if isinstance(v, type) and getattr(v, 'name', None) == 'intercept')
+            s = cls.load(weights_dir)
+    except (nets.WeightsError, StopIteration, OSError) as e:
+        return AnalyticIntercept(), f'analytic stand-in ({type(e).__name__}: {str(e)[:120]})'
+    return s, 'learned intercept (skills/intercept.py, weights/intercept.npz)'
+
+
+# ---------------------------------------------------------------------------------------------------------
+# situations and episodes
+
+def sample_situation(rng: np.random.Generator, cfg: Config) -> tuple[float, ...]:
+    """(x, y, body) of the dribbler and of the opponent, team frame of the dribbler (= global)."""
+    x, y = rng.uniform(cfg.x_min, cfg.x_max), rng.uniform(-cfg.y_max, cfg.y_max)
+    g = math.degrees(math.atan2(-y, 52.5 - x))
+    body = g + rng.uniform(-20.0, 20.0)
+    d = rng.uniform(cfg.opp_min, cfg.opp_max)
+    a = math.radians(g + rng.uniform(-cfg.opp_spread, cfg.opp_spread))
+    ox = float(np.clip(x + d * math.cos(a), -51.0, 51.0))
+    oy = float(np.clip(y + d * math.sin(a), -33.0, 33.0))
+    obody = math.degrees(math.atan2(y - oy, x - ox)) + rng.uniform(-20.0, 20.0)
+    return x, y, body, ox, oy, obody
+
+
+def goal_distance(x: float, y: float) -> float:
+    return math.hypot(52.5 - x, y)
+
+
+def in_goal_area(x: float, y: float, params) -> bool:
+    f = params.field
+    return x >= f.pitch_length / 2 - f.penalty_area_length and abs(y) <= f.penalty_area_width / 2
+
+
+class _Episode:
+    __slots__ = ('start', 'cycles', 'warm', 's', 'a', 'step_from', 'step_cycles')
+
+    def __init__(self, start: float):
+        self.start, self.cycles, self.warm = start, 0, True
+        self.s = self.a = None
+        self.step_from, self.step_cycles = start, 0
+
+
+class Dribbling:
+    """B worlds of dribbler v opponent; `cycle()` advances all one cycle and returns the episodes that
+    ended: (world, gain, outcome). `choose(b, s, wm)` picks the action at a decision; `learn` (if set) is
+    called with (s, a, r, s', terminal) for every finished step."""
+
+    def __init__(self, batch: int, seed: int, cfg: Config, opponent, choose, learn=None):
+        self.arena = Arena(batch, 1, 1, seed=seed)
+        self.params = self.arena.params
+        self.cfg, self.opponent, self.choose, self.learn = cfg, opponent, choose, learn
+        self.episodes: list[_Episode | None] = [None] * batch
+        self.arena.sim.set_play_mode('play_on')
+
+    def reset(self, b: int, situation) -> None:
+        x, y, body, ox, oy, obody = situation
+        sim, w = self.arena.sim, self.arena.sim.world
+        sim.place_player(0, 1, x, y, body, worlds=[b])
+        sim.place_player(1, 1, ox, oy, obody, worlds=[b])
+        r = math.radians(body)
+        sim.place_ball(x + 0.6 * math.cos(r), y + 0.6 * math.sin(r), worlds=[b])
+        p = self.params
+        w.stamina[b], w.effort[b], w.recovery[b], w.capacity[b] = p.stamina_max, 1.0, 1.0, p.stamina_capacity
+        w.cycle[b], w.half[b] = 0, 1
+        sim.set_play_mode('play_on', worlds=[b])
+        a = self.arena
+        a.models[b] = [WorldModel(s, u, self.params) for s, u in zip(a.sides, a.unums)]
+        a.last[b] = [None] * a.n_players
+        bx, by = (float(v) for v in w.ball_pos[b])
+        self.episodes[b] = _Episode(goal_distance(bx, by))
+
+    def active(self) -> list[int]:
+        return [b for b, e in enumerate(self.episodes) if e is not None]
+
+    def _terminal(self, b: int, ep: _Episode):
+        """(outcome, terminal reward) of world b now, from the truth; None while the episode goes on."""
+        w, p, cfg = self.arena.sim.world, self.params, self.cfg
+        bx, by = (float(v) for v in w.ball_pos[b])
+        ox, oy = (float(v) for v in w.pos[b, O])
+        if math.hypot(ox - bx, oy - by) <= p.kickable_distance:
+            return 'lost', -cfg.loss_penalty
+        if int(w.play_mode[b]) != PLAY_MODE['play_on']:
+            return 'out', -cfg.loss_penalty
+        if in_goal_area(bx, by, p):
+            return 'goal', cfg.goal_bonus
+        if ep.step_cycles > cfg.max_step_cycles:
+            return 'lost', -cfg.loss_penalty
+        if ep.cycles >= cfg.max_cycles:
+            return 'time', 0.0
+        return None
+
+    def cycle(self) -> list[tuple[int, float, str]]:
+        a, w, cfg = self.arena, self.arena.sim.world, self.cfg
+        worlds = self.active()
+        if not worlds:
+            return []
+        a.observe([D, O], worlds)
+        cmds, ended = {}, []
+        for b in worlds:
+            ep = self.episodes[b]
+            bx, by = (float(v) for v in w.ball_pos[b])
+            dist = goal_distance(bx, by)
+            wd, wo = a.models[b][D], a.models[b][O]
+            if ep.warm:
+                ready = wd.me.conf > 0 and wd.ball is not None and wo.ball is not None
+                if not ready and ep.cycles < 4:
+                    ep.cycles += 1
+                    continue
+                ep.warm = False
+                ep.cycles = 0
+            end = self._terminal(b, ep)
+            if end is not None:
+                outcome, bonus = end
+                if ep.s is not None and self.learn is not None:
+                    self.learn(ep.s, ep.a, ep.step_from - dist - cfg.time_cost * ep.step_cycles + bonus, None, True)
+                ended.append((b, ep.start - dist, outcome))
+                self.episodes[b] = None
+                continue
+            if wd.ball is not None and skill.controlled(wd):
+                s = skill.state(wd)
+                if ep.s is not None and self.learn is not None:
+                    self.learn(ep.s, ep.a, ep.step_from - dist - cfg.time_cost * ep.step_cycles, s, False)
+                act = self.choose(b, s, wd)
+                ep.s, ep.a, ep.step_from, ep.step_cycles = s, act, dist, 0
+                cmds[(b, D)] = skill.kick(wd, act)
+            elif wd.ball is not None:
+                cmds[(b, D)] = skill.chase(wd)
+            cmds[(b, O)] = self.opponent.act(wo, {})
+            ep.cycles += 1
+            ep.step_cycles += 1
+        a.step(cmds)
+        return ended
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Q-TD
+
+class Learner:
+    def __init__(self, cfg: Config, rng: np.random.Generator):
+        self.cfg, self.rng = cfg, rng
+        self.q = np.zeros((skill.N_STATES, N_ACTIONS), np.float64)
+        self.visits = np.zeros((skill.N_STATES, N_ACTIONS), np.int64)
+        self.epsilon = cfg.epsilon
+        self.updates = 0
+
+    def choose(self, b: int, s: int, wm) -> int:
+        v = self.visits[s]
+        if v.min() < self.cfg.explore_visits:
+            least = np.flatnonzero(v == v.min())
+            a = int(least[self.rng.integers(len(least))])
+        elif self.rng.random() < self.epsilon:
+            a = int(self.rng.integers(N_ACTIONS))
+        else:
+            best = np.flatnonzero(self.q[s] == self.q[s].max())
+            a = int(best[self.rng.integers(len(best))])
+        self.visits[s, a] += 1
+        return a
+
+    def learn(self, s: int, a: int, r: float, s2: int | None, terminal: bool) -> None:
+        target = r if terminal else r + self.cfg.gamma * self.q[s2].max()
+        alpha = max(self.cfg.alpha, 1.0 / max(self.visits[s, a], 1))
+        self.q[s, a] += alpha * (target - self.q[s, a])
+        self.updates += 1
+
+
+def stopping_epoch(mins: list[float], maxs: list[float], cfg: Config) -> int | None:
+    """The first epoch (1-based) at which the stopping rule holds, None if it never does."""
+    W = cfg.window
+    best, since_best = -math.inf, 0
+    for e in range(W, len(maxs) + 1):
+        ma_max = float(np.mean(maxs[e - W:e]))
+        ma_min = float(np.mean(mins[e - W:e]))
+        if ma_max > best + cfg.max_tol:
+            best, since_best = ma_max, 0
+        else:
+            since_best += 1
+        if e >= cfg.min_epochs and since_best >= W and ma_min >= cfg.min_threshold:
+            return e
+    return None
+
+
+def train(cfg: Config) -> dict:
+    torch.set_num_threads(1)
+    rng = seed_everything(cfg.seed)
+    t0 = time.time()
+    opponent, opponent_desc = load_interceptor()
+    learner = Learner(cfg, rng)
+    game = Dribbling(cfg.batch, cfg.seed, cfg, opponent, learner.choose, learner.learn)
+    situations = np.random.default_rng(cfg.seed + 1)
+    for b in range(cfg.batch):
+        game.reset(b, sample_situation(situations, cfg))
+    mins, means, maxs, kept = [], [], [], []
+    gains, outcomes = [], []
+    stop = None
+    bar = progress(cfg.max_epochs, 'dribble Q-TD epochs')
+    cycles = 0
+    while len(mins) < cfg.max_epochs and stop is None:
+        for b, gain, outcome in game.cycle():
+            gains.append(gain)
+            outcomes.append(outcome)
+            game.reset(b, sample_situation(situations, cfg))
+            if len(gains) == cfg.episodes_per_epoch:
+                mins.append(min(gains))
+                means.append(float(np.mean(gains)))
+                maxs.append(max(gains))
+                kept.append(sum(o in ('goal', 'time') for o in outcomes) / len(outcomes))
+                gains, outcomes = [], []
+                learner.epsilon = max(cfg.epsilon_min, cfg.epsilon * cfg.epsilon_decay ** len(mins))
+                bar.set_postfix(min=f'{mins[-1]:.1f}', mean=f'{means[-1]:.1f}', max=f'{maxs[-1]:.1f}')
+                bar.update(1)
+                stop = stopping_epoch(mins, maxs, cfg) if len(mins) >= cfg.min_epochs else None
+                if stop is not None or len(mins) >= cfg.max_epochs:
+                    break
+        cycles += 1
+    bar.close()
+    train_s = time.time() - t0
+    table = nets.QTable(q=learner.q.astype(np.float32), visits=learner.visits, meta=dict(
+        skill.META, name='dribble', trainer='il_skills.training.dribble', config=_jsonable(cfg),
+        opponent=opponent_desc, command='il train dribble'))
+    out = Path(cfg.out)
+    table.save(out / 'dribble.npz')
+    epochs = list(range(1, len(mins) + 1))
+    plot_curves(out / 'dribble.png', 'Dribble Q-TD: distance gained per epoch (cf. the paper\'s Figure 2)',
+                {'min': (epochs, mins), 'mean': (epochs, means), 'max': (epochs, maxs)},
+                'epoch', 'distance gained towards the goal (m)',
+                reference={f'threshold {cfg.min_threshold:g} m': cfg.min_threshold})
+    if stop is not None:
+        _mark_stop(out / 'dribble.png', epochs, mins, means, maxs, stop, cfg)
+    metrics = {
+        'skill': 'dribble', 'method': 'tabular Q-learning (Q-TD)', 'config': _jsonable(cfg),
+        'opponent': opponent_desc,
+        'epochs': len(mins), 'epochs_to_stop': stop, 'episodes': len(mins) * cfg.episodes_per_epoch,
+        'q_updates': learner.updates, 'simulated_cycles': cycles * cfg.batch,
+        'qtable': {'states': skill.N_STATES, 'actions': N_ACTIONS,
+                   'states_visited': int((learner.visits.sum(1) > 0).sum()),
+                   'state_actions_visited': int((learner.visits > 0).sum())},
+        'per_epoch': {'min': _r(mins), 'mean': _r(means), 'max': _r(maxs), 'kept_rate': _r(kept)},
+        'paper': {'epochs_to_stop': 400, 'min_threshold_m': 20},
+        'train_seconds': round(train_s, 1),
+    }
+    write_metrics(out / 'dribble.metrics.json', metrics)
+    if cfg.eval_episodes:
+        metrics['evaluation'] = evaluate(cfg.seed + 1000, cfg.eval_episodes, out)
+        write_metrics(out / 'dribble.metrics.json', metrics)
+    return metrics
+
+
+def _r(xs):
+    return [round(float(x), 3) for x in xs]
+
+
+def _jsonable(cfg: Config) -> dict:
+    return {k: (str(v) if isinstance(v, Path) else v) for k, v in asdict(cfg).items()}
+
+
+def _mark_stop(path: Path, epochs, mins, means, maxs, stop: int, cfg: Config) -> None:
+    """Redraw the figure with the stopping epoch marked."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(7, 4.2), dpi=110)
+    for label, ys in (('min', mins), ('mean', means), ('max', maxs)):
+        ax.plot(epochs, ys, label=label, lw=0.8)
+    ax.axhline(cfg.min_threshold, ls='--', lw=1, color='grey')
+    ax.annotate(f'threshold {cfg.min_threshold:g} m', (1, cfg.min_threshold), fontsize=8, va='bottom', color='grey')
+    ax.axvline(stop, ls=':', color='k')
+    ax.annotate(f'stopping rule: epoch {stop}', (stop, ax.get_ylim()[1]), fontsize=8, ha='right', va='top')
+    ax.set_title('Dribble Q-TD: distance gained per epoch (cf. the paper\'s Figure 2)')
+    ax.set_xlabel('epoch')
+    ax.set_ylabel('distance gained towards the goal (m)')
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# evaluation
+
+def play(situations, choose, seed: int, cfg: Config, opponent) -> tuple[list[float], list[str]]:
+    """Each situation played once (one world each, all at once) with the given decision rule."""
+    game = Dribbling(len(situations), seed, cfg, opponent, choose)
+    for b, sit in enumerate(situations):
+        game.reset(b, sit)
+    gains, outcomes = [0.0] * len(situations), [''] * len(situations)
+    while game.active():
+        for b, gain, outcome in game.cycle():
+            gains[b], outcomes[b] = gain, outcome
+    return gains, outcomes
+
+
+def _summary(gains, outcomes) -> dict:
+    kept = sum(o in ('goal', 'time') for o in outcomes)
+    return {'min': round(float(np.min(gains)), 3), 'mean': round(float(np.mean(gains)), 3),
+            'max': round(float(np.max(gains)), 3), 'kept_rate': round(kept / len(gains), 4),
+            'outcomes': {k: outcomes.count(k) for k in ('goal', 'time', 'lost', 'out')}}
+
+
+def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = None) -> dict:
+    """The learned dribble vs always straight at the goal vs a random direction per decision, on the same
+    situations (placements and simulator seed): distance gained per episode and ball-kept rate; plus the
+    epochs to the stopping rule from the shipped metrics."""
+    torch.set_num_threads(1)
+    weights_dir = Path(weights_dir or nets.WEIGHTS_DIR)
+    learned = skill.Dribble.load(weights_dir)
+    cfg_meta = learned.table.meta.get('config', {})
+    cfg = Config(**{k: v for k, v in cfg_meta.items() if k in Config.__dataclass_fields__ and k != 'out'})
+    episodes = episodes or cfg.eval_episodes
+    opponent, opponent_desc = load_interceptor()
+    rng = np.random.default_rng(seed)
+    situations = [sample_situation(rng, cfg) for _ in range(episodes)]
+    rand = np.random.default_rng(seed + 1)
+    result = {}
+    for name, choose in (('learned', lambda b, s, wm: learned.table.best(s)),
+                         ('straight', lambda b, s, wm: STRAIGHT),
+                         ('random', lambda b, s, wm: int(rand.integers(N_ACTIONS)))):
+        result[name] = _summary(*play(situations, choose, seed, cfg, opponent))
+    metrics_path = weights_dir / 'dribble.metrics.json'
+    stop = None
+    if metrics_path.is_file():
+        import json
+        try:
+            stop = json.loads(metrics_path.read_text()).get('epochs_to_stop')
+        except ValueError:
+            stop = None
+    result['epochs_to_stop'] = stop
+    result['episodes'] = episodes
+    result['opponent'] = opponent_desc
+    return result

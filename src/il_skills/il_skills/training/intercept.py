@@ -1,0 +1,345 @@
+"""Training and evaluation of the learned intercept skill (il_skills.skills.intercept), supervised.
+
+Situations: one player (left 1) somewhere in the middle of the pitch, the ball 3-25 m away in any direction
+rolling with a random velocity (chosen so that it comes to rest inside the pitch), every noise on. The player
+first lives through `warmup` cycles (dashing at a random power, its neck following the ball) so that its
+world model has seen the ball move and it has a speed of its own; then the situation is frozen.
+
+Labels "come from trying actions and seeing soon after whether the ball was reached": every situation is
+forked once per candidate run direction (relative to the ball's direction as the world model has it) and each
+fork plays a fixed plan: turn until facing that heading (re-aiming only when more than 3 degrees off, as turn
+noise leaves it), else dash full power straight ahead. The ground truth tells when the ball first came
+within kickable distance; the target is the fastest candidate (the middle one of those that tie), situations
+that no candidate reaches within the horizon are left out. Inputs are the player's world-model features
+(skills.intercept.features), never the truth.
+
+Evaluation (`il eval intercept`): new situations, played out once per policy, each policy re-deciding every
+cycle from the player's world model: the net, the analytic best (motion.interception_point followed by
+motion.go_to) and the naive "run at the ball" (motion.go_to the ball). Success: the ball within kickable
+distance (ground truth) within the horizon.
+"""
+from __future__ import annotations
+
+import copy
+import math
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from il_msgs_py.messages import Command, Dash
+from il_msgs_py.server_params import ServerParams
+from il_sim.core import physics
+from il_sim.core.params import NoiseConfig
+
+from .. import motion, nets
+from ..skills import intercept as skill
+from ..skills.base import hold
+from .arena import Arena
+from .common import hp, plot_curves, progress, seed_everything, train_mlp, wilson, write_metrics
+
+
+@dataclass
+class Config:
+    """Learn where to run to meet a moving ball (supervised, labels from forked trials)."""
+
+    seed: int = hp(1, 'random seed (situations, noise, initial weights)')
+    out: Path = hp(nets.WEIGHTS_DIR, 'where intercept.npz, .metrics.json and .png are written')
+    situations: int = hp(6000, 'training situations generated (each tried once per candidate)')
+    chunk: int = hp(250, 'situations simulated side by side')
+    horizon: int = hp(50, 'cycles within which the ball must be reached')
+    warmup: int = hp(3, 'cycles the player lives through before a situation is frozen')
+    candidates: str = hp(','.join(str(t) for t in skill.DEFAULT_CANDIDATES),
+                         'candidate interception times (cycles ahead on the predicted ball path), comma separated')
+    hidden: str = hp('64,64', 'hidden layer sizes, comma separated')
+    epochs: int = hp(80, 'training epochs')
+    lr: float = hp(3e-3, 'Adam learning rate')
+    batch_size: int = hp(128, 'minibatch size')
+    weight_decay: float = hp(1e-5, 'L2 weight decay')
+    eval_episodes: int = hp(400, 'situations of the evaluation written into the metrics')
+    eval_seed: int = hp(0, 'seed of the evaluation written into the metrics')
+
+
+PLAYER = 0              # player index of left 1 in a 1 v 0 arena
+ANCHOR_DIST = (3.0, 25.0)
+BALL_SPEED = (0.0, 2.7)
+SELF_SPEED_POWER = (0.0, 100.0)
+
+
+def candidates(cfg: Config) -> np.ndarray:
+    return np.array([float(t) for t in str(cfg.candidates).split(',') if t.strip()])
+
+
+# ---------------------------------------------------------------------------------------------------------
+# situations
+
+def sample_situations(rng: np.random.Generator, n: int, params) -> dict[str, np.ndarray]:
+    """Initial truths (global = team frame of the left player): player pos/body, warm-up dash power, ball
+    pos/vel. The ball comes to rest inside the pitch (no throw-ins or goal kicks in a trial)."""
+    f = params.field
+    hx, hy = f.pitch_length / 2 - 3.0, f.pitch_width / 2 - 3.0
+    out = {k: np.zeros(n) for k in ('px', 'py', 'body', 'power', 'bx', 'by', 'bvx', 'bvy')}
+    i = 0
+    while i < n:
+        px, py = rng.uniform(-30, 30), rng.uniform(-20, 20)
+        d, a = rng.uniform(*ANCHOR_DIST), rng.uniform(-math.pi, math.pi)
+        bx, by = px + d * math.cos(a), py + d * math.sin(a)
+        s, va = rng.uniform(*BALL_SPEED), rng.uniform(-math.pi, math.pi)
+        vx, vy = s * math.cos(va), s * math.sin(va)
+        rest = 1.0 / (1.0 - params.ball_decay)
+        if not (abs(bx) < hx and abs(by) < hy and abs(bx + vx * rest) < hx and abs(by + vy * rest) < hy):
+            continue
+        out['px'][i], out['py'][i], out['bx'][i], out['by'][i], out['bvx'][i], out['bvy'][i] = px, py, bx, by, vx, vy
+        # the body anywhere up to 130 degrees off the ball, the neck on it: the ball starts in view
+        out['body'][i] = motion.normalize(math.degrees(a) + rng.uniform(-130, 130))
+        out['power'][i] = rng.uniform(*SELF_SPEED_POWER) if rng.random() < 0.7 else 0.0
+        i += 1
+    return out
+
+
+def make_arena(sit: dict[str, np.ndarray], lo: int, hi: int, seed: int, warmup: int) -> Arena:
+    """The situations lo..hi, placed, in play_on, after the warm-up cycles (world models up to date)."""
+    n = hi - lo
+    arena = Arena(n, 1, 0, seed=seed)
+    sim = arena.sim
+    sim.set_play_mode('play_on')
+    for b in range(n):
+        i = lo + b
+        sim.place_player(0, 1, sit['px'][i], sit['py'][i], body=sit['body'][i], worlds=[b])
+        sim.world.neck[b, PLAYER] = np.clip(motion.normalize(math.degrees(math.atan2(
+            sit['by'][i] - sit['py'][i], sit['bx'][i] - sit['px'][i])) - sit['body'][i]), -90.0, 90.0)
+        sim.place_ball(sit['bx'][i], sit['by'][i], sit['bvx'][i], sit['bvy'][i], worlds=[b])
+    arena.reset_models()
+    for t in range(warmup):
+        arena.observe([PLAYER])
+        cmds = {}
+        for b in range(n):
+            wm = arena.models[b][PLAYER]
+            power = float(sit['power'][lo + b])
+            cmds[(b, PLAYER)] = Command(cycle=wm.cycle, body=Dash(power) if power > 0 else None,
+                                        turn_neck=skill.look_at_ball(wm, None))
+        arena.step(cmds)
+    arena.observe([PLAYER])
+    return arena
+
+
+def truth_gap(world) -> np.ndarray:
+    """(B,) ground-truth distance from the player to the ball."""
+    d = world.ball_pos - world.pos[:, PLAYER]
+    return np.sqrt((d ** 2).sum(-1))
+
+
+# ---------------------------------------------------------------------------------------------------------
+# trials: every candidate as a fixed plan, on forks of the frozen situations
+
+def try_candidates(arena: Arena, times: np.ndarray, horizon: int, tolerance: float = 0.3) -> np.ndarray:
+    """(B, K) cycles until the ball was first within kickable distance (ground truth) when planning to meet
+    the ball after each candidate number of cycles: every cycle the player runs, as motion.go_to does (turn
+    when more than TURN_TOLERANCE off, else dash full power; the last metre dashed sideways), to where the ball
+    will be at that moment (from the ball's true position and velocity: the plan is carried out with the
+    knowledge the labels may use; once the moment has passed it chases the ball). inf: not within horizon."""
+    B, K = arena.batch, len(times)
+    p = arena.params
+    sim = arena.sim.copy()
+    idx = np.repeat(np.arange(B), K)
+    sim.world = arena.sim.world.take(idx)
+    sim.due = arena.sim.due[idx]
+    w = sim.world
+    when = np.tile(np.asarray(times, np.float64), B)
+    reached = np.full(B * K, np.inf)
+    reached[truth_gap(w) <= p.kickable_distance] = 0.0
+    for t in range(1, horizon + 1):
+        left = np.maximum(when - (t - 1), 0.0)
+        roll = (1.0 - p.ball_decay ** left) / (1.0 - p.ball_decay)
+        goal = w.ball_pos + w.ball_vel * roll[:, None]
+        a = physics.Actions.idle(B * K, 1)
+        rel = goal - w.pos[:, PLAYER]
+        dist = np.sqrt((rel ** 2).sum(-1))
+        direction = (np.degrees(np.arctan2(rel[:, 1], rel[:, 0])) - w.body[:, PLAYER] + 180.0) % 360.0 - 180.0
+        speed = np.sqrt((w.vel[:, PLAYER] ** 2).sum(-1))
+        off = np.abs(direction) > motion.TURN_TOLERANCE
+        turn = off & (dist > 1.0)
+        go = dist > tolerance
+        a.kind[:, PLAYER] = np.where(~go, physics.NO_BODY, np.where(turn, physics.TURN, physics.DASH))
+        a.arg1[:, PLAYER] = np.where(turn, np.clip(direction * (1.0 + p.inertia_moment * speed), -180, 180), 100.0)
+        a.arg2[:, PLAYER] = np.where(turn | ~off, 0.0, direction)
+        sim.step(a)
+        now = (truth_gap(w) <= p.kickable_distance) & ~np.isfinite(reached)
+        reached[now] = t
+        if np.isfinite(reached).all():
+            break
+    return reached.reshape(B, K)
+
+
+def label(times: np.ndarray, horizon: int) -> int:
+    """The fastest candidate, judged on the times smoothed over neighbouring candidates (weights 1-2-1; a
+    failure counts as horizon + 10) as the trials are noisy; the middle one of a tie; -1 when none succeeded."""
+    if not np.isfinite(times).any():
+        return -1
+    t = np.where(np.isfinite(times), times, horizon + 10.0)
+    padded = np.concatenate([t[:1], t, t[-1:]])
+    smooth = 0.25 * padded[:-2] + 0.5 * padded[1:-1] + 0.25 * padded[2:]
+    smooth = np.where(np.isfinite(times), smooth, np.inf)
+    tied = np.nonzero(smooth <= smooth.min() + 1e-9)[0]
+    return int(tied[len(tied) // 2])
+
+
+def generate(cfg: Config, n: int, seed: int, desc: str) -> tuple[np.ndarray, np.ndarray, dict]:
+    """Features (world model) and labels (index into the mirrored candidates) of n situations."""
+    offsets = candidates(cfg)
+    K = len(offsets)
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 0]))
+    sit = sample_situations(rng, n, ServerParams())
+    xs, ys = [], []
+    stats = {'situations': 0, 'reached_by_some': 0, 'kickable_at_start': 0}
+    bar = progress(n, desc)
+    for c, lo in enumerate(range(0, n, cfg.chunk)):
+        hi = min(n, lo + cfg.chunk)
+        arena = make_arena(sit, lo, hi, seed=seed * 100_003 + c, warmup=cfg.warmup)
+        times = try_candidates(arena, offsets, cfg.horizon)
+        for b in range(hi - lo):
+            stats['situations'] += 1
+            wm = arena.models[b][PLAYER]
+            if wm.ball is None or times[b].min() == 0 or wm.kickable():
+                stats['kickable_at_start'] += 1
+                continue
+            k = label(times[b], cfg.horizon)
+            if k < 0:
+                continue
+            stats['reached_by_some'] += 1
+            xs.append(skill.features(wm)[0])
+            ys.append(k)
+        bar.update(hi - lo)
+    bar.close()
+    return np.array(xs, np.float32), np.array(ys, np.int64).reshape(-1, 1), stats
+
+
+# ---------------------------------------------------------------------------------------------------------
+# the policies compared by the evaluation (each one body command a cycle from the world model)
+
+def _with_neck(wm, body):
+    return Command(cycle=wm.cycle, body=body, turn_neck=skill.look_at_ball(wm, body))
+
+
+def analytic_policy(wm):
+    """The analytic best: run to motion.interception_point, re-planned every cycle."""
+    if wm.ball is None or wm.ball.conf < 0.2:
+        return hold(wm)
+    x, y, _ = motion.interception_point(wm)
+    body = motion.go_to(wm, x, y, tolerance=0.0)
+    return _with_neck(wm, body if body is not None else motion.face(wm, wm.ball.x, wm.ball.y))
+
+
+def naive_policy(wm):
+    """Run at the ball."""
+    if wm.ball is None or wm.ball.conf < 0.2:
+        return hold(wm)
+    body = motion.go_to(wm, wm.ball.x, wm.ball.y, tolerance=0.0)
+    return _with_neck(wm, body)
+
+
+def play_out(arena: Arena, policy, horizon: int) -> np.ndarray:
+    """(B,) cycles until the ball was within kickable distance (ground truth), inf if not within horizon."""
+    B = arena.batch
+    p = arena.params
+    reached = np.full(B, np.inf)
+    reached[truth_gap(arena.sim.world) <= p.kickable_distance] = 0.0
+    first = True
+    for t in range(1, horizon + 1):
+        active = [b for b in range(B) if not np.isfinite(reached[b])]
+        if not active:
+            break
+        if not first:
+            arena.observe([PLAYER], active)
+        first = False
+        arena.step({(b, PLAYER): policy(arena.models[b][PLAYER]) for b in active})
+        now = (truth_gap(arena.sim.world) <= p.kickable_distance) & ~np.isfinite(reached)
+        reached[now] = t
+    return reached
+
+
+def _summary(times: np.ndarray, horizon: int) -> dict:
+    ok = times <= horizon
+    n, s = len(times), int(ok.sum())
+    lo, hi = wilson(s, n)
+    return {'success': s, 'failure': n - s, 'rate': s / max(n, 1), 'rate_95': [lo, hi],
+            'mean_cycles': float(times[ok].mean()) if s else None,
+            'rate_within': {str(h): float((times <= h).mean()) for h in (10, 20, 30, 40, 50) if h <= horizon}}
+
+
+def evaluate(seed: int = 0, episodes: int | None = None, weights_dir: Path | None = None,
+             horizon: int = 50, warmup: int = 3, chunk: int = 200) -> dict:
+    """Success rate and mean cycles to reach of the net, the analytic best and the naive chase on the same
+    situations (each played out by each policy from the same frozen state). mean_cycles_common: over the
+    situations all three reached."""
+    episodes = 300 if episodes is None else int(episodes)
+    net = skill.Intercept.load(weights_dir)
+    policies = {'net': lambda wm: net.act(wm, {}), 'analytic': analytic_policy, 'naive': naive_policy}
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 1]))
+    sit = sample_situations(rng, episodes, ServerParams())
+    times = {k: [] for k in policies}
+    for c, lo in enumerate(range(0, episodes, chunk)):
+        hi = min(episodes, lo + chunk)
+        base = make_arena(sit, lo, hi, seed=seed * 100_003 + 50_000 + c, warmup=warmup)
+        for name, pol in policies.items():
+            times[name].append(play_out(copy.deepcopy(base), pol, horizon))
+    times = {k: np.concatenate(v) for k, v in times.items()}
+    common = np.logical_and.reduce([np.isfinite(v) for v in times.values()])
+    out = {}
+    for k, v in times.items():
+        out[k] = _summary(v, horizon)
+        out[k]['mean_cycles_common'] = float(v[common].mean()) if common.any() else None
+    out['episodes'] = episodes
+    out['horizon'] = horizon
+    out['seed'] = seed
+    return out
+
+
+# ---------------------------------------------------------------------------------------------------------
+
+def train(cfg: Config) -> dict:
+    torch.set_num_threads(1)
+    seed_everything(cfg.seed)
+    t0 = time.time()
+    x, y, stats = generate(cfg, cfg.situations, cfg.seed, 'intercept trials')
+    gen_s = time.time() - t0
+    hidden = tuple(int(h) for h in str(cfg.hidden).split(',') if h.strip())
+    offsets = candidates(cfg)
+    meta = {'name': skill.NAME, 'features': list(skill.FEATURES), 'candidates': [float(a) for a in offsets],
+            'trained_by': 'il_skills.training.intercept', 'seed': cfg.seed, 'recreate': f'il train {skill.NAME}'}
+    t1 = time.time()
+    net, curve = train_mlp(x, y, hidden=hidden, output='softmax', epochs=cfg.epochs, lr=cfg.lr,
+                           batch_size=cfg.batch_size, seed=cfg.seed, weight_decay=cfg.weight_decay,
+                           meta=meta, desc='intercept net')
+    fit_s = time.time() - t1
+    # how far the chosen candidate is from the label, in cycles, on the held-out part (same split as train_mlp)
+    order = np.random.default_rng(cfg.seed).permutation(len(x))
+    hold = order[:int(round(len(x) * 0.2))]
+    pred = net(x[hold]).argmax(-1)
+    time_err = np.abs(offsets[pred] - offsets[y[hold, 0]])
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    net.save(out / f'{skill.NAME}.npz')
+    t2 = time.time()
+    ev = evaluate(cfg.eval_seed, cfg.eval_episodes, out) if cfg.eval_episodes > 0 else None
+    eval_s = time.time() - t2
+    hist = np.bincount(y[:, 0], minlength=len(offsets))
+    metrics = {
+        'config': {k: str(v) if isinstance(v, Path) else v for k, v in asdict(cfg).items()},
+        'dataset': dict(stats, samples=int(len(x)), holdout=int(len(hold)),
+                        label_histogram={f'{a:g}': int(h) for a, h in zip(offsets, hist)}),
+        'holdout_error': curve['holdout_error'][-1], 'holdout_loss': curve['holdout_loss'][-1],
+        'train_error': curve['train_error'][-1],
+        'holdout_time_error_cycles': {'mean': float(time_err.mean()), 'within_2': float((time_err <= 2).mean())},
+        'evaluation': ev,
+        'seconds': {'trials': round(gen_s, 1), 'fit': round(fit_s, 1), 'evaluation': round(eval_s, 1)},
+    }
+    write_metrics(out / f'{skill.NAME}.metrics.json', metrics)
+    plot_curves(out / f'{skill.NAME}.png', 'intercept net (softmax over interception times)',
+                {'train loss': (curve['epoch'], curve['train_loss']),
+                 'held-out loss': (curve['epoch'], curve['holdout_loss']),
+                 'held-out error': (curve['epoch'], curve['holdout_error'])},
+                'epoch', 'cross-entropy / misclassification')
+    return metrics

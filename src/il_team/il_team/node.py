@@ -1,0 +1,141 @@
+"""The captain node (`ros2 run il_team captain`, one per team): the team-strategy layer.
+
+It rides along with one player of the team (the captain): from that player's own percepts it keeps a world
+model (players out of view carried forward with decaying confidence), and every `decision_period` cycles it
+discretises the game (il_team.captain), chooses a formation and broadcasts it: on /<side>/strategy (latched,
+so a player that starts late still gets it) and by the simulator's `say` (through its player's skill node on
+/<side>/p<n>/say), so that players also keep the last strategy they heard. /<side>/captain/decision shows
+the state, the Q-values and the choice.
+
+Implementations, by the `policy` parameter: `learned` (the Q-table at policy_path), `fixed:<formation>`,
+`random`.
+"""
+from __future__ import annotations
+
+import random
+import sys
+from pathlib import Path
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from std_msgs.msg import String
+
+from il_individual import formations
+from il_individual.node import say_message
+from il_msgs_py import contract
+from il_msgs_py.messages import CaptainDecision, Command, ContractError, Percept, SayRequest, TeamStrategy
+from il_msgs_py.qos import topic_qos
+from il_skills import nets
+from il_skills.world_model import WorldModel
+
+from . import captain
+
+WEIGHTS_DIR = Path(__file__).resolve().parent / 'weights'
+
+
+def make_policy(policy: str, policy_path: Path | None, available: list[str], rng: random.Random):
+    """The captain policy named by `policy` (learned, fixed:<formation>, random)."""
+    if policy == 'learned':
+        table = nets.QTable.load(policy_path or WEIGHTS_DIR / 'captain.npz', 'captain')
+        return captain.LearnedCaptain(table, available)
+    if policy.startswith('fixed:'):
+        name = policy.split(':', 1)[1]
+        if name not in available:
+            raise ValueError(f'{policy}: no formation {name!r}; known: {sorted(available)}')
+        return captain.FixedCaptain(name)
+    if policy == 'random':
+        return captain.RandomCaptain(available, rng)
+    raise ValueError(f"policy must be 'learned', 'fixed:<formation>' or 'random', got {policy!r}")
+
+
+class CaptainNode(Node):
+    def __init__(self):
+        super().__init__('captain')
+        self.declare_parameter('side', 'left')
+        self.declare_parameter('captain', 6)               # the captain's uniform number
+        self.declare_parameter('policy', 'learned')
+        self.declare_parameter('policy_path', '')          # '' = the shipped Q-table
+        self.declare_parameter('decision_period', 100)     # cycles between decisions
+        self.declare_parameter('formations_dir', '')       # '' = the built-in formations
+        self.declare_parameter('seed', 0)
+        g = lambda name: self.get_parameter(name).value  # noqa: E731
+        self.side, self.unum = g('side'), int(g('captain'))
+        contract.player_namespace(self.side, self.unum)
+        self.period = int(g('decision_period'))
+        if self.period < 1:
+            raise ValueError(f'decision_period must be >= 1, got {self.period}')
+        self.formations = formations.load_dir(Path(g('formations_dir')) if g('formations_dir') else None)
+        rng = random.Random(int(g('seed')) * 7 + (1 if self.side == 'right' else 0))
+        path = Path(g('policy_path')) if g('policy_path') else None
+        self.policy = make_policy(g('policy'), path, sorted(self.formations), rng)
+        self.wm = WorldModel(self.side, self.unum)
+        self.last_command: Command | None = None
+        self.next_decision: int | None = None
+        self.ball_at_decision: float | None = None
+        s, u = self.side, self.unum
+        self.strategy_pub = self.create_publisher(String, contract.strategy_topic(s), topic_qos('strategy'))
+        self.say_pub = self.create_publisher(String, contract.say_topic(s, u), topic_qos('say'))
+        self.decision_pub = self.create_publisher(String, contract.captain_decision_topic(s),
+                                                  topic_qos('captain_decision'))
+        self.create_subscription(String, contract.percept_topic(s, u), self.on_percept, topic_qos('percept'))
+        self.create_subscription(String, contract.command_topic(s, u), self.on_command, topic_qos('command'))
+        self.get_logger().info(f'{s} captain {u}: {self.policy.name}, a decision every {self.period} cycles, '
+                               f'formations {sorted(self.formations)}')
+
+    def on_command(self, msg: String) -> None:
+        try:
+            self.last_command = Command.decode(msg)
+        except ContractError:
+            pass
+
+    def on_percept(self, msg: String) -> None:
+        try:
+            percept = Percept.decode(msg)
+        except ContractError:
+            return
+        if (percept.side, percept.unum) != (self.side, self.unum):
+            return
+        self.wm.update(percept, self.last_command)
+        if self.next_decision is None or percept.cycle >= self.next_decision:
+            self.decide(percept.cycle)
+
+    def decide(self, cycle: int) -> None:
+        parts = captain.observe(self.wm)
+        state = captain.state_index(parts)
+        choice = self.policy.choose(state)
+        ball_x = self.wm.ball.x if self.wm.ball is not None else 0.0
+        advance = 0.0 if self.ball_at_decision is None else ball_x - self.ball_at_decision
+        self.ball_at_decision, self.next_decision = ball_x, cycle + self.period
+        self.strategy_pub.publish(TeamStrategy(cycle=cycle, side=self.side, formation=choice,
+                                               captain=self.unum).encode())
+        self.say_pub.publish(SayRequest(cycle=cycle, message=say_message(choice)).encode())
+        self.decision_pub.publish(CaptainDecision(
+            cycle=cycle, side=self.side, captain=self.unum, policy=self.policy.name, state=state,
+            state_parts=parts, q_values=self.policy.q_values(state), formation=choice,
+            ball_advance=round(advance, 2)).encode())
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = CaptainNode()
+        rclpy.spin(node)
+    except (nets.WeightsError, formations.FormationError) as e:
+        print(f'il_team: {e}', file=sys.stderr)
+        return 1
+    except ValueError as e:
+        print(f'il_team: bad parameter: {e}', file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

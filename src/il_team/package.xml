@@ -1,0 +1,22 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>il_team</name>
+  <version>0.1.0</version>
+  <description>The team-strategy layer: the captain learns the formation (Q-TD) and broadcasts it.</description>
+  <maintainer email="il@example.org">il team</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>il_msgs_py</exec_depend>
+  <exec_depend>il_skills</exec_depend>
+  <exec_depend>il_individual</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,21 @@
+from setuptools import find_packages, setup
+
+package_name = 'il_team'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    package_data={package_name: ['weights/*.npz', 'weights/*.json', 'weights/*.png']},
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml', 'README.md']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=False,
+    maintainer='il team',
+    maintainer_email='il@example.org',
+    description='il team strategy: the captain learns the formation and broadcasts it.',
+    license='Apache-2.0',
+    entry_points={'console_scripts': ['captain = il_team.node:main']},
+)
