@@ -10,6 +10,8 @@
   <exec_depend>il_msgs_py</exec_depend>
   <exec_depend>il_sim</exec_depend>
   <exec_depend>il_skills</exec_depend>
+  <exec_depend>il_individual</exec_depend>
+  <exec_depend>il_team</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>

@@ -48,3 +48,10 @@ def test_policies():
     assert captain.FixedCaptain('b').choose(3) == 'b'
     r = captain.RandomCaptain(['a', 'b', 'c'], random.Random(1))
     assert {r.choose(0) for _ in range(50)} == {'a', 'b', 'c'}
+
+
+def test_scripted_captain_follows_the_ball():
+    s = captain.ScriptedCaptain(['defensive', 'half_half', 'offensive'])
+    for ball_band, want in ((0, 'defensive'), (2, 'half_half'), (5, 'offensive')):
+        parts = {'us_band': 2, 'us_spread': 1, 'them_band': 3, 'them_spread': 1, 'ball_band': ball_band}
+        assert s.choose(captain.state_index(parts)) == want

@@ -28,7 +28,7 @@ def ros_environment(discovery_range: str | None) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from . import bench, match, train
+    from . import bench, match, replay, train
     parser = argparse.ArgumentParser(prog='il', description=__doc__.splitlines()[0])
     parser.add_argument('--discovery-range', choices=DISCOVERY_RANGES, default=None,
                         help='DDS discovery range for every process started (default LOCALHOST)')
@@ -36,6 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
     match.add_parser(sub)
     bench.add_parser(sub)
     train.add_parser(sub)
+    replay.add_parser(sub)
     return parser
 
 

@@ -1,14 +1,22 @@
-"""`il match`: a whole match as a ROS 2 process graph, started from one command.
+"""`il match`: a whole match as a ROS 2 process graph, started from one command (it replaces launch files).
 
-It starts the simulator node and every player's nodes as separate processes, waits (by the ROS graph)
-until they are all up, shows progress, writes the match log, and at the end or on Ctrl-C stops every
-process it started.
+It starts, as separate processes, the simulator node and, for each player of each side, its skill node and
+its individual-strategy node, and each side's captain node, with namespaces /<side>/p<n> and parameters as
+ROS parameters. It waits (by the ROS graph, not by sleeping) until every node is up, shows progress, writes
+the match log, and at the end or on Ctrl-C stops every process it started, by PID. A node that dies is
+reported (exit code, last log lines) and the match goes on without it.
+
+Each layer of each side is an implementation name or `cmd:<command line>`: an external node that speaks the
+contract (placeholders {side} {unum} {ns} {captain} are filled in), so a user swaps one layer for their own
+without editing code.
 """
 from __future__ import annotations
 
 import json
 import os
+import shlex
 import time
+from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 
@@ -16,18 +24,70 @@ from il_msgs_py import contract
 
 from .processes import ProcessGroup, python_node
 
+# Built-in teams: an implementation per layer.
+TEAMS = {
+    'learned': {'skills': 'learned', 'individual': 'learned', 'captain': 'learned'},
+    'scripted': {'skills': 'learned', 'individual': 'scripted', 'captain': 'scripted'},
+    'random': {'skills': 'learned', 'individual': 'random', 'captain': 'random'},
+    'chase': {'skills': 'chase', 'individual': 'none', 'captain': 'none'},
+}
+LAYERS = ('skills', 'individual', 'captain')
+IMPLEMENTATIONS = {
+    'skills': ('learned', 'chase'),
+    'individual': ('learned', 'scripted', 'random', 'none'),
+    'captain': ('learned', 'scripted', 'random', 'none'),   # and fixed:<formation>
+}
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser('match', help='play a match: the simulator and every player as ROS 2 processes')
-    p.add_argument('--players', type=int, default=1, help='players a side, 1..11 (default 1)')
+    p.add_argument('--players', type=int, default=11, help='players a side, 1..11 (default 11)')
     p.add_argument('--cycles', type=int, default=0, help='stop after this many cycles (default: two halves)')
     p.add_argument('--half-time', type=int, default=3000, help='cycles per half (default 3000)')
     p.add_argument('--mode', choices=('sync', 'realtime'), default='sync')
     p.add_argument('--seed', type=int, default=0)
+    for side, team in (('left', 'learned'), ('right', 'scripted')):
+        p.add_argument(f'--{side}', choices=sorted(TEAMS), default=team, help=f'the {side} team (default {team})')
+        for layer in LAYERS:
+            p.add_argument(f'--{side}-{layer}', default=None, metavar='IMPL',
+                           help=f'override the {side} team\'s {layer} layer: {"|".join(IMPLEMENTATIONS[layer])}'
+                                + ('|fixed:<formation>' if layer == 'captain' else '') + '|cmd:<command>')
     p.add_argument('--log', type=Path, default=None, help='match log (JSON lines); default runs/<time>/match.jsonl')
+    p.add_argument('--render', type=Path, default=None,
+                   help='after the match, write OUT.png (the field at six cycles) and OUT.gif (the replay)')
     p.add_argument('--json', action='store_true', help='print one JSON line with the result at the end')
-    p.add_argument('--startup-timeout', type=float, default=60.0, help='seconds to wait for all nodes')
+    p.add_argument('--startup-timeout', type=float, default=120.0, help='seconds to wait for all nodes')
     p.set_defaults(run=run)
+
+
+@dataclass
+class Side:
+    name: str
+    skills: str
+    individual: str
+    captain: str
+
+
+def sides(args) -> list[Side]:
+    from .main import CliError
+    out = []
+    for side in contract.SIDES:
+        impl = dict(TEAMS[getattr(args, side)])
+        for layer in LAYERS:
+            override = getattr(args, f'{side}_{layer}')
+            if override is not None:
+                impl[layer] = override
+        for layer, value in impl.items():
+            ok = value in IMPLEMENTATIONS[layer] or value.startswith('cmd:') or (
+                layer == 'captain' and value.startswith('fixed:'))
+            if not ok:
+                raise CliError(f'--{side}-{layer}: unknown implementation {value!r} '
+                               f'(one of {", ".join(IMPLEMENTATIONS[layer])}, cmd:<command>'
+                               + (', fixed:<formation>' if layer == 'captain' else '') + ')')
+        if impl['skills'] == 'chase' and impl['individual'] != 'none':
+            raise CliError(f'--{side}-individual: the chase player has no individual layer to drive')
+        out.append(Side(side, **impl))
+    return out
 
 
 def _check(args) -> None:
@@ -38,24 +98,47 @@ def _check(args) -> None:
         raise CliError('--cycles must be >= 0 and --half-time >= 1')
 
 
+def _external(command: str, **fill) -> list[str]:
+    return shlex.split(command[len('cmd:'):].format(**fill))
+
+
 def plan(args) -> list[tuple[str, list[str]]]:
     """(fully qualified node name, argv) of every process of the match."""
     n = args.players
+    captain = min(6, n)
     nodes = [('/sim', python_node('il_sim.node', 'sim', '', {
         'players_left': n, 'players_right': n, 'mode': args.mode, 'seed': args.seed,
         'half_time': args.half_time, 'max_cycles': args.cycles, 'wait_for_players': 2 * n,
         'wait_for_observers': 1}))]
-    for side in contract.SIDES:
+    for s in sides(args):
         for unum in range(1, n + 1):
-            ns = contract.player_namespace(side, unum)
-            nodes.append((f'{ns}/chase', python_node('il_skills.chase', 'chase', ns, {
-                'side': side, 'unum': unum, 'use_sim_time': True})))
+            ns = contract.player_namespace(s.name, unum)
+            fill = dict(side=s.name, unum=unum, ns=ns, captain=captain)
+            base = {'side': s.name, 'unum': unum, 'use_sim_time': True}
+            if s.skills.startswith('cmd:'):
+                nodes.append((f'{ns}/skills', _external(s.skills, **fill)))
+            elif s.skills == 'chase':
+                nodes.append((f'{ns}/chase', python_node('il_skills.chase', 'chase', ns, base)))
+            else:
+                nodes.append((f'{ns}/skills', python_node('il_skills.node', 'skills', ns, base)))
+            if s.individual.startswith('cmd:'):
+                nodes.append((f'{ns}/individual', _external(s.individual, **fill)))
+            elif s.individual != 'none':
+                nodes.append((f'{ns}/individual', python_node('il_individual.node', 'individual', ns, {
+                    **base, 'policy': s.individual, 'seed': args.seed})))
+        fill = dict(side=s.name, unum=captain, ns=f'/{s.name}', captain=captain)
+        if s.captain.startswith('cmd:'):
+            nodes.append((f'/{s.name}/captain', _external(s.captain, **fill)))
+        elif s.captain != 'none':
+            nodes.append((f'/{s.name}/captain', python_node('il_team.node', 'captain', f'/{s.name}', {
+                'side': s.name, 'captain': captain, 'policy': s.captain, 'seed': args.seed,
+                'use_sim_time': True})))
     return nodes
 
 
 class MatchLog:
-    """The match log: one compact JSON line per cycle of ground truth, flushed as it is written, so a crash
-    loses at most the line being written."""
+    """The match log: one compact JSON line per cycle (ground truth, play mode, score, and every player's
+    latest layer decisions), flushed as it is written, so a crash loses at most the line being written."""
 
     def __init__(self, path: Path):
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -75,46 +158,64 @@ def run(args) -> int:
     from rclpy.node import Node
     from std_msgs.msg import String
 
-    from il_msgs_py.messages import ContractError, GameState, WorldState
+    from il_msgs_py.messages import (CaptainDecision, Command, ContractError, GameState, IndividualDecision,
+                                     TeamStrategy, WorldState)
     from il_msgs_py.qos import topic_qos
 
     from .main import CliError
 
     _check(args)
+    planned = plan(args)
     run_dir = Path('runs') / f'{datetime.now():%Y%m%d-%H%M%S}-seed{args.seed}'
     log = MatchLog(args.log or run_dir / 'match.jsonl')
-    group = ProcessGroup(log_dir=(args.log.parent if args.log else run_dir) / 'logs')
-    planned = plan(args)
+    group = ProcessGroup(log_dir=log.path.parent / 'logs')
     rclpy.init()
     node = Node('match')
     state = {'game': None, 'last_cycle': -1}
+    decisions: dict[str, dict] = {}     # 'left/3' -> {'individual': ..., 'command': ...}
+    strategy: dict[str, dict] = {}      # side -> latest TeamStrategy / CaptainDecision
 
-    def on_game(msg):
-        try:
-            state['game'] = GameState.decode(msg)
-        except ContractError as e:
-            node.get_logger().warning(f'bad /game message: {e}')
+    def keep(cls, on):
+        def callback(msg):
+            try:
+                on(cls.decode(msg))
+            except ContractError as e:
+                node.get_logger().warning(f'bad {cls.__name__}: {e}')
+        return callback
 
-    def on_world(msg):
-        try:
-            world = WorldState.decode(msg)
-        except ContractError as e:
-            node.get_logger().warning(f'bad /world message: {e}')
-            return
+    def on_world(world):
         if world.cycle != state['last_cycle']:
             state['last_cycle'] = world.cycle
-            log.write(world.to_dict())
+            log.write({**world.to_dict(), 'strategy': dict(strategy), 'decisions': dict(decisions)})
 
-    node.create_subscription(String, contract.GAME_TOPIC, on_game, topic_qos('game'))
-    node.create_subscription(String, contract.WORLD_TOPIC, on_world, topic_qos('world'))
+    node.create_subscription(String, contract.GAME_TOPIC, keep(GameState, lambda g: state.update(game=g)),
+                             topic_qos('game'))
+    node.create_subscription(String, contract.WORLD_TOPIC, keep(WorldState, on_world), topic_qos('world'))
+    for side in contract.SIDES:
+        node.create_subscription(String, contract.strategy_topic(side), keep(
+            TeamStrategy, lambda t: strategy.setdefault(t.side, {}).update(formation=t.formation)),
+            topic_qos('strategy'))
+        node.create_subscription(String, contract.captain_decision_topic(side), keep(
+            CaptainDecision, lambda c: strategy.setdefault(c.side, {}).update(state=c.state, q=c.q_values)),
+            topic_qos('captain_decision'))
+        for unum in range(1, args.players + 1):
+            key = f'{side}/{unum}'
+            node.create_subscription(String, contract.decision_topic(side, unum), keep(
+                IndividualDecision, lambda d, k=key: decisions.setdefault(k, {}).update(
+                    strategy=d.strategy, skill=d.skill, args=d.args)), topic_qos('decision'))
+            node.create_subscription(String, contract.command_topic(side, unum), keep(
+                Command, lambda c, k=key: decisions.setdefault(k, {}).update(
+                    command=c.body.to_dict() if c.body is not None else None)), topic_qos('command'))
     sim_process = None
     try:
         for name, argv in planned:
             p = group.start(name, argv)
             sim_process = sim_process or p
-        print(f'started {len(planned)} processes (ROS_DOMAIN_ID={os.environ.get("ROS_DOMAIN_ID", "0")}), logs in {group.log_dir}', flush=True)
+        print(f'started {len(planned)} processes (ROS_DOMAIN_ID={os.environ.get("ROS_DOMAIN_ID", "0")}), '
+              f'logs in {group.log_dir}', flush=True)
         expected = {name for name, _ in planned}
         deadline = time.monotonic() + args.startup_timeout
+        last_report = 0.0
         while True:
             up = {(ns.rstrip('/') + '/' + n) for n, ns in node.get_node_names_and_namespaces()}
             if expected <= up:
@@ -125,6 +226,9 @@ def run(args) -> int:
                                f'were up; last lines:\n' + ''.join(sim_process.tail(10)))
             if time.monotonic() > deadline:
                 raise CliError(f'nodes not up after {args.startup_timeout:.0f} s: {sorted(expected - up)}')
+            if time.monotonic() - last_report > 5.0:
+                print(f'waiting for nodes: {len(expected & up)}/{len(expected)} up', flush=True)
+                last_report = time.monotonic()
             rclpy.spin_once(node, timeout_sec=0.1)
         print(f'all {len(expected)} nodes up', flush=True)
         t0, c0, last_print = time.monotonic(), None, 0.0
@@ -133,19 +237,19 @@ def run(args) -> int:
             _report_dead(group, skip=sim_process)
             g = state['game']
             now = time.monotonic()
-            if g is not None and now - last_print >= 1.0:
-                c0 = g.cycle if c0 is None else c0
+            if g is not None and now - last_print >= 2.0:
+                if c0 is None:
+                    t0, c0 = now, g.cycle
                 rate = (g.cycle - c0) / max(now - t0, 1e-6)
                 print(f'cycle {g.cycle:5d}  half {g.half}  {g.play_mode:15s}  score {g.score_left}:{g.score_right}'
-                      f'  {rate:6.0f} cycles/s', flush=True)
+                      f'  {rate:6.1f} cycles/s', flush=True)
                 last_print = now
-        # drain what the simulator published last
-        end = time.monotonic() + 0.5
+        end = time.monotonic() + 0.5          # drain what the simulator published last
         while time.monotonic() < end:
             rclpy.spin_once(node, timeout_sec=0.05)
-        code = sim_process.popen.returncode
-        if code != 0:
-            print(f'the simulator exited with code {code}; last lines:\n' + ''.join(sim_process.tail(10)), flush=True)
+        if sim_process.popen.returncode != 0:
+            print(f'the simulator exited with code {sim_process.popen.returncode}; last lines:\n'
+                  + ''.join(sim_process.tail(10)), flush=True)
     except KeyboardInterrupt:
         print('interrupted: stopping every process', flush=True)
     finally:
@@ -158,6 +262,10 @@ def run(args) -> int:
         raise CliError('no game state was received from the simulator')
     print(f'final score {g.score_left}:{g.score_right} after {g.cycle} cycles ({g.play_mode}); log {log.path}',
           flush=True)
+    if args.render:
+        from .render import read_log, render
+        for path in render(read_log(log.path), args.render):
+            print(f'wrote {path}', flush=True)
     if args.json:
         print(json.dumps({'score': [g.score_left, g.score_right], 'cycles': g.cycle, 'log': str(log.path)}))
     return 0

@@ -97,6 +97,24 @@ class FixedCaptain:
         return self.formation
 
 
+class ScriptedCaptain:
+    """A hand-written rule: defend when the ball is in our third, attack when it is in theirs, else
+    half/half (falling back to the first formation known when one of those is missing)."""
+
+    name = 'scripted'
+    RULE = {0: 'defensive', 1: 'defensive', 2: 'half_half', 3: 'half_half', 4: 'offensive', 5: 'offensive'}
+
+    def __init__(self, available: list[str]):
+        self.available = sorted(available)
+
+    def q_values(self, state: int) -> dict[str, float]:
+        return {}
+
+    def choose(self, state: int) -> str:
+        want = self.RULE[state % PARTITIONS]          # the ball's band is the last digit of the state
+        return want if want in self.available else self.available[0]
+
+
 class RandomCaptain:
     name = 'random'
 

@@ -7,8 +7,8 @@ so a player that starts late still gets it) and by the simulator's `say` (throug
 /<side>/p<n>/say), so that players also keep the last strategy they heard. /<side>/captain/decision shows
 the state, the Q-values and the choice.
 
-Implementations, by the `policy` parameter: `learned` (the Q-table at policy_path), `fixed:<formation>`,
-`random`.
+Implementations, by the `policy` parameter: `learned` (the Q-table at policy_path), `scripted` (by the
+ball's third), `fixed:<formation>`, `random`.
 """
 from __future__ import annotations
 
@@ -44,9 +44,11 @@ def make_policy(policy: str, policy_path: Path | None, available: list[str], rng
         if name not in available:
             raise ValueError(f'{policy}: no formation {name!r}; known: {sorted(available)}')
         return captain.FixedCaptain(name)
+    if policy == 'scripted':
+        return captain.ScriptedCaptain(available)
     if policy == 'random':
         return captain.RandomCaptain(available, rng)
-    raise ValueError(f"policy must be 'learned', 'fixed:<formation>' or 'random', got {policy!r}")
+    raise ValueError(f"policy must be 'learned', 'scripted', 'fixed:<formation>' or 'random', got {policy!r}")
 
 
 class CaptainNode(Node):

@@ -134,13 +134,15 @@ class Simulator:
     def world_state(self, b: int = 0) -> WorldState:
         """Ground truth of world b, for logs, rendering and tests; never for players."""
         w = self.world
+        # rounded to well below the sensors' resolution: logs stay compact and readable
+        r3 = lambda v: round(float(v), 3)  # noqa: E731
         players = tuple(
-            PlayerTruth(side=SIDE_NAMES[s], unum=int(u), x=float(w.pos[b, q, 0]), y=float(w.pos[b, q, 1]),
-                        vx=float(w.vel[b, q, 0]), vy=float(w.vel[b, q, 1]), body=float(w.body[b, q]),
-                        neck=float(w.neck[b, q]), stamina=float(w.stamina[b, q]), effort=float(w.effort[b, q]),
-                        recovery=float(w.recovery[b, q]), view_width=VIEW_WIDTHS[w.view_width[b, q]])
+            PlayerTruth(side=SIDE_NAMES[s], unum=int(u), x=r3(w.pos[b, q, 0]), y=r3(w.pos[b, q, 1]),
+                        vx=r3(w.vel[b, q, 0]), vy=r3(w.vel[b, q, 1]), body=round(float(w.body[b, q]), 1),
+                        neck=round(float(w.neck[b, q]), 1), stamina=round(float(w.stamina[b, q]), 1),
+                        effort=r3(w.effort[b, q]), recovery=r3(w.recovery[b, q]),
+                        view_width=VIEW_WIDTHS[w.view_width[b, q]])
             for q, (s, u) in enumerate(zip(w.side, w.unum)))
-        ball = BallTruth(x=float(w.ball_pos[b, 0]), y=float(w.ball_pos[b, 1]),
-                         vx=float(w.ball_vel[b, 0]), vy=float(w.ball_vel[b, 1]))
+        ball = BallTruth(x=r3(w.ball_pos[b, 0]), y=r3(w.ball_pos[b, 1]), vx=r3(w.ball_vel[b, 0]), vy=r3(w.ball_vel[b, 1]))
         return WorldState(cycle=int(w.cycle[b]), play_mode=PLAY_MODES[w.play_mode[b]],
                           score_left=int(w.score[b, 0]), score_right=int(w.score[b, 1]), ball=ball, players=players)

@@ -39,7 +39,7 @@ FEATURES = ('teammate_dist', 'teammate_dir_body', 'opponent_dist', 'opponent_dir
 CONF_MIN = 0.3              # a tracked player counts as known above this confidence
 DUMMY_DISTANCE = 45.0       # m: the stand-in opponent when none is known
 DUMMY_DIRECTION = 90.0      # degrees off the passing lane
-END_SPEED = 1.0             # m/cycle on arrival at the receiver (overridden by the weights' meta)
+END_SPEED = 1.2             # m/cycle on arrival at the receiver (overridden by the weights' meta)
 
 
 def features(wm, teammate, opponent) -> np.ndarray:

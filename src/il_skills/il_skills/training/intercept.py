@@ -1,22 +1,27 @@
 """Training and evaluation of the learned intercept skill (il_skills.skills.intercept), supervised.
 
-Situations: one player (left 1) somewhere in the middle of the pitch, the ball 3-25 m away in any direction
-rolling with a random velocity (chosen so that it comes to rest inside the pitch), every noise on. The player
-first lives through `warmup` cycles (dashing at a random power, its neck following the ball) so that its
-world model has seen the ball move and it has a speed of its own; then the situation is frozen.
+Situations: one player (left 1) somewhere in the middle of the pitch, the ball 3-25 m away in any direction,
+rolling with a random velocity (up to 2.7 m/cycle, chosen so that the ball comes to rest inside the pitch),
+every noise on. The player first lives through `warmup` cycles (dashing at a random power, its neck following
+the ball) so that its world model has seen the ball move and it has a speed of its own; then the situation
+is frozen and the net's inputs are read from that world model (never the truth).
 
-Labels "come from trying actions and seeing soon after whether the ball was reached": every situation is
-forked once per candidate run direction (relative to the ball's direction as the world model has it) and each
-fork plays a fixed plan: turn until facing that heading (re-aiming only when more than 3 degrees off, as turn
-noise leaves it), else dash full power straight ahead. The ground truth tells when the ball first came
-within kickable distance; the target is the fastest candidate (the middle one of those that tie), situations
-that no candidate reaches within the horizon are left out. Inputs are the player's world-model features
-(skills.intercept.features), never the truth.
+Labels "come from trying actions and seeing soon after whether the ball was reached": each situation is
+forked once per candidate interception time t_k (Simulator copies, noise on) and each fork plays its plan:
+every cycle run, as motion.go_to does, to where the ball will be at cycle t_k (once that cycle has passed, to
+the ball itself). The plan is carried out with the ball's true position and velocity, the knowledge labels
+may use. The ground truth tells after how many cycles the ball was first within kickable distance; each of
+the net's outputs learns its plan's time (failures within the horizon count as horizon + 10). Situations
+that start kickable or that no plan reaches are left out.
 
-Evaluation (`il eval intercept`): new situations, played out once per policy, each policy re-deciding every
-cycle from the player's world model: the net, the analytic best (motion.interception_point followed by
-motion.go_to) and the naive "run at the ball" (motion.go_to the ball). Success: the ball within kickable
-distance (ground truth) within the horizon.
+Held-out figures: RMSE of the predicted times, and the regret (cycles lost against the best trial of the
+situation) of the net's choice, of the analytic choice (the candidate nearest motion.interception_point's
+time) and of always chasing (t = 0).
+
+Evaluation (`il eval intercept`): new situations, played out once per policy from the same frozen state,
+each policy deciding every cycle from the player's world model: the net, the analytic best
+(motion.interception_point followed by motion.go_to) and the naive "run at the ball" (motion.go_to the
+ball). Success: the ball within kickable distance (ground truth) within the horizon.
 """
 from __future__ import annotations
 
@@ -32,7 +37,6 @@ import torch
 from il_msgs_py.messages import Command, Dash
 from il_msgs_py.server_params import ServerParams
 from il_sim.core import physics
-from il_sim.core.params import NoiseConfig
 
 from .. import motion, nets
 from ..skills import intercept as skill
@@ -47,14 +51,14 @@ class Config:
 
     seed: int = hp(1, 'random seed (situations, noise, initial weights)')
     out: Path = hp(nets.WEIGHTS_DIR, 'where intercept.npz, .metrics.json and .png are written')
-    situations: int = hp(6000, 'training situations generated (each tried once per candidate)')
+    situations: int = hp(16000, 'training situations generated (each tried once per candidate)')
     chunk: int = hp(250, 'situations simulated side by side')
-    horizon: int = hp(50, 'cycles within which the ball must be reached')
+    horizon: int = hp(50, 'cycles a trial lasts: the ball must be reached within them')
     warmup: int = hp(3, 'cycles the player lives through before a situation is frozen')
     candidates: str = hp(','.join(str(t) for t in skill.DEFAULT_CANDIDATES),
                          'candidate interception times (cycles ahead on the predicted ball path), comma separated')
     hidden: str = hp('64,64', 'hidden layer sizes, comma separated')
-    epochs: int = hp(80, 'training epochs')
+    epochs: int = hp(60, 'training epochs')
     lr: float = hp(3e-3, 'Adam learning rate')
     batch_size: int = hp(128, 'minibatch size')
     weight_decay: float = hp(1e-5, 'L2 weight decay')
@@ -173,47 +177,37 @@ def try_candidates(arena: Arena, times: np.ndarray, horizon: int, tolerance: flo
     return reached.reshape(B, K)
 
 
-def label(times: np.ndarray, horizon: int) -> int:
-    """The fastest candidate, judged on the times smoothed over neighbouring candidates (weights 1-2-1; a
-    failure counts as horizon + 10) as the trials are noisy; the middle one of a tie; -1 when none succeeded."""
-    if not np.isfinite(times).any():
-        return -1
-    t = np.where(np.isfinite(times), times, horizon + 10.0)
-    padded = np.concatenate([t[:1], t, t[-1:]])
-    smooth = 0.25 * padded[:-2] + 0.5 * padded[1:-1] + 0.25 * padded[2:]
-    smooth = np.where(np.isfinite(times), smooth, np.inf)
-    tied = np.nonzero(smooth <= smooth.min() + 1e-9)[0]
-    return int(tied[len(tied) // 2])
-
-
-def generate(cfg: Config, n: int, seed: int, desc: str) -> tuple[np.ndarray, np.ndarray, dict]:
-    """Features (world model) and labels (index into the mirrored candidates) of n situations."""
-    offsets = candidates(cfg)
-    K = len(offsets)
+def generate(cfg: Config, n: int, seed: int, desc: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
+    """Of the n situations that some plan reached (and that did not start kickable): world-model features
+    (N, F), trial times (N, K; inf: not reached) and the analytic choice (N,: index of the candidate nearest
+    motion.interception_point's time)."""
+    cands = candidates(cfg)
+    K = len(cands)
     rng = np.random.default_rng(np.random.SeedSequence([seed, 0]))
     sit = sample_situations(rng, n, ServerParams())
-    xs, ys = [], []
+    xs, ts, an = [], [], []
     stats = {'situations': 0, 'reached_by_some': 0, 'kickable_at_start': 0}
     bar = progress(n, desc)
     for c, lo in enumerate(range(0, n, cfg.chunk)):
         hi = min(n, lo + cfg.chunk)
         arena = make_arena(sit, lo, hi, seed=seed * 100_003 + c, warmup=cfg.warmup)
-        times = try_candidates(arena, offsets, cfg.horizon)
+        times = try_candidates(arena, cands, cfg.horizon)
         for b in range(hi - lo):
             stats['situations'] += 1
             wm = arena.models[b][PLAYER]
             if wm.ball is None or times[b].min() == 0 or wm.kickable():
                 stats['kickable_at_start'] += 1
                 continue
-            k = label(times[b], cfg.horizon)
-            if k < 0:
+            if not np.isfinite(times[b]).any():
                 continue
             stats['reached_by_some'] += 1
             xs.append(skill.features(wm)[0])
-            ys.append(k)
+            ts.append(times[b])
+            an.append(int(np.argmin(np.abs(cands - motion.interception_point(wm)[2]))))
         bar.update(hi - lo)
     bar.close()
-    return np.array(xs, np.float32), np.array(ys, np.int64).reshape(-1, 1), stats
+    return (np.array(xs, np.float32).reshape(-1, len(skill.FEATURES)), np.array(ts).reshape(-1, K),
+            np.array(an, np.int64), stats)
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -254,7 +248,7 @@ def play_out(arena: Arena, policy, horizon: int) -> np.ndarray:
         if not first:
             arena.observe([PLAYER], active)
         first = False
-        arena.step({(b, PLAYER): policy(arena.models[b][PLAYER]) for b in active})
+        arena.step({(b, PLAYER): policy(b, arena.models[b][PLAYER]) for b in active})
         now = (truth_gap(arena.sim.world) <= p.kickable_distance) & ~np.isfinite(reached)
         reached[now] = t
     return reached
@@ -266,17 +260,25 @@ def _summary(times: np.ndarray, horizon: int) -> dict:
     lo, hi = wilson(s, n)
     return {'success': s, 'failure': n - s, 'rate': s / max(n, 1), 'rate_95': [lo, hi],
             'mean_cycles': float(times[ok].mean()) if s else None,
-            'rate_within': {str(h): float((times <= h).mean()) for h in (10, 20, 30, 40, 50) if h <= horizon}}
+            'rate_within': {str(h): float((times <= h).mean()) for h in (10, 20, 30, 40, 50)}}
 
 
 def evaluate(seed: int = 0, episodes: int | None = None, weights_dir: Path | None = None,
-             horizon: int = 50, warmup: int = 3, chunk: int = 200) -> dict:
-    """Success rate and mean cycles to reach of the net, the analytic best and the naive chase on the same
-    situations (each played out by each policy from the same frozen state). mean_cycles_common: over the
-    situations all three reached."""
-    episodes = 300 if episodes is None else int(episodes)
+             horizon: int = 30, warmup: int = 3, chunk: int = 200) -> dict:
+    """Success rate (the ball reached within `horizon` cycles) and mean cycles to reach (over the successes)
+    of the net, the analytic best and the naive chase on the same situations, each played out by each
+    policy from the same frozen state (for at least 50 cycles: rate_within gives the rates at 10..50 cycles).
+    mean_cycles_common: over the situations all three reached within the horizon. The default horizon, 30
+    cycles (3 s), is where the policies differ: within 50 cycles nearly every ball is reached by any of them."""
+    episodes = 400 if episodes is None else int(episodes)
     net = skill.Intercept.load(weights_dir)
-    policies = {'net': lambda wm: net.act(wm, {}), 'analytic': analytic_policy, 'naive': naive_policy}
+    players: dict[int, skill.Intercept] = {}     # one skill object per player, as in a match (it keeps a plan)
+
+    def net_policy(b, wm):
+        return players.setdefault(b, skill.Intercept(net.net)).act(wm, {})
+
+    policies = {'net': net_policy, 'analytic': lambda b, wm: analytic_policy(wm),
+                'naive': lambda b, wm: naive_policy(wm)}
     rng = np.random.default_rng(np.random.SeedSequence([seed, 1]))
     sit = sample_situations(rng, episodes, ServerParams())
     times = {k: [] for k in policies}
@@ -284,9 +286,10 @@ def evaluate(seed: int = 0, episodes: int | None = None, weights_dir: Path | Non
         hi = min(episodes, lo + chunk)
         base = make_arena(sit, lo, hi, seed=seed * 100_003 + 50_000 + c, warmup=warmup)
         for name, pol in policies.items():
-            times[name].append(play_out(copy.deepcopy(base), pol, horizon))
+            players.clear()
+            times[name].append(play_out(copy.deepcopy(base), pol, max(horizon, 50)))
     times = {k: np.concatenate(v) for k, v in times.items()}
-    common = np.logical_and.reduce([np.isfinite(v) for v in times.values()])
+    common = np.logical_and.reduce([v <= horizon for v in times.values()])
     out = {}
     for k, v in times.items():
         out[k] = _summary(v, horizon)
@@ -303,43 +306,48 @@ def train(cfg: Config) -> dict:
     torch.set_num_threads(1)
     seed_everything(cfg.seed)
     t0 = time.time()
-    x, y, stats = generate(cfg, cfg.situations, cfg.seed, 'intercept trials')
+    x, times, analytic, stats = generate(cfg, cfg.situations, cfg.seed, 'intercept trials')
     gen_s = time.time() - t0
     hidden = tuple(int(h) for h in str(cfg.hidden).split(',') if h.strip())
-    offsets = candidates(cfg)
-    meta = {'name': skill.NAME, 'features': list(skill.FEATURES), 'candidates': [float(a) for a in offsets],
+    cands = candidates(cfg)
+    scale = cfg.horizon + 10.0
+    filled = np.where(np.isfinite(times), times, scale)
+    meta = {'name': skill.NAME, 'features': list(skill.FEATURES), 'candidates': [float(a) for a in cands],
+            'time_scale': scale, 'outputs': 'predicted cycles to the ball per candidate / time_scale',
             'trained_by': 'il_skills.training.intercept', 'seed': cfg.seed, 'recreate': f'il train {skill.NAME}'}
     t1 = time.time()
-    net, curve = train_mlp(x, y, hidden=hidden, output='softmax', epochs=cfg.epochs, lr=cfg.lr,
+    net, curve = train_mlp(x, filled / scale, hidden=hidden, output='sigmoid', epochs=cfg.epochs, lr=cfg.lr,
                            batch_size=cfg.batch_size, seed=cfg.seed, weight_decay=cfg.weight_decay,
                            meta=meta, desc='intercept net')
     fit_s = time.time() - t1
-    # how far the chosen candidate is from the label, in cycles, on the held-out part (same split as train_mlp)
+    # held-out figures, on train_mlp's held-out split (the same permutation of the same seed)
     order = np.random.default_rng(cfg.seed).permutation(len(x))
     hold = order[:int(round(len(x) * 0.2))]
-    pred = net(x[hold]).argmax(-1)
-    time_err = np.abs(offsets[pred] - offsets[y[hold, 0]])
+    pred = net(x[hold]) * scale
+    rows, best = np.arange(len(hold)), filled[hold].min(1)
+
+    def regret(choice):
+        return float((filled[hold][rows, choice] - best).mean())
+
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     net.save(out / f'{skill.NAME}.npz')
     t2 = time.time()
     ev = evaluate(cfg.eval_seed, cfg.eval_episodes, out) if cfg.eval_episodes > 0 else None
     eval_s = time.time() - t2
-    hist = np.bincount(y[:, 0], minlength=len(offsets))
     metrics = {
         'config': {k: str(v) if isinstance(v, Path) else v for k, v in asdict(cfg).items()},
-        'dataset': dict(stats, samples=int(len(x)), holdout=int(len(hold)),
-                        label_histogram={f'{a:g}': int(h) for a, h in zip(offsets, hist)}),
-        'holdout_error': curve['holdout_error'][-1], 'holdout_loss': curve['holdout_loss'][-1],
-        'train_error': curve['train_error'][-1],
-        'holdout_time_error_cycles': {'mean': float(time_err.mean()), 'within_2': float((time_err <= 2).mean())},
+        'dataset': dict(stats, samples=int(len(x)), trials=int(times.size), holdout=int(len(hold))),
+        'holdout_loss': curve['holdout_loss'][-1], 'holdout_loss_first_epoch': curve['holdout_loss'][0],
+        'holdout_rmse_cycles': float(np.sqrt(((pred - filled[hold]) ** 2).mean())),
+        'holdout_regret_cycles': {'net': regret(pred.argmin(1)), 'analytic': regret(analytic[hold]),
+                                  'chase': regret(np.zeros(len(hold), np.int64))},
         'evaluation': ev,
         'seconds': {'trials': round(gen_s, 1), 'fit': round(fit_s, 1), 'evaluation': round(eval_s, 1)},
     }
     write_metrics(out / f'{skill.NAME}.metrics.json', metrics)
-    plot_curves(out / f'{skill.NAME}.png', 'intercept net (softmax over interception times)',
+    plot_curves(out / f'{skill.NAME}.png', 'intercept net: predicted cycles to the ball per plan',
                 {'train loss': (curve['epoch'], curve['train_loss']),
-                 'held-out loss': (curve['epoch'], curve['holdout_loss']),
-                 'held-out error': (curve['epoch'], curve['holdout_error'])},
-                'epoch', 'cross-entropy / misclassification')
+                 'held-out loss': (curve['epoch'], curve['holdout_loss'])},
+                'epoch', 'binary cross-entropy (soft targets)')
     return metrics

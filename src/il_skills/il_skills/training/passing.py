@@ -2,29 +2,39 @@
 
 Data (as the paper): a passer with the ball at its feet, one teammate 5-30 m away and one opponent, both of
 them running the learned intercept skill (skills/intercept.py). The passer kicks the ball at the teammate's
-believed position so that it arrives at `end_speed` m/cycle; then the teammate and the opponent both go for
-it. Ground truth decides: success when the teammate has the ball within kickable distance before the
-opponent (the nearer one wins a tie), failure when the opponent gets there first, the ball leaves play, or
-nobody has it after `horizon` cycles. The net's inputs are what the PASSER's world model (its visual data)
-says at the moment of the kick (skills.passing.features): teammate distance and direction (relative to the
-passer's body), opponent distance and direction (relative to the teammate's direction). Everything is
-simulated with every noise source on; every player acts through its own WorldModel.
+believed position (no lead: the teammate stands) with motion.kick_to so that it would arrive at `end_speed`
+m/cycle (1.2 by default: still a ball a receiver stops with one kick; with the learned intercept, 1500
+training situations each, 0.8 / 1.0 / 1.2 / 1.5 m/cycle gave 80.8 / 83.4 / 84.4 / 84.8% successful passes:
+slower balls are caught up by the opponent, faster ones gain little); long passes are limited by the
+kick's maximum. Then the teammate and the opponent both go for the ball, the passer watches.
+Ground truth decides: success when a teammate has the ball within kickable distance before the opponent
+(the nearer one wins a tie), failure when the opponent gets there first, the ball leaves the field (or play
+stops), or nobody has it after `horizon` cycles. The net's inputs are what the PASSER's world model (its
+visual data) says at the moment of the kick (skills.passing.features): teammate distance and direction
+(relative to the passer's body), opponent distance and direction (relative to the teammate's direction),
+in the mirror form. Ground truth only labels the outcome and tells which of the passer's tracks is the
+teammate and which the opponent. Every noise source is on; every player acts through its own WorldModel.
 
-Placement: the passer anywhere on the field facing a random way, the teammate within 35 degrees of its body
-(so in its 90-degree view cone), the opponent in the view cone as well: with probability `lane_fraction`
-near the passing lane (a random point of the segment passer -> 1.3 x teammate, moved up to `lane_width` m
-sideways), else anywhere in the cone 2-40 m away. Receivers stand facing the ball. Before the kick every
-player watches for `warmup` cycles (2 visuals) so that the world models have settled.
+Placement: the passer anywhere on the field facing a random way, the ball 0.55 m in front of it, the
+teammate within 35 degrees of its body (so in its 90-degree view cone), the opponent in the view cone as
+well: with probability `lane_fraction` near the passing lane (a random point of the segment passer ->
+1.3 x teammate, moved up to `lane_width` m sideways), else anywhere in the cone 2-40 m away. Receivers stand
+facing the ball. Before the kick every player watches for `warmup` cycles (two visuals of the passer) so that
+the world models have settled.
 
-Evaluation (Table 1): three teammates and three opponents in the passer's view cone, the net's max-min
-receiver against a random receiver on the same situations: each situation is forked after the warm-up
-into one copy per teammate, each copy plays out the pass to that teammate (the receiver and all three
-opponents run the learned intercept, the other teammates watch), and the net's and the random choice's
-outcomes are read off the copies of their receivers.
+Evaluation (Table 1, `il eval pass`): three teammates (5-30 m, within 40 degrees of the body) and three
+opponents (anywhere in the view cone, 2-40 m) in the passer's view; the net's max-min receiver against a
+random receiver on the same situations. After the warm-up each situation is forked into one copy per
+teammate; in copy k the passer kicks at teammate k as its world model has it, teammate k and all three
+opponents run the learned intercept, the other two teammates watch (a pass any teammate gets first is a
+success). The net's and the random choice's outcomes are read off the copies of their receivers; both
+choose among the teammates the passer knows. Also reported: the oracle (some teammate would have been
+right) and the random choice's expected rate (mean over its candidates).
 """
 from __future__ import annotations
 
 import copy
+import hashlib
 import math
 import time
 from dataclasses import asdict, dataclass
@@ -58,7 +68,7 @@ class Config:
     out: Path = hp(nets.WEIGHTS_DIR, 'where the weights, metrics and learning curve are written')
     episodes: int = hp(4000, 'pass situations played out for the data set')
     batch: int = hp(250, 'worlds simulated at once')
-    end_speed: float = hp(1.0, 'ball speed on arrival at the receiver, m/cycle (kick_to end_speed)')
+    end_speed: float = hp(1.2, 'ball speed on arrival at the receiver, m/cycle (kick_to end_speed)')
     horizon: int = hp(50, 'cycles after the kick before an unfinished pass counts as failed')
     warmup: int = hp(4, 'cycles every player watches before the kick (world models settle)')
     lane_fraction: float = hp(0.6, 'share of opponents placed near the passing lane')
@@ -100,7 +110,9 @@ def intercept_policy(kind: str = 'learned', weights_dir: Path | None = None):
     wd = nets.WEIGHTS_DIR if weights_dir is None else Path(weights_dir)
     if not (wd / 'intercept.npz').is_file():
         wd = nets.WEIGHTS_DIR          # the pass evaluation of other weights still uses the shipped intercept
-    return intercept.load(wd), f'learned ({wd / "intercept.npz"})'
+    policy = intercept.load(wd)            # WeightsError naming the file if it is missing or corrupt
+    digest = hashlib.sha256((wd / 'intercept.npz').read_bytes()).hexdigest()[:12]
+    return policy, f'learned ({wd / "intercept.npz"}, sha256 {digest})'
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -404,8 +416,9 @@ def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = 
     passer = skill.Pass.load(weights_dir)
     policy, policy_desc = intercept_policy(intercept, weights_dir)
     speed = passer.end_speed if end_speed is None else end_speed
-    horizon = 50
-    counts = {'net': 0, 'random': 0, 'oracle': 0, 'mean_choice': 0.0, 'n': 0, 'net_is_random': 0}
+    trained = passer.net.meta.get('config', {})
+    horizon, warmup = int(trained.get('horizon', 50)), int(trained.get('warmup', 4))
+    counts = {'net': 0, 'random': 0, 'oracle': 0, 'mean_choice': 0.0, 'n': 0}
     done = 0
     bar = progress(episodes, 'eval pass')
     while done < episodes:
@@ -414,21 +427,20 @@ def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = 
         sits = [sample_situation(rng, arena.params, 3, 3, lane_fraction, 6.0, mate_cone=VIEW_HALF)
                 for _ in range(B)]
         place(arena, sits, rng)
-        warm_up(arena, 4)
+        warm_up(arena, warmup)
         # the passer's view of each teammate (copy k of a situation passes to teammate k)
         targets, net_choice = [], []
         for b, s in enumerate(sits):
             wm = arena.models[b][0]
             tracks = [tracked(wm, wm.teammates, x, y, unum=k + 2) for k, (x, y) in enumerate(s.mates)]
             targets.extend(tracks)
-            mates = [t for t in skill.known(wm.teammates) if math.hypot(t.x - wm.me.x, t.y - wm.me.y) > 1.0]
-            if not mates or not wm.kickable():
+            # the net and the random choice pick from the same candidates: the teammates the passer knows
+            cand = [k for k in range(3) if tracks[k] is not None]
+            if not cand or not wm.kickable():
                 net_choice.append(-1)
                 continue
-            chosen, _ = passer.choose_receiver(wm, mates, skill.known(wm.opponents))
-            # which real teammate the chosen track is
-            k = min(range(3), key=lambda k: math.hypot(chosen.x - s.mates[k][0], chosen.y - s.mates[k][1]))
-            net_choice.append(k if chosen.unum is None or chosen.unum == k + 2 else chosen.unum - 2)
+            _, S = passer.choose_receiver(wm, [tracks[k] for k in cand], skill.known(wm.opponents))
+            net_choice.append(cand[skill.max_min(S)])
         twin = fork_worlds(arena, [b for b in range(B) for _ in range(3)])
         receiver = np.array([k + 1 for _ in range(B) for k in range(3)])
         ok, _ = play_out(twin, receiver, targets, policy, speed, horizon)
@@ -442,7 +454,6 @@ def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = 
             counts['random'] += int(ok[b, r]) if r >= 0 else 0
             counts['oracle'] += int(ok[b].any())
             counts['mean_choice'] += float(ok[b, cand].mean()) if cand else 0.0
-            counts['net_is_random'] += int(nc == r)
         counts['n'] += B
         done += B
         bar.update(B)
@@ -451,9 +462,11 @@ def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = 
 
     def row(s):
         lo, hi = wilson(s, n)
-        return {'success': int(s), 'failure': int(n - s), 'rate': round(s / n, 4), 'interval': [round(lo, 4), round(hi, 4)]}
+        return {'success': int(s), 'failure': int(n - s), 'rate': round(s / n, 4),
+                'interval': [round(lo, 4), round(hi, 4)]}
 
     return {'net': row(counts['net']), 'random': row(counts['random']), 'paper': dict(PAPER),
             'difference': round((counts['net'] - counts['random']) / n, 4),
-            'oracle_rate': round(counts['oracle'] / n, 4), 'random_expected_rate': round(counts['mean_choice'] / n, 4),
+            'oracle_rate': round(counts['oracle'] / n, 4),
+            'random_expected_rate': round(counts['mean_choice'] / n, 4),
             'episodes': n, 'seed': seed, 'end_speed': speed, 'intercept': policy_desc}
