@@ -28,7 +28,7 @@ def ros_environment(discovery_range: str | None) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from . import bench, match, replay, train
+    from . import bench, match, replay, report, tournament, train
     parser = argparse.ArgumentParser(prog='il', description=__doc__.splitlines()[0])
     parser.add_argument('--discovery-range', choices=DISCOVERY_RANGES, default=None,
                         help='DDS discovery range for every process started (default LOCALHOST)')
@@ -37,6 +37,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_parser(sub)
     train.add_parser(sub)
     replay.add_parser(sub)
+    tournament.add_parser(sub)
+    report.add_parser(sub)
     return parser
 
 
@@ -47,9 +49,11 @@ def main(argv=None) -> int:
         parser.error(f'unrecognized arguments: {" ".join(extra)}')
     args.extra = extra
     ros_environment(args.discovery_range)
+    from il_individual.formations import FormationError
+    from il_skills.nets import WeightsError
     try:
         return int(args.run(args) or 0)
-    except CliError as e:
+    except (CliError, WeightsError, FormationError) as e:
         print(f'il {args.command}: error: {e}', file=sys.stderr)
         return 2
     except KeyboardInterrupt:

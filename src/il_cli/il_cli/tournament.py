@@ -1,0 +1,118 @@
+"""`il tournament`: many matches between team configurations, several at once, with a results table.
+
+Each match is an `il match` of its own (its own processes and its own ROS_DOMAIN_ID, so matches running at
+the same time never see each other), with seeds seed, seed + 1, ...
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from .match import TEAMS
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser('tournament', help='N matches per pairing of teams, with a results table')
+    p.add_argument('--pairings', default='learned:random,learned:scripted',
+                   help='comma-separated LEFT:RIGHT team pairs (teams: ' + ', '.join(sorted(TEAMS)) + ')')
+    p.add_argument('--matches', type=int, default=20, help='matches per pairing (default 20)')
+    p.add_argument('--players', type=int, default=11)
+    p.add_argument('--half-time', type=int, default=3000)
+    p.add_argument('--seed', type=int, default=0)
+    p.add_argument('--jobs', type=int, default=max(1, (os.cpu_count() or 2) // 2),
+                   help='matches at once (default: half the cores)')
+    p.add_argument('--out', type=Path, default=Path('runs/tournament'), help='match logs go here')
+    p.add_argument('--json', action='store_true', help='print the table as one JSON line')
+    p.set_defaults(run=run)
+
+
+def pairings(text: str) -> list[tuple[str, str]]:
+    from .main import CliError
+    out = []
+    for item in text.split(','):
+        left, sep, right = item.partition(':')
+        if not sep or left not in TEAMS or right not in TEAMS:
+            raise CliError(f'--pairings: {item!r} is not LEFT:RIGHT of known teams ({", ".join(sorted(TEAMS))})')
+        out.append((left, right))
+    return out
+
+
+def table(results: list[dict]) -> dict:
+    """Per pairing: wins, draws, losses (of the left team), goals for and against, mean goal difference with
+    a 95% interval (normal approximation)."""
+    rows = {}
+    for r in results:
+        key = f"{r['left']}:{r['right']}"
+        rows.setdefault(key, []).append(r)
+    out = {}
+    for key, rs in rows.items():
+        diffs = [r['score'][0] - r['score'][1] for r in rs if r['score'] is not None]
+        n = len(diffs)
+        mean = sum(diffs) / n if n else 0.0
+        sd = math.sqrt(sum((d - mean) ** 2 for d in diffs) / (n - 1)) if n > 1 else 0.0
+        half = 1.96 * sd / math.sqrt(n) if n > 1 else 0.0
+        out[key] = {'matches': len(rs), 'played': n, 'wins': sum(d > 0 for d in diffs),
+                    'draws': sum(d == 0 for d in diffs), 'losses': sum(d < 0 for d in diffs),
+                    'goals_for': sum(r['score'][0] for r in rs if r['score']),
+                    'goals_against': sum(r['score'][1] for r in rs if r['score']),
+                    'goal_diff_mean': round(mean, 3), 'goal_diff_interval': [round(mean - half, 3), round(mean + half, 3)],
+                    'failed': len(rs) - n}
+    return out
+
+
+def run(args) -> int:
+    jobs = []
+    base_domain = int(os.environ.get('ROS_DOMAIN_ID', '1'))
+    k = 0
+    for left, right in pairings(args.pairings):
+        for i in range(args.matches):
+            seed = args.seed + i
+            log = args.out / f'{left}-vs-{right}' / f'seed{seed}.jsonl'
+            argv = [sys.executable, '-m', 'il_cli.main', 'match', '--json', '--left', left, '--right', right,
+                    '--seed', str(seed), '--players', str(args.players), '--half-time', str(args.half_time),
+                    '--log', str(log)]
+            # a domain of its own per match running at the same time (1..100 and 101..232 are valid)
+            env = dict(os.environ, ROS_DOMAIN_ID=str((base_domain + 1 + k) % 200 + 1))
+            jobs.append({'left': left, 'right': right, 'seed': seed, 'argv': argv, 'env': env, 'log': log})
+            k += 1
+    results, running, start = [], [], time.monotonic()
+    pending = list(jobs)
+    while pending or running:
+        while pending and len(running) < args.jobs:
+            job = pending.pop(0)
+            job['log'].parent.mkdir(parents=True, exist_ok=True)
+            job['proc'] = subprocess.Popen(job['argv'], env=job['env'], stdout=subprocess.PIPE,
+                                           stderr=open(job['log'].with_suffix('.out'), 'w'), text=True)
+            running.append(job)
+        for job in list(running):
+            if job['proc'].poll() is None:
+                continue
+            running.remove(job)
+            out = job['proc'].stdout.read().strip().splitlines()
+            score = None
+            if job['proc'].returncode == 0 and out:
+                try:
+                    score = json.loads(out[-1])['score']
+                except (ValueError, KeyError):
+                    score = None
+            results.append({'left': job['left'], 'right': job['right'], 'seed': job['seed'], 'score': score})
+            print(f"[{len(results)}/{len(jobs)}] {job['left']} v {job['right']} seed {job['seed']}: "
+                  f"{'%d:%d' % tuple(score) if score else 'FAILED (see ' + str(job['log'].with_suffix('.out')) + ')'}"
+                  f"  ({time.monotonic() - start:.0f} s)", file=sys.stderr if args.json else sys.stdout, flush=True)
+        time.sleep(0.2)
+    t = table(results)
+    if args.json:
+        print(json.dumps(t, sort_keys=True))
+    else:
+        print(f"{'pairing':24s} {'W':>3s} {'D':>3s} {'L':>3s} {'GF':>4s} {'GA':>4s}  goal diff (95% interval)")
+        for key, r in t.items():
+            lo, hi = r['goal_diff_interval']
+            print(f"{key:24s} {r['wins']:3d} {r['draws']:3d} {r['losses']:3d} {r['goals_for']:4d} "
+                  f"{r['goals_against']:4d}  {r['goal_diff_mean']:+.2f} [{lo:+.2f}, {hi:+.2f}]"
+                  + (f"  ({r['failed']} failed)" if r['failed'] else ''))
+    return 0

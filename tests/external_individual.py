@@ -1,0 +1,31 @@
+"""A third-party individual-strategy node that knows nothing of il but the contract: it asks its skill node
+to intercept every cycle. Used to show that `il match --<side>-individual cmd:...` swaps a layer."""
+import json
+import sys
+
+import rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
+
+
+def main():
+    side, unum = sys.argv[1], int(sys.argv[2])
+    rclpy.init(args=sys.argv)
+    node = rclpy.create_node('individual', namespace=f'/{side}/p{unum}')
+    pub = node.create_publisher(String, f'/{side}/p{unum}/skill', QoSProfile(depth=5))
+
+    def on_percept(msg):
+        cycle = json.loads(msg.data)['cycle']
+        pub.publish(String(data=json.dumps({'v': 1, 'type': 'SkillRequest', 'cycle': cycle, 'skill': 'intercept',
+                                            'args': {}})))
+    node.create_subscription(String, f'/{side}/p{unum}/percept', on_percept,
+                             QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT))
+    try:
+        rclpy.spin(node)
+    except KeyboardInterrupt:
+        pass
+    rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

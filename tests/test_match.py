@@ -1,0 +1,106 @@
+"""`il match` end to end: a short 3 v 3 match through the script, a layer swapped for an external node,
+Ctrl-C leaving no process behind, a node killed mid-match."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytestmark = [pytest.mark.node, pytest.mark.slow, pytest.mark.timeout(300)]
+HERE = Path(__file__).resolve().parent
+
+
+def il(*args, env_domain, **kw):
+    env = dict(os.environ, ROS_DOMAIN_ID=str(env_domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    return subprocess.Popen([sys.executable, '-m', 'il_cli.main', 'match', *args], env=env, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True, **kw)
+
+
+def descendants(pid: int) -> set[int]:
+    children = {}
+    for d in Path('/proc').iterdir():
+        if d.name.isdigit():
+            try:
+                ppid = int((d / 'stat').read_text().rsplit(')', 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+            children.setdefault(ppid, []).append(int(d.name))
+    out, todo = set(), [pid]
+    while todo:
+        for c in children.get(todo.pop(), []):
+            out.add(c)
+            todo.append(c)
+    return out
+
+
+def alive(pids) -> set[int]:
+    return {p for p in pids if Path(f'/proc/{p}').exists() and 'Z' not in Path(f'/proc/{p}/stat').read_text().split()[2]}
+
+
+def read_until(proc, needle: str, timeout: float = 120.0) -> list[str]:
+    lines, end = [], time.monotonic() + timeout
+    while time.monotonic() < end:
+        line = proc.stdout.readline()
+        if not line:
+            break
+        lines.append(line)
+        if needle in line:
+            return lines
+    raise AssertionError(f'{needle!r} never printed:\n' + ''.join(lines))
+
+
+def test_a_short_3v3_match_with_an_external_layer_keeps_the_rules(tmp_path):
+    log = tmp_path / 'match.jsonl'
+    external = f'cmd:{sys.executable} {HERE / "external_individual.py"} {{side}} {{unum}}'
+    proc = il('--players', '3', '--half-time', '150', '--seed', '3', '--log', str(log), '--json',
+              '--right-individual', external, env_domain=141)
+    out, _ = proc.communicate(timeout=280)
+    assert proc.returncode == 0, out
+    result = json.loads(out.strip().splitlines()[-1])
+    assert result['cycles'] == 300 and result['log'] == str(log)
+    records = [json.loads(line) for line in log.read_text().splitlines()]
+    cycles = [r['cycle'] for r in records]
+    assert cycles == sorted(cycles) and cycles[-1] == 300 and len(set(cycles)) == len(cycles)
+    # the score equals the goals in the log: every change is +1 for one side, right after the ball crossed
+    goals = [0, 0]
+    for prev, cur in zip(records, records[1:]):
+        dl, dr = cur['score_left'] - prev['score_left'], cur['score_right'] - prev['score_right']
+        assert (dl, dr) in ((0, 0), (1, 0), (0, 1))
+        if dl or dr:
+            assert cur['play_mode'] == ('goal_l' if dl else 'goal_r')
+            goals[0] += dl
+            goals[1] += dr
+    assert goals == result['score'] == [records[-1]['score_left'], records[-1]['score_right']]
+    # every layer was at work: decisions of the learned left team, the external layer's requests on the right
+    last = records[-1]['decisions']
+    assert any(d.get('skill') for k, d in last.items() if k.startswith('left/'))
+    assert all(d.get('command', 'absent') != 'absent' for k, d in last.items())
+    assert 'all 15 nodes up' in out
+
+
+def test_ctrl_c_stops_every_process_it_started():
+    proc = il('--players', '2', '--half-time', '3000', env_domain=142)
+    read_until(proc, 'all ')
+    started = descendants(proc.pid)
+    assert len(alive(started)) >= 8                 # sim, 4 skills, 4 individual, 2 captains (+ their threads)
+    os.killpg(proc.pid, signal.SIGINT)              # what the terminal does on Ctrl-C
+    proc.communicate(timeout=60)
+    time.sleep(0.5)
+    assert alive(started) == set()
+
+
+def test_a_node_killed_mid_match_is_reported_and_the_match_finishes():
+    proc = il('--players', '2', '--half-time', '120', '--json', env_domain=143)
+    read_until(proc, 'all ')
+    victim = next(p for p in descendants(proc.pid)
+                  if b'il_individual.node' in Path(f'/proc/{p}/cmdline').read_bytes()
+                  and b'__ns:=/left/p2' in Path(f'/proc/{p}/cmdline').read_bytes())
+    os.kill(victim, signal.SIGKILL)
+    out, _ = proc.communicate(timeout=200)
+    assert proc.returncode == 0, out
+    assert 'node /left/p2/individual exited with code -9' in out
+    assert json.loads(out.strip().splitlines()[-1])['cycles'] == 240
