@@ -7,8 +7,9 @@ the match log, and at the end or on Ctrl-C stops every process it started, by PI
 reported (exit code, last log lines) and the match goes on without it.
 
 Each layer of each side is an implementation name or `cmd:<command line>`: an external node that speaks the
-contract (placeholders {side} {unum} {ns} {captain} are filled in), so a user swaps one layer for their own
-without editing code.
+contract (placeholders {side} {unum} {ns} {captain} {key_file} are filled in), so a user swaps one layer
+for their own without editing code. Each player's skill node gets a secret key (a 0600 file in the run's
+keys/ folder) to sign its commands with; the simulator refuses commands without the right tag.
 """
 from __future__ import annotations
 
@@ -20,7 +21,7 @@ from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 
-from il_msgs_py import contract
+from il_msgs_py import auth, contract
 
 from .processes import ProcessGroup, python_node
 
@@ -102,31 +103,33 @@ def _external(command: str, **fill) -> list[str]:
     return shlex.split(command[len('cmd:'):].format(**fill))
 
 
-def plan(args) -> list[tuple[str, list[str]]]:
-    """(fully qualified node name, argv) of every process of the match."""
+def plan(args, keys_dir: Path) -> list[tuple[str, list[str]]]:
+    """(fully qualified node name, argv) of every process of the match. Each player's command key is
+    keys_dir/<side>-p<n>.key: the simulator refuses commands not signed with it."""
     n = args.players
     captain = min(6, n)
     nodes = [('/sim', python_node('il_sim.node', 'sim', '', {
         'players_left': n, 'players_right': n, 'mode': args.mode, 'seed': args.seed,
         'half_time': args.half_time, 'max_cycles': args.cycles, 'wait_for_players': 2 * n,
-        'wait_for_observers': 1}))]
+        'wait_for_observers': 1, 'keys_dir': str(keys_dir)}))]
     for s in sides(args):
         for unum in range(1, n + 1):
             ns = contract.player_namespace(s.name, unum)
-            fill = dict(side=s.name, unum=unum, ns=ns, captain=captain)
+            key_file = str(auth.key_path(keys_dir, s.name, unum))
+            fill = dict(side=s.name, unum=unum, ns=ns, captain=captain, key_file=key_file)
             base = {'side': s.name, 'unum': unum, 'use_sim_time': True}
             if s.skills.startswith('cmd:'):
                 nodes.append((f'{ns}/skills', _external(s.skills, **fill)))
             elif s.skills == 'chase':
-                nodes.append((f'{ns}/chase', python_node('il_skills.chase', 'chase', ns, base)))
+                nodes.append((f'{ns}/chase', python_node('il_skills.chase', 'chase', ns, {**base, 'key_file': key_file})))
             else:
-                nodes.append((f'{ns}/skills', python_node('il_skills.node', 'skills', ns, base)))
+                nodes.append((f'{ns}/skills', python_node('il_skills.node', 'skills', ns, {**base, 'key_file': key_file})))
             if s.individual.startswith('cmd:'):
                 nodes.append((f'{ns}/individual', _external(s.individual, **fill)))
             elif s.individual != 'none':
                 nodes.append((f'{ns}/individual', python_node('il_individual.node', 'individual', ns, {
                     **base, 'policy': s.individual, 'seed': args.seed})))
-        fill = dict(side=s.name, unum=captain, ns=f'/{s.name}', captain=captain)
+        fill = dict(side=s.name, unum=captain, ns=f'/{s.name}', captain=captain, key_file='')
         if s.captain.startswith('cmd:'):
             nodes.append((f'/{s.name}/captain', _external(s.captain, **fill)))
         elif s.captain != 'none':
@@ -165,9 +168,11 @@ def run(args) -> int:
     from .main import CliError
 
     _check(args)
-    planned = plan(args)
     run_dir = Path('runs') / f'{datetime.now():%Y%m%d-%H%M%S}-seed{args.seed}'
     log = MatchLog(args.log or run_dir / 'match.jsonl')
+    keys_dir = log.path.parent / 'keys'
+    auth.write_keys(keys_dir, [(side, u) for side in contract.SIDES for u in range(1, args.players + 1)])
+    planned = plan(args, keys_dir)
     group = ProcessGroup(log_dir=log.path.parent / 'logs')
     rclpy.init()
     node = Node('match')

@@ -18,7 +18,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
-from il_msgs_py import contract
+from il_msgs_py import auth, contract
 from il_msgs_py.markers import clock_message, world_markers
 from il_msgs_py.messages import Command, ContractError, SimStats
 from il_msgs_py.qos import topic_qos
@@ -50,6 +50,7 @@ class SimNode(Node):
         self.declare_parameter('wait_for_observers', 0)     # ... and /world has this many subscribers (a logger)
         self.declare_parameter('world_period', 1)           # publish /world every this many cycles
         self.declare_parameter('markers_period', 5)         # publish /world_markers every this many cycles
+        self.declare_parameter('keys_dir', '')              # players' command keys (il_msgs_py.auth); '' = off
         g = lambda name: self.get_parameter(name).value  # noqa: E731
         n_left, n_right = int(g('players_left')), int(g('players_right'))
         if not (0 <= n_left <= 11 and 0 <= n_right <= 11 and n_left + n_right > 0):
@@ -89,6 +90,10 @@ class SimNode(Node):
                                          topic_qos('command'))
 
         self.pending: dict[int, Command] = {}      # player index -> command for the next step
+        keys_dir = g('keys_dir')
+        self.keys = {p: auth.load_key(auth.key_path(keys_dir, s, u)) for p, (s, u) in enumerate(self.players)} \
+            if keys_dir else None
+        self.last_accepted = [-1] * len(self.players)   # cycle of each player's last authenticated command
         self.stats = Counter()
         self.rejected = Counter()
         self.logged = set()                         # (player, reason) already logged once
@@ -118,6 +123,13 @@ class SimNode(Node):
             self.reject(who, f'malformed:{e.field}', e.reason)
             return
         now = int(w.cycle[0])
+        if self.keys is not None:
+            why = auth.check(self.keys[p], side, unum, cmd)
+            if why is None and cmd.cycle <= self.last_accepted[p]:
+                why = 'replay'
+            if why is not None:
+                self.reject(who, f'auth:{why}', f'command for cycle {cmd.cycle}')
+                return
         if cmd.cycle > now:
             self.reject(who, 'future_cycle', f'command for cycle {cmd.cycle} at cycle {now}')
             return
@@ -136,6 +148,7 @@ class SimNode(Node):
             self.reject(who, 'say_too_long')
             cmd = Command(cycle=cmd.cycle, body=cmd.body, turn_neck=cmd.turn_neck, change_view=cmd.change_view)
         self.pending[p] = cmd
+        self.last_accepted[p] = max(self.last_accepted[p], cmd.cycle)
 
     def actions(self) -> tuple[physics.Actions, dict]:
         """This cycle's pending commands as the core's arrays."""

@@ -12,7 +12,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from std_msgs.msg import String
 
-from il_msgs_py import contract
+from il_msgs_py import auth, contract
 from il_msgs_py.messages import Command, ContractError, Dash, Kick, Move, Percept, Turn
 from il_msgs_py.qos import topic_qos
 
@@ -56,8 +56,11 @@ class ChasePlayer(Node):
         super().__init__('chase')
         self.declare_parameter('side', 'left')
         self.declare_parameter('unum', 1)
+        self.declare_parameter('key_file', '')          # this player's command key (il_msgs_py.auth); '' = unsigned
         self.side = self.get_parameter('side').value
         self.unum = int(self.get_parameter('unum').value)
+        key_file = self.get_parameter('key_file').value
+        self.key = auth.load_key(key_file) if key_file else None
         self.command_pub = self.create_publisher(
             String, contract.command_topic(self.side, self.unum), topic_qos('command'))
         self.create_subscription(String, contract.percept_topic(self.side, self.unum), self.on_percept,
@@ -72,7 +75,10 @@ class ChasePlayer(Node):
             if self.bad_percepts == 1:
                 self.get_logger().warning(f'ignoring a malformed percept ({e}); further ones are counted')
             return
-        self.command_pub.publish(decide(percept).encode())
+        command = decide(percept)
+        if self.key is not None:
+            command = auth.sign(self.key, self.side, self.unum, command)
+        self.command_pub.publish(command.encode())
 
 
 def main(args=None):

@@ -15,7 +15,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from std_msgs.msg import String
 
-from il_msgs_py import contract
+from il_msgs_py import auth, contract
 from il_msgs_py.messages import Command, ContractError, Percept, SayRequest, SkillRequest, WorldModelSummary
 from il_msgs_py.qos import topic_qos
 
@@ -31,10 +31,13 @@ class SkillNode(Node):
         self.declare_parameter('side', 'left')
         self.declare_parameter('unum', 1)
         self.declare_parameter('weights_dir', '')       # '' = the shipped weights
+        self.declare_parameter('key_file', '')          # this player's command key (il_msgs_py.auth); '' = unsigned
         self.side = self.get_parameter('side').value
         self.unum = int(self.get_parameter('unum').value)
         contract.player_namespace(self.side, self.unum)  # validates both, with a clear error
         weights = self.get_parameter('weights_dir').value
+        key_file = self.get_parameter('key_file').value
+        self.key = auth.load_key(key_file) if key_file else None
         self.skills = registry(Path(weights) if weights else None)
         self.wm = WorldModel(self.side, self.unum)
         self.request: SkillRequest | None = None
@@ -88,6 +91,8 @@ class SkillNode(Node):
                               change_view=command.change_view, say=self.to_say)
             self.to_say = None
         self.last_command = command
+        if self.key is not None:
+            command = auth.sign(self.key, self.side, self.unum, command)
         self.command_pub.publish(command.encode())
         self.summary_pub.publish(self.summary(skill, command).encode())
 
@@ -119,7 +124,7 @@ def main(args=None):
     try:
         node = SkillNode()
         rclpy.spin(node)
-    except WeightsError as e:
+    except (WeightsError, auth.KeyFileError) as e:
         print(f'il_skills: {e}', file=sys.stderr)
         return 1
     except ValueError as e:

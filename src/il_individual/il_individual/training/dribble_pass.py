@@ -1,0 +1,500 @@
+"""Train and evaluate the dribble-or-pass choice (the paper's "Dribble/Pass", individual strategy layer).
+
+Scenario (as the paper): the learner (left 1) with the ball at its feet among four teammates (left 2-5) and
+four opponents (right 1-4), every one of them running the learned basic skills through its own world model.
+Placement (global frame = the learner's team frame): the learner at x in [x_min, x_max], |y| <= y_max, its
+body within +-body_spread degrees of straight up the field, the ball BALL_AHEAD m in front of it; the
+teammates mate_min..mate_max m away within +-mate_spread degrees of the body, the opponents opp_min..opp_max
+m away within +-opp_spread degrees of the body (none nearer than SEPARATION m to another player), everyone
+inside the field, facing the ball. Every player watches for `warmup` cycles (the learner keeps still) so
+that the world models have settled; then the learner's world model gives the net's inputs
+(il_individual.dribble_pass.features: its own viewcone arcs and the goal direction) and the pass skill's
+max-min receiver among the teammates it knows. A configuration where the learner does not have the ball
+in its model, or knows no teammate to pass to (the individual layer then never asks this choice), is skipped.
+
+Labels (as the paper: both decisions are tried on the same configuration): the simulator state, the world
+models and the random generators are copied (il_skills.training.passing.fork_worlds: Simulator copies
+through WorldBatch.take) into one copy per decision:
+
+- dribble: the learner runs the dribble skill;
+- pass: the learner runs the pass skill at its max-min receiver, which then runs the intercept skill until
+  it has the ball.
+
+From then on, whoever of the learner's team has the ball within kickable distance (ground truth) becomes
+the ball's owner and runs the dribble skill (teammates only dribble after receiving a pass: nobody passes
+again; the passer cannot take the ball back in the PASS_LOCKOUT cycles after its kick); the other teammates
+`support` ('hold': face the ball, or 'anticipate': the anticipate skill with the owner as the passer); all
+four opponents run the learned intercept skill. A play-out ends when an opponent has the ball within
+kickable distance, the ball leaves the field or play stops (a goal), or after `horizon` cycles. Its reward:
+
+    reward = (distance gained) - time_cost x (time consumed),
+
+distance gained = the ball's advance in x towards the opponents' goal from the decision to the end (ground
+truth, team frame), time consumed = the play-out's cycles. The better decision is the target (1: pass).
+Configurations whose two rewards differ by less than `tie_margin` m are near-ties: the outcome there is
+decided by the noise of the play-out rather than by the situation, so they are dropped from the data set
+(the metrics report how many). The net (il_skills.training.common.train_mlp, back-propagation, binary
+cross-entropy) is trained on the rest; `holdout` of it is held out to measure the error.
+
+Determinism: the noise a world gets depends on the seed, its place in the batch and the cycle, never on what
+the other worlds do, so the score of a decision played from a copy is the same as when the same batch is
+re-run from scratch with that decision (tests/individual/test_dribble_pass.py checks it).
+
+Evaluation (`il eval dribble-pass`): fresh configurations (another seed), both decisions played out on
+copies of each, the learned choice, always-dribble, always-pass and a random choice read off the same copies:
+the distance gained per possession (mean with a 95% interval), the possession length (cycles until the
+opponents have the ball, mean with a 95% interval), the reward, and the net's error on these situations
+(near-ties dropped as in training) beside its held-out error from training.
+"""
+from __future__ import annotations
+
+import copy
+import math
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from il_msgs_py.messages import Command
+from il_sim.core.params import NoiseConfig
+from il_sim.core.state import PLAY_MODE
+from il_skills import motion
+from il_skills import nets as skill_nets
+from il_skills.skills import base
+from il_skills.training.arena import Arena
+from il_skills.training.common import hp, progress, seed_everything, write_metrics
+
+from .. import dribble_pass as runtime
+
+NAME = runtime.NAME
+FILE = runtime.FILE
+PAPER = {'iterations': 15228, 'error': 0.05}
+LEARNER = 0                     # player index of the learner (left 1)
+N_MATES, N_OPPS = 4, 4
+DRIBBLE, PASS = 0, 1
+DECISIONS = ('dribble', 'pass')
+BALL_AHEAD = 0.55               # m in front of the learner's body
+SEPARATION = 2.5                # m between any two players at the start
+PASS_LOCKOUT = 3                # cycles after its kick in which the passer cannot take the ball back
+
+
+@dataclass
+class Config:
+    """Learn dribble vs pass (back-propagation net) from the learner's viewcone and the goal direction."""
+
+    seed: int = hp(0, 'random seed (placements, simulator, training)')
+    out: Path = hp(runtime.WEIGHTS_DIR, 'where dribble_pass.npz / .metrics.json / .png are written')
+    skills_dir: str = hp('', "the basic skills' weights ('' = il_skills' shipped weights)")
+    configurations: int = hp(3000, 'budget: configurations placed and played out both ways')
+    batch: int = hp(100, 'configurations simulated at once (each forked into a dribble and a pass copy)')
+    warmup: int = hp(4, 'cycles every player watches before the decision (world models settle)')
+    horizon: int = hp(60, 'cycle limit of a play-out')
+    time_cost: float = hp(0.01, 'reward = distance gained - time_cost x cycles (the paper: 0.01)')
+    tie_margin: float = hp(1.0, 'm: configurations whose two rewards differ by less are dropped (near-ties)')
+    support: str = hp('hold', "teammates without the ball: 'hold' or 'anticipate'")
+    x_min: float = hp(-40.0, 'learner x range, m (team frame)')
+    x_max: float = hp(25.0, 'learner x range, m')
+    y_max: float = hp(25.0, 'learner |y| at most, m')
+    body_spread: float = hp(45.0, "degrees: the learner's body within this of straight up the field")
+    mate_min: float = hp(5.0, 'teammates at least this far from the learner, m')
+    mate_max: float = hp(30.0, 'teammates at most this far, m')
+    mate_spread: float = hp(70.0, "degrees: teammates within this of the learner's body direction")
+    opp_min: float = hp(3.0, 'opponents at least this far from the learner, m')
+    opp_max: float = hp(25.0, 'opponents at most this far, m')
+    opp_spread: float = hp(70.0, "degrees: opponents within this of the learner's body direction")
+    hidden: int = hp(16, 'units per hidden layer')
+    layers: int = hp(2, 'hidden layers')
+    epochs: int = hp(400, 'training epochs (full passes over the training set)')
+    lr: float = hp(3e-3, 'Adam learning rate')
+    batch_size: int = hp(64, 'minibatch size')
+    weight_decay: float = hp(1e-4, 'Adam weight decay')
+    holdout: float = hp(0.2, 'share of the labelled configurations held out to measure the error')
+    eval_episodes: int = hp(0, 'configurations evaluated after training (0: none; il eval dribble-pass does it)')
+
+
+# ---------------------------------------------------------------------------------------------------------
+# the basic skills (frozen)
+
+def _skills_dir(weights_dir) -> Path:
+    return skill_nets.WEIGHTS_DIR if not weights_dir else Path(weights_dir)
+
+
+def load_skills(weights_dir=None) -> dict:
+    """The learned basic skills the scenario uses: intercept, pass, dribble, anticipate (each from
+    weights_dir when its file is there, else from il_skills' shipped weights; WeightsError names the file)."""
+    from il_skills.skills import anticipate, dribble, intercept, passing
+    d = _skills_dir(weights_dir)
+    out = {}
+    for name, mod, file in (('intercept', intercept, 'intercept'), ('pass', passing, 'pass'),
+                            ('dribble', dribble, 'dribble'), ('anticipate', anticipate, 'anticipate')):
+        src = d if (d / f'{file}.npz').is_file() else skill_nets.WEIGHTS_DIR
+        out[name] = mod.load(src)
+    return out
+
+
+def describe_skills(weights_dir=None) -> dict:
+    import hashlib
+    d = _skills_dir(weights_dir)
+    out = {}
+    for file in ('intercept', 'pass', 'dribble', 'anticipate'):
+        p = d / f'{file}.npz' if (d / f'{file}.npz').is_file() else skill_nets.WEIGHTS_DIR / f'{file}.npz'
+        out[file] = f'{p} (sha256 {hashlib.sha256(p.read_bytes()).hexdigest()[:12]})' if p.is_file() else 'missing'
+    return out
+
+
+# ---------------------------------------------------------------------------------------------------------
+# configurations
+
+@dataclass
+class Situation:
+    """One configuration, global frame (the learner on the left team): learner (x, y, body), mates, opps."""
+
+    learner: tuple[float, float, float]
+    mates: list[tuple[float, float]]
+    opps: list[tuple[float, float]]
+
+
+def _inside(x, y, margin, params) -> bool:
+    f = params.field
+    return abs(x) <= f.pitch_length / 2 - margin and abs(y) <= f.pitch_width / 2 - margin
+
+
+def _polar(x, y, d, a):
+    return x + d * math.cos(math.radians(a)), y + d * math.sin(math.radians(a))
+
+
+def sample_situation(rng, params, cfg) -> Situation:
+    while True:
+        lx, ly = rng.uniform(cfg.x_min, cfg.x_max), rng.uniform(-cfg.y_max, cfg.y_max)
+        body = rng.uniform(-cfg.body_spread, cfg.body_spread)
+        taken = [(lx, ly)]
+        groups = []
+        for n, lo, hi, spread in ((N_MATES, cfg.mate_min, cfg.mate_max, cfg.mate_spread),
+                                  (N_OPPS, cfg.opp_min, cfg.opp_max, cfg.opp_spread)):
+            pts = []
+            for _ in range(100 * n):
+                x, y = _polar(lx, ly, rng.uniform(lo, hi), body + rng.uniform(-spread, spread))
+                if _inside(x, y, 1.5, params) and all(math.hypot(x - a, y - b) >= SEPARATION for a, b in taken):
+                    pts.append((x, y))
+                    taken.append((x, y))
+                    if len(pts) == n:
+                        break
+            groups.append(pts)
+        if len(groups[0]) == N_MATES and len(groups[1]) == N_OPPS:
+            return Situation((lx, ly, body), groups[0], groups[1])
+
+
+def place(arena: Arena, situations: list[Situation], rng) -> None:
+    sim = arena.sim
+    for b, s in enumerate(situations):
+        lx, ly, body = s.learner
+        bx, by = _polar(lx, ly, BALL_AHEAD, body + rng.uniform(-10, 10))
+        sim.place_player(0, 1, lx, ly, body, worlds=[b])
+        sim.place_ball(bx, by, worlds=[b])
+        for side, pts in ((0, s.mates), (1, s.opps)):
+            for k, (x, y) in enumerate(pts):
+                face = math.degrees(math.atan2(by - y, bx - x)) + rng.uniform(-15, 15)
+                sim.place_player(side, k + 1 + (side == 0), x, y, face, worlds=[b])
+    w = sim.world
+    w.view_phase[:] = rng.integers(0, 2, size=w.view_phase.shape)
+    w.view_phase[:, LEARNER] = 0       # the learner's visuals come after steps 2, 4, ...: fresh at the decision
+    sim.set_play_mode('play_on')
+    arena.reset_models()
+
+
+def warm_up(arena: Arena, cycles: int) -> None:
+    """Everyone but the learner faces the ball for a few cycles; the learner keeps still."""
+    players = list(range(arena.n_players))
+    for _ in range(cycles):
+        arena.observe(players)
+        arena.step({(b, p): base.hold(arena.models[b][p]) for b in range(arena.batch) for p in players[1:]})
+    arena.observe(players)
+
+
+def receiver_of(wm, skills):
+    """The pass skill's max-min receiver among the teammates the learner knows (TrackedPlayer), or None."""
+    from il_skills.skills import passing
+    mates = [t for t in passing.known(wm.teammates)
+             if math.hypot(t.x - wm.me.x, t.y - wm.me.y) > 2.0 and t.unum is not None]
+    if not mates or wm.ball is None or not wm.kickable():
+        return None
+    receiver, _ = skills['pass'].choose_receiver(wm, mates, passing.known(wm.opponents))
+    return receiver
+
+
+def prepare(cfg, rng, B: int, skills):
+    """B configurations placed and warmed up: (arena, situations, features (B, 8), receivers (B,) player
+    index or -1 where the configuration is skipped)."""
+    arena = Arena(B, 1 + N_MATES, N_OPPS, seed=int(rng.integers(2 ** 31)), noise=NoiseConfig())
+    sits = [sample_situation(rng, arena.params, cfg) for _ in range(B)]
+    place(arena, sits, rng)
+    warm_up(arena, cfg.warmup)
+    feats = np.zeros((B, len(runtime.FEATURES)), np.float32)
+    receivers = np.full(B, -1)
+    for b in range(B):
+        wm = arena.models[b][LEARNER]
+        r = receiver_of(wm, skills)
+        if r is None:
+            continue
+        receivers[b] = arena.unums.index(r.unum)      # left unums come first: the player index
+        feats[b] = runtime.features(wm)
+    return arena, sits, feats, receivers
+
+
+# ---------------------------------------------------------------------------------------------------------
+# play-outs
+
+def fork_worlds(arena: Arena, worlds: list[int]) -> Arena:
+    from il_skills.training.passing import fork_worlds as fork
+    return fork(arena, worlds)
+
+
+def play_out(arena: Arena, decisions: np.ndarray, receivers: np.ndarray, skills, horizon: int,
+             support: str = 'hold') -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Play world b out with decisions[b] (DRIBBLE / PASS to player index receivers[b]) as the module
+    docstring says. Returns (distance gained (B,), cycles (B,), end (B,) str: 'lost', 'out', 'limit')."""
+    B, P = arena.batch, arena.n_players
+    w = arena.sim.world
+    n_left = w.n_left
+    kd = arena.params.kickable_distance
+    half_l = arena.params.field.pitch_length / 2
+    half_w = arena.params.field.pitch_width / 2
+    x0 = w.ball_pos[:, 0].astype(np.float64).copy()
+    owner = np.where(decisions == PASS, receivers, LEARNER)
+    pending = decisions == PASS                  # the receiver has not had the ball yet: it intercepts
+    ended = np.zeros(B, bool)
+    end = np.array(['limit'] * B, dtype=object)
+    cycles = np.full(B, horizon)
+    x_end = np.zeros(B)
+    # one intercept object per player of every world: it keeps its plan between cycles
+    icpt = [[copy.copy(skills['intercept']) for _ in range(P)] for _ in range(B)]
+    sk_pass, sk_drib, sk_ant = skills['pass'], skills['dribble'], skills['anticipate']
+
+    def cmd(skill, wm, args=None):
+        try:
+            return skill.act(wm, args or {})
+        except base.SkillError:
+            return base.hold(wm)
+
+    # the decision: the learner's first command
+    first = {}
+    for b in range(B):
+        wm = arena.models[b][LEARNER]
+        if decisions[b] == PASS:
+            first[(b, LEARNER)] = cmd(sk_pass, wm, {'target': arena.unums[receivers[b]]})
+        else:
+            first[(b, LEARNER)] = cmd(sk_drib, wm)
+    cmds = first
+    for t in range(horizon):
+        if t > 0:
+            live = np.flatnonzero(~ended)
+            if len(live) == 0:
+                break
+            arena.observe(list(range(P)), live)
+            cmds = {}
+            for b in live:
+                models = arena.models[b]
+                o = owner[b]
+                for p in range(P):
+                    wm = models[p]
+                    if p >= n_left:
+                        cmds[(b, p)] = cmd(icpt[b][p], wm)
+                    elif p == o:
+                        cmds[(b, p)] = cmd(icpt[b][p], wm) if pending[b] else cmd(sk_drib, wm)
+                    elif support == 'anticipate':
+                        cmds[(b, p)] = cmd(sk_ant, wm, {'passer': arena.unums[o]})
+                    else:
+                        cmds[(b, p)] = base.hold(wm)
+        for b in range(B):
+            if not ended[b]:
+                for p in range(n_left, P):
+                    cmds.setdefault((b, p), cmd(icpt[b][p], arena.models[b][p]))
+                for p in range(1, n_left):
+                    cmds.setdefault((b, p), base.hold(arena.models[b][p]))
+        arena.step({k: v for k, v in cmds.items() if not ended[k[0]]})
+        # ground truth after the step: who has the ball, is it still in play
+        d = np.linalg.norm(w.pos - w.ball_pos[:, None, :], axis=-1)            # (B, P)
+        dm = d[:, :n_left].copy()
+        if t < PASS_LOCKOUT:
+            dm[decisions == PASS, LEARNER] = np.inf
+        near_mate = dm.argmin(axis=1)
+        got_m = dm[np.arange(B), near_mate] <= kd
+        got_o = d[:, n_left:].min(axis=1) <= kd
+        out = (np.abs(w.ball_pos[:, 0]) > half_l) | (np.abs(w.ball_pos[:, 1]) > half_w) | (
+            w.play_mode != PLAY_MODE['play_on'])
+        take = ~ended & got_m & ~got_o
+        owner[take] = near_mate[take]
+        pending[take] = False
+        stop = ~ended & (got_o | out)
+        end[stop & got_o] = 'lost'
+        end[stop & ~got_o] = 'out'
+        cycles[stop] = t + 1
+        x_end[stop] = w.ball_pos[stop, 0]
+        ended |= stop
+        if ended.all():
+            break
+    x_end[~ended] = w.ball_pos[~ended, 0]
+    return x_end - x0, cycles, end
+
+
+def label_batch(cfg, rng, B: int, skills):
+    """B configurations played out both ways on copies: (features (n, 8), gain (n, 2), cycles (n, 2),
+    ends (n, 2), skipped) for the n configurations that were not skipped."""
+    arena, _, feats, receivers = prepare(cfg, rng, B, skills)
+    keep = np.flatnonzero(receivers >= 0)
+    if len(keep) == 0:
+        return feats[:0], np.zeros((0, 2)), np.zeros((0, 2), int), np.zeros((0, 2), object), B
+    twin = fork_worlds(arena, [int(b) for b in keep for _ in DECISIONS])
+    decisions = np.tile(np.array([DRIBBLE, PASS]), len(keep))
+    gain, cycles, end = play_out(twin, decisions, np.repeat(receivers[keep], 2), skills, cfg.horizon, cfg.support)
+    return feats[keep], gain.reshape(-1, 2), cycles.reshape(-1, 2), end.reshape(-1, 2), B - len(keep)
+
+
+def rewards(gain: np.ndarray, cycles: np.ndarray, time_cost: float) -> np.ndarray:
+    return gain - time_cost * cycles
+
+
+def generate(cfg, rng, skills, configurations: int, desc: str = 'dribble-pass play-outs') -> dict:
+    xs, gs, cs, es = [], [], [], []
+    skipped = 0
+    bar = progress(configurations, desc)
+    done = 0
+    while done < configurations:
+        B = min(cfg.batch, configurations - done)
+        x, g, c, e, s = label_batch(cfg, rng, B, skills)
+        xs.append(x), gs.append(g), cs.append(c), es.append(e)
+        skipped += s
+        done += B
+        bar.update(B)
+    bar.close()
+    return {'x': np.concatenate(xs), 'gain': np.concatenate(gs), 'cycles': np.concatenate(cs),
+            'end': np.concatenate(es), 'skipped': skipped}
+
+
+# ---------------------------------------------------------------------------------------------------------
+# training
+
+def _jsonable(d: dict) -> dict:
+    return {k: (str(v) if isinstance(v, Path) else v) for k, v in d.items()}
+
+
+def train(cfg: Config) -> dict:
+    import torch
+    from il_skills.training.common import plot_curves, train_mlp
+    torch.set_num_threads(1)
+    rng = seed_everything(cfg.seed)
+    skills = load_skills(cfg.skills_dir)
+    t0 = time.time()
+    data = generate(cfg, rng, skills, cfg.configurations)
+    t_data = time.time() - t0
+    r = rewards(data['gain'], data['cycles'], cfg.time_cost)
+    margin = r[:, PASS] - r[:, DRIBBLE]
+    y = (margin > 0).astype(np.float32)
+    keep = np.abs(margin) >= cfg.tie_margin
+    x, yk = data['x'][keep], y[keep]
+    meta = dict(runtime.META, name=NAME, config=_jsonable(asdict(cfg)), skills=describe_skills(cfg.skills_dir),
+                recreate='il train dribble-pass', time_cost=cfg.time_cost, tie_margin=cfg.tie_margin)
+    t1 = time.time()
+    net, curve = train_mlp(x, yk[:, None], hidden=(cfg.hidden,) * cfg.layers, output='sigmoid',
+                           epochs=cfg.epochs, lr=cfg.lr, batch_size=cfg.batch_size, seed=cfg.seed,
+                           weight_decay=cfg.weight_decay, holdout=cfg.holdout, meta=meta, desc='train dribble-pass')
+    t_train = time.time() - t1
+    n_fit = len(x) - int(round(len(x) * cfg.holdout))
+    iterations = [e * math.ceil(n_fit / cfg.batch_size) for e in curve['epoch']]
+    net.meta['holdout_error'] = curve['holdout_error'][-1]
+    cfg.out.mkdir(parents=True, exist_ok=True)
+    net.save(cfg.out / f'{FILE}.npz')
+    metrics = {
+        'name': NAME, 'config': _jsonable(asdict(cfg)), 'skills': describe_skills(cfg.skills_dir),
+        'dataset': {
+            'configurations': int(cfg.configurations), 'labelled': int(len(r)), 'skipped': int(data['skipped']),
+            'near_ties_dropped': int((~keep).sum()), 'used': int(len(x)),
+            'holdout': int(round(len(x) * cfg.holdout)),
+            'pass_better_rate': float(yk.mean()) if len(yk) else None,
+            'mean_reward': {'dribble': float(r[:, DRIBBLE].mean()), 'pass': float(r[:, PASS].mean())},
+            'ends': {DECISIONS[k]: {e: int((data['end'][:, k] == e).sum()) for e in ('lost', 'out', 'limit')}
+                     for k in (DRIBBLE, PASS)},
+        },
+        'holdout_error': curve['holdout_error'][-1], 'holdout_loss': curve['holdout_loss'][-1],
+        'train_error': curve['train_error'][-1],
+        'best_epoch_holdout_error': float(min(curve['holdout_error'])),
+        'majority_error': float(min(yk.mean(), 1 - yk.mean())) if len(yk) else None,
+        'iterations': iterations[-1], 'paper': dict(PAPER),
+        'data_seconds': round(t_data, 1), 'train_seconds': round(t_train, 1),
+    }
+    plot_curves(cfg.out / f'{FILE}.png', 'dribble vs pass BPNN: viewcone arcs + goal direction',
+                {'train loss': (iterations, curve['train_loss']),
+                 'held-out loss': (iterations, curve['holdout_loss']),
+                 'train error': (iterations, curve['train_error']),
+                 'held-out error': (iterations, curve['holdout_error'])},
+                'iterations (minibatch updates)', 'cross-entropy / error',
+                reference={"paper: 5% error": PAPER['error'], 'majority error': metrics['majority_error'] or 0.0})
+    if cfg.eval_episodes:
+        t2 = time.time()
+        metrics['evaluation'] = evaluate(cfg.seed + 1, cfg.eval_episodes, cfg.out, skills_dir=cfg.skills_dir)
+        metrics['eval_seconds'] = round(time.time() - t2, 1)
+    write_metrics(cfg.out / f'{FILE}.metrics.json', metrics)
+    return metrics
+
+
+# ---------------------------------------------------------------------------------------------------------
+# evaluation
+
+def _mean_ci(v: np.ndarray) -> dict:
+    v = np.asarray(v, np.float64)
+    n = len(v)
+    m = float(v.mean()) if n else math.nan
+    h = 1.96 * float(v.std(ddof=1)) / math.sqrt(n) if n > 1 else math.nan
+    return {'mean': round(m, 3), 'interval': [round(m - h, 3), round(m + h, 3)]}
+
+
+def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = None,
+             skills_dir=None, batch: int = 100) -> dict:
+    """Fresh configurations played out both ways; the learned choice, always-dribble, always-pass and a random
+    choice on the same copies. weights_dir: where dribble_pass.npz is (default the shipped one); the basic
+    skills come from skills_dir, else weights_dir where it holds them, else il_skills' shipped weights."""
+    episodes = 500 if episodes is None else int(episodes)
+    choice = runtime.load(weights_dir)
+    trained = asdict(Config())
+    trained.update({k: v for k, v in choice.net.meta.get('config', {}).items() if k in trained})
+    cfg = Config(**{k: (Path(v) if k == 'out' else v) for k, v in trained.items()})
+    if skills_dir is None:
+        skills_dir = weights_dir if weights_dir is not None and any(
+            (Path(weights_dir) / f'{f}.npz').is_file() for f in ('intercept', 'dribble')) else cfg.skills_dir
+    skills = load_skills(skills_dir)
+    rng = np.random.default_rng(seed)
+    pick_rng = np.random.default_rng(seed + 7919)
+    xs, gs, cs = [], [], []
+    skipped, done = 0, 0
+    bar = progress(episodes, 'eval dribble-pass')
+    while done < episodes:
+        B = min(batch, episodes - done)
+        x, g, c, _, s = label_batch(cfg, rng, B, skills)
+        xs.append(x), gs.append(g), cs.append(c)
+        skipped += s
+        done += B
+        bar.update(B)
+    bar.close()
+    x, g, c = np.concatenate(xs), np.concatenate(gs), np.concatenate(cs)
+    n = len(x)
+    r = rewards(g, c, cfg.time_cost)
+    learned = (choice.p_pass_better(x) >= runtime.THRESHOLD).astype(int) if n else np.zeros(0, int)
+    picks = {'learned': learned, 'dribble': np.zeros(n, int), 'pass': np.ones(n, int),
+             'random': pick_rng.integers(0, 2, n), 'oracle': (r[:, PASS] > r[:, DRIBBLE]).astype(int)}
+    rows = np.arange(n)
+    out = {}
+    for name, k in picks.items():
+        out[name] = {'distance_gained': _mean_ci(g[rows, k]), 'possession_cycles': _mean_ci(c[rows, k]),
+                     'reward': _mean_ci(r[rows, k]), 'pass_rate': round(float(k.mean()), 3) if n else None}
+    margin = r[:, PASS] - r[:, DRIBBLE]
+    clear = np.abs(margin) >= cfg.tie_margin
+    wrong = learned[clear] != (margin[clear] > 0)
+    err = float(wrong.mean()) if clear.any() else math.nan
+    out.update({
+        'holdout_error': choice.net.meta.get('holdout_error'),
+        'eval_error': round(err, 4), 'eval_error_all': round(float((learned != picks['oracle']).mean()), 4),
+        'eval_labelled': int(clear.sum()), 'paper': dict(PAPER),
+        'episodes': int(n), 'skipped': int(skipped), 'seed': seed, 'tie_margin': cfg.tie_margin,
+    })
+    return out
