@@ -23,8 +23,8 @@ class FakeShoot:
     def __init__(self, p):
         self.p = p
 
-    def best_probability(self, wm):
-        return self.p
+    def probabilities(self, wm):
+        return np.array([self.p / 2, self.p, self.p / 3])
 
 
 def individual(pass_success=0.9, p_goal=0.8):

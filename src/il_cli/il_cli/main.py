@@ -61,4 +61,6 @@ def main(argv=None) -> int:
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    # run as il_cli.main, not __main__, so that every module raises the same CliError class
+    from il_cli.main import main as il_main
+    sys.exit(il_main())

@@ -129,7 +129,7 @@ class IndividualNode(Node):
             pass    # the simulator counts malformed commands; here they only cost dead reckoning
 
     def check_stale(self) -> None:
-        if self.last_percept_wall is None or time.monotonic() - self.last_percept_wall > STALE_S:
+        if self.last_percept_wall is not None and time.monotonic() - self.last_percept_wall > STALE_S:
             self.say_once('stale', f'no percept for over {STALE_S:.0f} s: the world model is stale, '
                           f'asking the skill node to hold')
             self.skill_pub.publish(SkillRequest(cycle=self.wm.cycle, skill='hold', args={}).encode())

@@ -105,7 +105,7 @@ class Individual:
                 ['shoot'] if math.hypot(gx - wm.me.x, gy - wm.me.y) < SHOOT_RANGE else [])
             return Decision(kind, self.rng.choice(options), reason='random')
         if math.hypot(gx - wm.me.x, gy - wm.me.y) < SHOOT_RANGE:
-            p_goal = self.skills['shoot'].best_probability(wm)
+            p_goal = float(self.skills['shoot'].probabilities(wm).max())
             scores['shoot'] = round(p_goal, 3)
             if p_goal >= SHOOT_MIN:
                 return Decision(kind, 'shoot', scores=scores, reason='in range with a good aim')

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import time
 from collections import Counter
+from pathlib import Path
 
 import numpy as np
 import rclpy
@@ -51,6 +52,9 @@ class SimNode(Node):
         self.declare_parameter('world_period', 1)           # publish /world every this many cycles
         self.declare_parameter('markers_period', 5)         # publish /world_markers every this many cycles
         self.declare_parameter('keys_dir', '')              # players' command keys (il_msgs_py.auth); '' = off
+        self.declare_parameter('checkpoint', '')            # save the game here every checkpoint_period cycles
+        self.declare_parameter('checkpoint_period', 100)
+        self.declare_parameter('resume', False)             # start from the checkpoint file if there is one
         g = lambda name: self.get_parameter(name).value  # noqa: E731
         n_left, n_right = int(g('players_left')), int(g('players_right'))
         if not (0 <= n_left <= 11 and 0 <= n_right <= 11 and n_left + n_right > 0):
@@ -68,8 +72,20 @@ class SimNode(Node):
         self.params = ServerParams(half_time=int(g('half_time')), kick_off_wait=int(g('kick_off_wait')))
         noise = NoiseConfig(motion=g('noise_motion'), kick=g('noise_kick'), turn=g('noise_turn'),
                             vision=g('noise_vision'))
-        self.sim = Simulator(batch=1, n_left=n_left, n_right=n_right, params=self.params, noise=noise,
-                             seed=int(g('seed')))
+        self.checkpoint = g('checkpoint')
+        self.checkpoint_period = max(1, int(g('checkpoint_period')))
+        if g('resume') and self.checkpoint and Path(self.checkpoint).is_file():
+            self.sim = Simulator.load(self.checkpoint)
+            w = self.sim.world
+            if (w.n_left, w.n_right) != (n_left, n_right):
+                raise ValueError(f'checkpoint {self.checkpoint} is of a {w.n_left} v {w.n_right} game, '
+                                 f'not {n_left} v {n_right}')
+            self.params = self.sim.params
+            self.get_logger().info(f'resumed from {self.checkpoint} at cycle {int(w.cycle[0])}, '
+                                   f'score {int(w.score[0, 0])}:{int(w.score[0, 1])}')
+        else:
+            self.sim = Simulator(batch=1, n_left=n_left, n_right=n_right, params=self.params, noise=noise,
+                                 seed=int(g('seed')))
 
         self.clock_pub = self.create_publisher(Clock, contract.CLOCK_TOPIC, topic_qos('clock'))
         self.game_pub = self.create_publisher(String, contract.GAME_TOPIC, topic_qos('game'))
@@ -233,9 +249,12 @@ class SimNode(Node):
             if report.goals.any():
                 g = self.sim.game_state(0)
                 self.get_logger().info(f'goal at cycle {g.cycle}: {g.score_left}:{g.score_right}')
-            if int(self.sim.world.cycle[0]) % 10 == 0:
+            cycle = int(self.sim.world.cycle[0])
+            if cycle % 10 == 0:
                 self.refresh_connected()
                 self.publish_stats()
+            if self.checkpoint and cycle % self.checkpoint_period == 0:
+                self.sim.save(self.checkpoint)
             self.publish()
         self.publish_stats()
         g = self.sim.game_state(0)

@@ -8,6 +8,7 @@ why, once. Only numpy at run time: the learned skills are exported weights, neve
 from __future__ import annotations
 
 import sys
+import time
 from pathlib import Path
 
 import rclpy
@@ -23,6 +24,8 @@ from .nets import WeightsError
 from .skills import registry
 from .skills.base import SkillError, hold
 from .world_model import WorldModel
+
+STALE_S = 1.0       # no percept for this long (wall time): the simulator is gone
 
 
 class SkillNode(Node):
@@ -50,7 +53,17 @@ class SkillNode(Node):
         self.create_subscription(String, contract.skill_topic(s, u), self.on_skill, topic_qos('skill'))
         self.create_subscription(String, contract.say_topic(s, u), self.on_say, topic_qos('say'))
         self.to_say: str | None = None
+        self.last_percept_wall: float | None = None
+        self.create_timer(STALE_S, self.check_stale)
         self.get_logger().info(f'{s} {u}: skills {sorted(self.skills)}')
+
+    def check_stale(self) -> None:
+        """No percept for STALE_S (wall time, as sim time stops with the simulator): say so once and send
+        nothing, so the player stands still; speak again once percepts are back and stop again."""
+        if self.last_percept_wall is not None and time.monotonic() - self.last_percept_wall > STALE_S:
+            self.say_once('stale', f'no percept for over {STALE_S:.0f} s: is the simulator gone? holding still')
+        else:
+            self.said.discard('stale')
 
     def say_once(self, key: str, text: str) -> None:
         if key not in self.said:
@@ -84,6 +97,7 @@ class SkillNode(Node):
         if (percept.side, percept.unum) != (self.side, self.unum):
             self.say_once('foreign', f'ignoring a percept for {percept.side} {percept.unum}')
             return
+        self.last_percept_wall = time.monotonic()
         self.wm.update(percept, self.last_command)
         command, skill = self.decide()
         if self.to_say is not None:

@@ -5,7 +5,10 @@ PettingZoo-parallel in spirit: every player acts at once each cycle, every playe
 from __future__ import annotations
 
 import copy
+import os
+import pickle
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -15,6 +18,9 @@ from il_msgs_py.messages import BallTruth, GameState, Heard, Percept, PlayerTrut
 from . import physics, referee, vision
 from .params import NoiseConfig, ServerParams
 from .state import COUNT, PLAY_MODE, SIDE_NAMES, VIEW_WIDTHS, WorldBatch
+
+
+CHECKPOINT_FORMAT = 1
 
 
 @dataclass
@@ -64,6 +70,28 @@ class Simulator:
     def place_ball(self, x: float, y: float, vx: float = 0.0, vy: float = 0.0, worlds=slice(None)) -> None:
         self.world.ball_pos[worlds] = (x, y)
         self.world.ball_vel[worlds] = (vx, vy)
+
+    def save(self, path) -> None:
+        """Write the whole simulation (worlds, random generators, what is heard next) to path, atomically:
+        a crash while writing leaves the previous checkpoint."""
+        path = Path(path)
+        tmp = path.with_name(path.name + '.tmp')
+        with open(tmp, 'wb') as f:
+            pickle.dump({'format': CHECKPOINT_FORMAT, 'simulator': self}, f, protocol=pickle.HIGHEST_PROTOCOL)
+        os.replace(tmp, path)
+
+    @staticmethod
+    def load(path) -> 'Simulator':
+        """A simulation saved by save() (a file this simulator wrote: pickle is not for untrusted input)."""
+        try:
+            with open(path, 'rb') as f:
+                doc = pickle.load(f)
+        except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError) as e:
+            raise ValueError(f'checkpoint {path}: cannot read it ({type(e).__name__}: {e})') from None
+        if not isinstance(doc, dict) or doc.get('format') != CHECKPOINT_FORMAT or \
+                not isinstance(doc.get('simulator'), Simulator):
+            raise ValueError(f'checkpoint {path}: not a simulator checkpoint of format {CHECKPOINT_FORMAT}')
+        return doc['simulator']
 
     # -- one cycle ---------------------------------------------------------------------------------------
     def step(self, actions: physics.Actions, says: dict[tuple[int, int], str] | None = None) -> StepReport:

@@ -1,0 +1,524 @@
+"""Training and evaluation of the captain: Q-TD over the formations (the paper's "Team Strategy Layer").
+
+The captain is one player of the team (uniform number `captain`). Every `decision_period` (100) cycles it
+discretises the game from ITS OWN world model, exactly as the captain node does (il_team.captain.observe on
+that player's WorldModel in the Arena: 1944 states), and chooses a formation (a set of home areas,
+il_individual.formations) for its whole team. The reward of a decision is how far the ball advanced towards
+the opponents' goal (team frame x, ground truth) over the following 100 cycles. The Q-table is learned by
+one-step Q-TD on each decision:
+
+    Q(s, a) += step * (r + gamma * max_a' Q(s', a') - Q(s, a)),   step = max(alpha, 1 / n(s, a))
+
+(the first visits of a state-action average their targets; the last window of a match is terminal: target r).
+
+Ball advance across a reset: the referee puts the ball back on the centre spot at every kick-off (after a
+goal, at half time); those jumps are not play and are not counted (`ball_advance`). So a goal we score
+counts as the ball's run up to the goal line, and the return of a whole match telescopes to about
+52.5 m x goal difference + where the ball ends.
+
+Matches: full matches (two halves, kick-offs, goals, set plays by the referee) on the vectorised simulator
+core, `batch` matches at once, both teams played by their individual strategy and basic skills through
+their own world models (il_individual.training.play.TeamPlay), all frozen. Our (left) team learns; the
+right team's captain is drawn from `opponents` in turn: `scripted` (il_team.captain.ScriptedCaptain: by the
+ball's third), `random` (a random formation at each decision) and `fixed:<formation>`.
+
+Cost (the reason for the defaults): every player's decisions are Python, about 0.5 ms per player and cycle
+on this machine, so the paper's 11 v 11 matches of 6000 cycles would take minutes each. The default trains
+on 5 v 5 matches of 2 x 500 cycles (about 7 s a match); `--players 11 --half-time 3000` gives the full game
+at about 100 times the cost.
+
+`evaluate` plays the learned captain, each fixed formation and the random captain against the same
+opponents with the same seeds, in the settings the Q-table was trained in (its meta).
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import random
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from il_msgs_py.contract import PLAY_MODES
+from il_skills import nets
+from il_skills.training.common import hp, progress, write_metrics
+
+from .. import captain
+
+NAME = 'captain'
+DEFAULT_OUT = Path(__file__).resolve().parents[1] / 'weights'
+DEFAULT_OPPONENTS = 'scripted,random,fixed:half_half,fixed:offensive,fixed:defensive'
+DEFAULT_EVAL_MATCHES = 12
+# the referee teleports the ball to the centre spot when it switches to these modes (kick-off, half time)
+RESET_MODES = np.array([PLAY_MODES.index(m) for m in ('before_kick_off', 'kick_off_l', 'kick_off_r')])
+
+
+@dataclass
+class Config:
+    """Q-TD of the captain's formation choice in full (small) matches."""
+
+    seed: int = hp(0, 'random seed: the same seed gives the same Q-table')
+    out: Path = hp(DEFAULT_OUT, 'where captain.npz, captain.metrics.json and captain.png are written')
+    players: int = hp(5, 'players a side (the paper: 11; 5 keeps a match affordable on a shared 2-core machine)')
+    half_time: int = hp(500, 'cycles per half (the paper: 3000); a match is two halves')
+    matches: int = hp(48, 'training matches')
+    batch: int = hp(4, 'matches played at once (worlds of one simulator batch)')
+    decision_period: int = hp(100, "cycles between the captain's decisions = the reward window")
+    captain: int = hp(2, "the captain's uniform number, on both sides (must be <= players)")
+    alpha: float = hp(0.1, 'least Q-TD step size; a state-action averages its first 1/alpha targets')
+    gamma: float = hp(0.9, 'discount per decision (per 100 cycles)')
+    epsilon_start: float = hp(1.0, 'exploration rate of the first match')
+    epsilon_end: float = hp(0.2, 'exploration rate once the decay is over')
+    epsilon_decay: float = hp(0.75, 'share of the training matches over which epsilon falls linearly')
+    opponents: str = hp(DEFAULT_OPPONENTS, "the right team's captains (comma separated), one per match in turn: "
+                        'scripted, random, fixed:<formation>')
+    choice: str = hp('auto', "both teams' dribble-or-pass choice: learned, scripted, or auto (learned when "
+                     'il_individual/weights/dribble_pass.npz loads, else scripted)')
+    eval_matches: int = hp(0, 'after training, evaluate with this many matches per captain into the metrics '
+                           '(0: skip; `il eval team` does it on its own)')
+
+
+# -- the reward ----------------------------------------------------------------------------------------------
+def ball_advance(prev_x: np.ndarray, x: np.ndarray, reset: np.ndarray) -> np.ndarray:
+    """One cycle's advance of the ball towards the opponents' goal (team frame x), 0 where the referee put
+    the ball back on the centre spot this cycle (kick-off after a goal, half time)."""
+    return np.where(reset, 0.0, np.asarray(x, np.float64) - np.asarray(prev_x, np.float64))
+
+
+def window_reward(xs, resets=None) -> float:
+    """The reward of a decision: the ball's advance over a window, from its team-frame x at the decision
+    (xs[0]) and at every cycle after (xs[1:]); resets[k] marks a referee reset between xs[k] and xs[k+1]."""
+    xs = np.asarray(xs, np.float64)
+    resets = np.zeros(len(xs) - 1, bool) if resets is None else np.asarray(resets, bool)
+    return float(ball_advance(xs[:-1], xs[1:], resets).sum())
+
+
+# -- captains ------------------------------------------------------------------------------------------------
+def make_captain(name: str, formations: list[str], rng: random.Random, table: nets.QTable | None = None):
+    """An il_team.captain policy by name: learned (needs table), scripted, random, fixed:<formation>."""
+    if name == 'learned':
+        return captain.LearnedCaptain(table, formations)
+    if name == 'scripted':
+        return captain.ScriptedCaptain(formations)
+    if name == 'random':
+        return captain.RandomCaptain(formations, rng)
+    if name.startswith('fixed:') and name.split(':', 1)[1] in formations:
+        return captain.FixedCaptain(name.split(':', 1)[1])
+    raise ValueError(f"unknown captain {name!r}: expected learned, scripted, random or fixed:<formation> "
+                     f'with a formation among {formations}')
+
+
+def parse_opponents(text: str, formations: list[str]) -> list[str]:
+    names = [s.strip() for s in str(text).split(',') if s.strip()]
+    if not names:
+        raise ValueError('opponents: at least one captain is needed')
+    for n in names:
+        if n == 'learned':
+            raise ValueError('opponents: the learned captain cannot be its own opponent here')
+        make_captain(n, formations, random.Random(0))
+    return names
+
+
+def resolve_choice(choice: str) -> str:
+    """'auto' -> 'learned' when the learned dribble-or-pass net loads, else 'scripted'."""
+    if choice not in ('auto', 'learned', 'scripted', 'random'):
+        raise ValueError(f"choice must be auto, learned, scripted or random, got {choice!r}")
+    if choice != 'auto':
+        return choice
+    try:
+        from il_individual import dribble_pass
+        dribble_pass.load()
+        return 'learned'
+    except (ImportError, nets.WeightsError):
+        return 'scripted'
+
+
+# -- the environment: B matches of TeamPlay ------------------------------------------------------------------
+class MatchEnv:
+    """`len(opponents)` full matches at once: our (left) team's formation is set from outside (the captain
+    being trained or evaluated); the right team's by its own captain policy, which observes through its own
+    captain player's world model. The trainer calls, every cycle, observe() then (at a decision) state() and
+    set_formation(), then act(), which returns the ball's advance for the left team this cycle."""
+
+    def __init__(self, players: int, half_time: int, captain_unum: int, choice: str, opponents: list[str],
+                 period: int, seed: int):
+        from il_individual.training.play import TeamPlay, TeamSpec
+        from il_skills.training.arena import Arena
+        from il_sim.core.params import ServerParams
+        if not 1 <= captain_unum <= players:
+            raise ValueError(f'captain {captain_unum} is not a player of a team of {players}')
+        params = dataclasses.replace(ServerParams(), half_time=int(half_time))
+        self.batch = len(opponents)
+        self.arena = Arena(self.batch, players, players, seed=seed, params=params)
+        self.play = TeamPlay(self.arena, TeamSpec(choice=choice, seed=seed), TeamSpec(choice=choice, seed=seed + 1))
+        self.formations = sorted(self.play.formations)
+        self.opponents = [make_captain(n, self.formations, random.Random(seed * 1009 + b))
+                          for b, n in enumerate(opponents)]
+        w = self.arena.sim.world
+        self.cap = {'left': w.index(0, captain_unum), 'right': w.index(1, captain_unum)}
+        self.cycles = params.halves * params.half_time
+        self.period = int(period)
+        self.t = 0
+        self.prev_x = w.ball_pos[:, 0].astype(np.float64).copy()
+
+    def observe(self) -> None:
+        self.arena.observe(self.play.players)
+
+    def state(self, b: int, side: str = 'left') -> int:
+        """The captain's state from its own world model (as the captain node computes it)."""
+        return captain.state_index(captain.observe(self.arena.models[b][self.cap[side]]))
+
+    def set_formation(self, b: int, name: str) -> None:
+        self.play.set_formation(b, 'left', name)
+
+    def act(self) -> np.ndarray:
+        if self.t % self.period == 0:
+            for b, opp in enumerate(self.opponents):
+                self.play.set_formation(b, 'right', opp.choose(self.state(b, 'right')))
+        report = self.arena.step({(b, p): self.play.command(b, p)
+                                  for b in range(self.batch) for p in self.play.players})
+        w = self.arena.sim.world
+        x = w.ball_pos[:, 0].astype(np.float64)
+        reset = report.mode_changed & np.isin(w.play_mode, RESET_MODES)
+        d = ball_advance(self.prev_x, x, reset)
+        self.prev_x = x.copy()
+        self.t += 1
+        return d
+
+    def score(self) -> np.ndarray:
+        """(B, 2): goals of the left (ours) and the right team."""
+        return self.arena.sim.world.score.astype(int).copy()
+
+
+def real_env(cfg_like: dict, opponents: list[str], seed: int) -> MatchEnv:
+    return MatchEnv(cfg_like['players'], cfg_like['half_time'], cfg_like['captain'], cfg_like['choice'],
+                    opponents, cfg_like['decision_period'], seed)
+
+
+def play_round(env, columns: list[str], choose, period: int, on_transition=None) -> dict:
+    """Play env's matches to the end. choose(b, state) -> column index, every `period` cycles; after each
+    window on_transition(b, s, a, r, s_next or None at the end). Returns per world the window rewards, the
+    (state, column) decisions and the score."""
+    B = env.batch
+    prev: list[tuple[int, int] | None] = [None] * B
+    acc = np.zeros(B)
+    rewards = [[] for _ in range(B)]
+    decisions = [[] for _ in range(B)]
+    for t in range(env.cycles):
+        env.observe()
+        if t % period == 0:
+            for b in range(B):
+                s = env.state(b)
+                if prev[b] is not None:
+                    rewards[b].append(float(acc[b]))
+                    if on_transition is not None:
+                        on_transition(b, prev[b][0], prev[b][1], float(acc[b]), s)
+                a = int(choose(b, s))
+                env.set_formation(b, columns[a])
+                prev[b], acc[b] = (s, a), 0.0
+                decisions[b].append((s, a))
+        acc += env.act()
+    for b in range(B):
+        if prev[b] is not None:
+            rewards[b].append(float(acc[b]))
+            if on_transition is not None:
+                on_transition(b, prev[b][0], prev[b][1], float(acc[b]), None)
+    return {'rewards': rewards, 'decisions': decisions, 'score': env.score()}
+
+
+# -- Q-TD ------------------------------------------------------------------------------------------------------
+def td_update(q: np.ndarray, visits: np.ndarray, s: int, a: int, r: float, s_next: int | None,
+              alpha: float, gamma: float) -> float:
+    """One Q-TD step on (s, a); returns the TD error."""
+    visits[s, a] += 1
+    step = max(alpha, 1.0 / visits[s, a])
+    target = r if s_next is None else r + gamma * float(q[s_next].max())
+    err = target - float(q[s, a])
+    q[s, a] += step * err
+    return err
+
+
+def greedy(q_row: np.ndarray, rng: np.random.Generator) -> int:
+    best = np.flatnonzero(q_row == q_row.max())
+    return int(best[0] if len(best) == 1 else rng.choice(best))
+
+
+def epsilon_at(cfg: Config, match: int) -> float:
+    span = max(1.0, cfg.epsilon_decay * cfg.matches)
+    f = min(1.0, match / span)
+    return cfg.epsilon_start + (cfg.epsilon_end - cfg.epsilon_start) * f
+
+
+def fill_unvisited(q: np.ndarray, visits: np.ndarray) -> np.ndarray:
+    """The shipped table: every state-action never tried gets the visit-weighted mean Q of that formation
+    over the visited states with the same ball band (else over all visited states), so that the greedy
+    captain falls back on what it learned of the situation instead of on column 0."""
+    out = q.astype(np.float64).copy()
+    bands = np.arange(q.shape[0]) % captain.PARTITIONS
+    for a in range(q.shape[1]):
+        seen = visits[:, a] > 0
+        overall = float(np.average(q[seen, a], weights=visits[seen, a])) if seen.any() else 0.0
+        for band in range(captain.PARTITIONS):
+            here = seen & (bands == band)
+            value = float(np.average(q[here, a], weights=visits[here, a])) if here.any() else overall
+            out[(bands == band) & ~seen, a] = value
+    return out.astype(np.float32)
+
+
+def _setting(cfg: Config, choice: str) -> dict:
+    return {'players': cfg.players, 'half_time': cfg.half_time, 'captain': cfg.captain, 'choice': choice,
+            'decision_period': cfg.decision_period}
+
+
+def train(cfg: Config, env_factory=None) -> dict:
+    """Q-TD of the captain; writes <out>/captain.{npz,metrics.json,png}, returns the metrics. env_factory
+    (setting, opponents, seed) -> env stands in for the matches in tests (default: MatchEnv)."""
+    t0 = time.time()
+    random.seed(cfg.seed)
+    rng = np.random.default_rng(cfg.seed)
+    from il_individual import formations as fm
+    columns = sorted(fm.load_dir())
+    opponents = parse_opponents(cfg.opponents, columns)
+    choice = resolve_choice(cfg.choice) if env_factory is None else cfg.choice
+    setting = _setting(cfg, choice)
+    make_env = env_factory or real_env
+    q = np.zeros((captain.N_STATES, len(columns)), np.float64)
+    visits = np.zeros((captain.N_STATES, len(columns)), np.int64)
+    curve = {'match': [], 'reward_per_window': [], 'goal_difference': [], 'epsilon': [], 'opponent': []}
+    td_errors = []
+    rounds = math.ceil(cfg.matches / cfg.batch)
+    bar = progress(cfg.matches, 'captain Q-TD (matches)')
+    done = 0
+    for r in range(rounds):
+        n = min(cfg.batch, cfg.matches - done)
+        opp = [opponents[(done + b) % len(opponents)] for b in range(n)]
+        eps = [epsilon_at(cfg, done + b) for b in range(n)]
+        env = make_env(setting, opp, cfg.seed * 100_003 + r)
+
+        def choose(b, s):
+            if rng.random() < eps[b]:
+                return int(rng.integers(len(columns)))
+            return greedy(q[s], rng)
+
+        def learn(b, s, a, rew, s_next):
+            td_errors.append(abs(td_update(q, visits, s, a, rew, s_next, cfg.alpha, cfg.gamma)))
+
+        out = play_round(env, columns, choose, cfg.decision_period, learn)
+        for b in range(n):
+            curve['match'].append(done + b + 1)
+            curve['reward_per_window'].append(float(np.mean(out['rewards'][b])))
+            curve['goal_difference'].append(int(out['score'][b, 0] - out['score'][b, 1]))
+            curve['epsilon'].append(round(eps[b], 4))
+            curve['opponent'].append(opp[b])
+        done += n
+        bar.update(n)
+        bar.set_postfix(states=int((visits.sum(1) > 0).sum()),
+                        gd=f"{np.mean(curve['goal_difference']):+.2f}",
+                        adv=f"{np.mean(curve['reward_per_window']):+.1f}")
+    bar.close()
+    seconds = time.time() - t0
+
+    shipped = fill_unvisited(q, visits)
+    visited = visits.sum(1) > 0
+    meta = {
+        'name': NAME, 'formations': columns, 'states': captain.N_STATES,
+        'state': 'il_team.captain: (((us_band*3 + us_spread)*6 + them_band)*3 + them_spread)*6 + ball_band, '
+                 "from the captain's own world model",
+        'reward': 'ball advance towards the opponents\' goal (team frame x, truth) over the decision period; '
+                  'kick-off resets not counted',
+        'algorithm': 'one-step Q-TD, step max(alpha, 1/n(s,a)), epsilon-greedy exploration',
+        'unvisited': 'state-actions never tried hold the visit-weighted mean Q of that formation over visited '
+                     'states with the same ball band (else over all); visits holds the true counts',
+        'opponents': opponents, 'matches': cfg.matches, 'seed': cfg.seed, 'alpha': cfg.alpha, 'gamma': cfg.gamma,
+        'batch': cfg.batch, **setting,
+        'recreate': 'il train captain',
+    }
+    cfg.out = Path(cfg.out)
+    table = nets.QTable(shipped, visits.astype(np.int32), meta)
+    table.save(cfg.out / f'{NAME}.npz')
+
+    greedy_choice = np.argmax(q, axis=1)
+    by_band = {}
+    for band in range(captain.PARTITIONS):
+        rows = visited & (np.arange(captain.N_STATES) % captain.PARTITIONS == band)
+        by_band[str(band)] = {c: int(((greedy_choice == i) & rows).sum()) for i, c in enumerate(columns)}
+    half = max(1, len(curve['match']) // 2)
+    metrics = {
+        'config': {k: (str(v) if isinstance(v, Path) else v) for k, v in dataclasses.asdict(cfg).items()},
+        'setting': dict(setting, note=f"{cfg.players} v {cfg.players}, 2 x {cfg.half_time} cycles, not the "
+                        "paper's 11 v 11 of 2 x 3000 cycles: every player's decisions are Python (~0.5 ms per "
+                        'player-cycle), so full-size matches are too slow for a training run of minutes on 2 '
+                        'CPU cores'),
+        'dribble_pass_choice': choice,
+        'formations': columns,
+        'opponents': opponents,
+        'seconds': round(seconds, 1),
+        'player_cycles': int(cfg.matches * 2 * cfg.players * 2 * cfg.half_time) if env_factory is None else None,
+        'decisions': int(visits.sum()),
+        'states_visited': int(visited.sum()),
+        'state_actions_visited': int((visits > 0).sum()),
+        'states_all_formations_tried': int((visits > 0).all(axis=1).sum()),
+        'visits_per_formation': {c: int(visits[:, i].sum()) for i, c in enumerate(columns)},
+        'mean_q_visited': {c: round(float(q[visits[:, i] > 0, i].mean()), 3) if (visits[:, i] > 0).any() else None
+                           for i, c in enumerate(columns)},
+        'greedy_choice_of_visited_states_by_ball_band': by_band,
+        'mean_abs_td_error_first_half': round(float(np.mean(td_errors[:len(td_errors) // 2] or [0])), 3),
+        'mean_abs_td_error_second_half': round(float(np.mean(td_errors[len(td_errors) // 2:] or [0])), 3),
+        'training': {
+            'reward_per_window_first_half': round(float(np.mean(curve['reward_per_window'][:half])), 3),
+            'reward_per_window_second_half': round(float(np.mean(curve['reward_per_window'][half:])), 3),
+            'goal_difference_first_half': round(float(np.mean(curve['goal_difference'][:half])), 3),
+            'goal_difference_second_half': round(float(np.mean(curve['goal_difference'][half:])), 3),
+        },
+        'curve': curve,
+    }
+    if cfg.eval_matches > 0 and env_factory is None:
+        metrics['evaluation'] = evaluate(cfg.seed + 1, cfg.eval_matches, cfg.out)
+    write_metrics(cfg.out / f'{NAME}.metrics.json', metrics)
+    plot(cfg.out / f'{NAME}.png', curve, metrics.get('evaluation'))
+    return metrics
+
+
+def _moving(ys, k):
+    ys = np.asarray(ys, np.float64)
+    if len(ys) == 0:
+        return ys
+    c = np.cumsum(np.insert(ys, 0, 0.0))
+    return np.array([(c[i + 1] - c[max(0, i + 1 - k)]) / (i + 1 - max(0, i + 1 - k)) for i in range(len(ys))])
+
+
+def plot(path: Path, curve: dict, evaluation: dict | None = None) -> None:
+    """Learning curve: reward per decision window and goal difference per training match."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    path.parent.mkdir(parents=True, exist_ok=True)
+    xs = curve['match']
+    k = max(1, min(8, len(xs) // 4))
+    fig, axes = plt.subplots(2, 1, figsize=(7, 6), dpi=110, sharex=True)
+    for ax, key, label in ((axes[0], 'reward_per_window', 'ball advance per 100-cycle window (m)'),
+                           (axes[1], 'goal_difference', 'goal difference per match')):
+        ax.plot(xs, curve[key], '.', alpha=0.45, label='match')
+        ax.plot(xs, _moving(curve[key], k), '-', label=f'moving mean of {k}')
+        ax.axhline(0.0, color='grey', lw=0.8)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    if evaluation:
+        for name, res in evaluation['captains'].items():
+            axes[1].axhline(res['goal_difference'], ls='--', lw=0.8)
+            axes[1].annotate(f'eval {name}', (xs[0] if xs else 0, res['goal_difference']), fontsize=7)
+    ax2 = axes[0].twinx()
+    ax2.plot(xs, curve['epsilon'], color='grey', lw=0.8, ls=':')
+    ax2.set_ylabel('epsilon', color='grey')
+    axes[0].legend(loc='upper left', fontsize=8)
+    axes[0].set_title('captain Q-TD over the formations (left team learning)')
+    axes[1].set_xlabel('training match')
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+# -- evaluation ------------------------------------------------------------------------------------------------
+T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228,
+        11: 2.201, 12: 2.179, 13: 2.160, 14: 2.145, 15: 2.131, 16: 2.120, 17: 2.110, 18: 2.101, 19: 2.093,
+        20: 2.086, 25: 2.060, 30: 2.042, 40: 2.021, 60: 2.000, 120: 1.980}
+
+
+def mean_interval(values) -> tuple[float, list[float]]:
+    """Mean and its 95% t interval."""
+    v = np.asarray(values, np.float64)
+    m = float(v.mean()) if len(v) else float('nan')
+    if len(v) < 2:
+        return m, [m, m] if len(v) else [m, m]
+    df = len(v) - 1
+    t = next((T975[k] for k in sorted(T975) if k >= df), 1.96)
+    h = t * float(v.std(ddof=1)) / math.sqrt(len(v))
+    return m, [m - h, m + h]
+
+
+def _play_captain(name: str, table, setting: dict, opponents: list[str], n: int, batch: int, seed: int,
+                  columns: list[str], bar) -> dict:
+    """n matches of our captain `name` against opponents[i % len], match i's seeds fixed by (seed, i)."""
+    gd, adv, gf, ga, opp_of = [], [], [], [], []
+    by_band = {str(k): {c: 0 for c in columns} for k in range(captain.PARTITIONS)}
+    rng = np.random.default_rng(seed)
+    for r in range(math.ceil(n / batch)):
+        ids = list(range(r * batch, min(n, (r + 1) * batch)))
+        opp = [opponents[i % len(opponents)] for i in ids]
+        env = real_env(setting, opp, seed * 100_003 + r)
+        pol = make_captain(name, columns, random.Random(seed * 7 + r), table)
+        index = {c: i for i, c in enumerate(columns)}
+
+        def choose(b, s):
+            f = pol.choose(s)
+            by_band[str(s % captain.PARTITIONS)][f] += 1
+            return index[f]
+
+        out = play_round(env, columns, choose, setting['decision_period'])
+        for b in range(len(ids)):
+            s = out['score'][b]
+            gf.append(int(s[0]))
+            ga.append(int(s[1]))
+            gd.append(int(s[0] - s[1]))
+            adv.append(round(float(np.sum(out['rewards'][b])), 2))
+            opp_of.append(opp[b])
+        bar.update(len(ids))
+    m, ci = mean_interval(gd)
+    am, aci = mean_interval(adv)
+    return {'goal_difference': round(m, 3), 'goal_difference_ci': [round(x, 3) for x in ci],
+            'ball_advance': round(am, 2), 'ball_advance_ci': [round(x, 2) for x in aci],
+            'goals_for': int(sum(gf)), 'goals_against': int(sum(ga)), 'matches': len(gd),
+            'per_match_goal_difference': gd, 'per_match_ball_advance': adv,
+            'choices_by_ball_band': by_band, '_opponents': opp_of}
+
+
+def evaluate(seed: int = 0, episodes: int | None = None, weights_dir: Path | None = None) -> dict:
+    """The learned captain against each fixed formation and the random captain: `episodes` matches each
+    (default DEFAULT_EVAL_MATCHES), the same opponents and seeds for every captain, in the Q-table's own
+    training setting. Per captain: mean goal difference and ball advance (m, whole match) per match with 95%
+    intervals, and how often it chose each formation by the ball's band; the learned minus the best fixed
+    formation, match by match (paired), with its interval."""
+    n = int(episodes or DEFAULT_EVAL_MATCHES)
+    path = Path(weights_dir or DEFAULT_OUT) / f'{NAME}.npz'
+    table = nets.QTable.load(path, NAME)
+    meta = table.meta
+    columns = list(meta['formations'])
+    setting = {k: meta[k] for k in ('players', 'half_time', 'captain', 'decision_period')}
+    setting['choice'] = resolve_choice(meta.get('choice', 'auto'))
+    opponents = list(meta.get('opponents') or parse_opponents(DEFAULT_OPPONENTS, columns))
+    batch = int(meta.get('batch', 4))
+    names = ['learned'] + [f'fixed:{c}' for c in columns] + ['random']
+    t0 = time.time()
+    bar = progress(n * len(names), 'captain evaluation (matches)')
+    results = {name: _play_captain(name, table, setting, opponents, n, batch, seed, columns, bar) for name in names}
+    bar.close()
+    for res in results.values():
+        res.pop('_opponents')
+    fixed = [k for k in names if k.startswith('fixed:')]
+    best = max(fixed, key=lambda k: results[k]['goal_difference'])
+    diff = np.array(results['learned']['per_match_goal_difference']) - np.array(results[best]['per_match_goal_difference'])
+    dm, dci = mean_interval(diff)
+    for name in names:                      # the random and fixed captains' choice tables say nothing new
+        if name != 'learned':
+            results[name].pop('choices_by_ball_band')
+    return {
+        'captains': results,
+        'best_fixed': best,
+        'learned_minus_best_fixed': {'goal_difference': round(dm, 3), 'ci': [round(x, 3) for x in dci]},
+        'target_met': bool(dci[0] > 0),
+        'target': 'learned goal difference above the best fixed formation\'s, paired by opponent and seed, '
+                  'with the 95% interval of the difference above 0',
+        'matches_per_captain': n,
+        'opponents': opponents,
+        'setting': setting,
+        'seed': seed,
+        'seconds': round(time.time() - t0, 1),
+        'weights': str(path),
+    }
+
+
+if __name__ == '__main__':                  # pragma: no cover
+    print(json.dumps(train(Config()), sort_keys=True))

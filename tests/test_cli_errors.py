@@ -1,0 +1,58 @@
+"""Bad flags, missing or corrupt weights, broken formation files, unknown implementations: one clear line,
+a non-zero exit, never a traceback."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+from il_cli.processes import python_node
+from il_individual import formations
+
+
+def il(*args, timeout=60):
+    return subprocess.run([sys.executable, '-m', 'il_cli.main', *args], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+@pytest.mark.parametrize('args, says', [
+    (['match', '--players', '12'], '--players must be 1..11'),
+    (['match', '--left-captain', 'bogus'], "unknown implementation 'bogus'"),
+    (['match', '--left-individual', 'psychic'], "unknown implementation 'psychic'"),
+    (['match', '--no-such-flag'], 'unrecognized arguments'),
+    (['match', '--mode', 'fast'], "invalid choice: 'fast'"),
+    (['tournament', '--pairings', 'learned-random'], 'is not LEFT:RIGHT'),
+    (['eval', 'pass', '--weights-dir', '/nonexistent/weights'], 'pass.npz not found'),
+    (['replay', '/nonexistent/match.jsonl'], 'no match log'),
+    (['bench', 'sim', '--batches', 'x'], 'invalid'),
+    (['frobnicate'], 'invalid choice'),
+])
+def test_cli_refuses_with_one_clear_line(args, says):
+    out = il(*args)
+    assert out.returncode != 0
+    assert says in out.stderr, out.stderr
+    assert 'Traceback' not in out.stderr + out.stdout
+
+
+def test_corrupt_weights_are_named(tmp_path):
+    (tmp_path / 'pass.npz').write_bytes(b'\x00' * 100)
+    out = il('eval', 'pass', '--weights-dir', str(tmp_path))
+    assert out.returncode == 2 and 'pass.npz is corrupt' in out.stderr and 'il train pass' in out.stderr
+    assert 'Traceback' not in out.stderr
+
+
+def test_a_broken_formation_file_stops_the_node_with_its_name(tmp_path):
+    doc = json.loads((formations.BUILTIN_DIR / 'half_half.json').read_text())
+    doc['home_areas'][4]['radius'] = 'wide'
+    (tmp_path / 'half_half.json').write_text(json.dumps(doc))
+    out = subprocess.run(python_node('il_individual.node', 'individual', '/left/p1',
+                                     {'formations_dir': str(tmp_path), 'policy': 'scripted'}),
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 1
+    assert 'half_half.json: home_areas[4].radius' in out.stderr and 'Traceback' not in out.stderr
+
+
+def test_an_unknown_captain_policy_stops_the_node_clearly():
+    out = subprocess.run(python_node('il_team.node', 'captain', '/left', {'policy': 'fixed:nowhere'}),
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and "no formation 'nowhere'" in out.stderr and 'Traceback' not in out.stderr

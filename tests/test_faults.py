@@ -1,0 +1,72 @@
+"""Faults survived: the simulator killed and resumed from its checkpoint; players notice and hold still."""
+import signal
+import time
+
+import pytest
+from std_msgs.msg import String
+
+from il_cli.processes import python_node
+from il_msgs_py import contract
+from il_msgs_py.messages import WorldState
+from il_msgs_py.qos import topic_qos
+from il_sim.core.sim import Simulator
+
+pytestmark = [pytest.mark.node, pytest.mark.timeout(240)]
+
+
+def test_checkpoint_round_trip_keeps_everything(tmp_path):
+    sim = Simulator(batch=1, n_left=2, n_right=2, seed=4)
+    sim.world.score[0] = (2, 1)
+    sim.world.cycle[0] = 1234
+    sim.save(tmp_path / 'game.ckpt')
+    back = Simulator.load(tmp_path / 'game.ckpt')
+    assert back.world.score[0].tolist() == [2, 1] and int(back.world.cycle[0]) == 1234
+    assert back.rng.random() == sim.rng.random()                  # the same future
+    (tmp_path / 'bad.ckpt').write_bytes(b'garbage')
+    with pytest.raises(ValueError, match='cannot read it'):
+        Simulator.load(tmp_path / 'bad.ckpt')
+
+
+def test_sim_killed_players_notice_and_a_new_sim_resumes(ros_graph, tmp_path):
+    g = ros_graph
+    ckpt = tmp_path / 'game.ckpt'
+    sim_params = {'players_left': 1, 'players_right': 1, 'seed': 5, 'command_timeout': 0.3, 'half_time': 100000,
+                  'wait_for_players': 2, 'checkpoint': str(ckpt), 'checkpoint_period': 20, 'resume': True}
+    sim = g.start('/sim', python_node('il_sim.node', 'sim', '', sim_params))
+    players = []
+    for side in contract.SIDES:
+        ns = contract.player_namespace(side, 1)
+        base = {'side': side, 'unum': 1, 'use_sim_time': True}
+        players.append(g.start(f'{ns}/skills', python_node('il_skills.node', 'skills', ns, base)))
+        players.append(g.start(f'{ns}/individual', python_node('il_individual.node', 'individual', ns,
+                                                               {**base, 'policy': 'scripted'})))
+    worlds = {}
+    after_kill = []
+
+    def on_world(m):
+        worlds['w'] = WorldState.decode(m)
+        if 'killed' in worlds:
+            after_kill.append(worlds['w'].cycle)
+    g.node.create_subscription(String, contract.WORLD_TOPIC, on_world, topic_qos('world'))
+    g.spin_until(lambda: 'w' in worlds and worlds['w'].cycle > 70, timeout=120, what='70 cycles')
+    sim.popen.send_signal(signal.SIGKILL)
+    sim.popen.wait()
+    killed_at = worlds['w'].cycle
+    g.executor.spin_once(timeout_sec=0.2)
+    worlds['killed'] = True
+    t0 = time.monotonic()
+    g.spin_until(lambda: all(b'is the simulator gone' in p.log_path.read_bytes() or b'world model is stale'
+                             in p.log_path.read_bytes() for p in players), timeout=10, what='players to notice')
+    noticed = time.monotonic() - t0
+    print(f'players noticed the simulator gone within {noticed:.2f} s')
+    assert noticed < 3.0
+    time.sleep(1.5)
+    for p in players:
+        text = p.log_path.read_bytes()
+        assert text.count(b'is the simulator gone') + text.count(b'world model is stale') == 1   # said once
+        assert p.popen.poll() is None
+    g.start('/sim', python_node('il_sim.node', 'sim', '', sim_params))
+    g.spin_until(lambda: after_kill, timeout=60, what='the new sim')
+    print(f'killed at cycle {killed_at}, resumed from the checkpoint at cycle {after_kill[0]}')
+    assert killed_at - 20 <= after_kill[0] <= killed_at and after_kill[0] % 20 == 0
+    g.spin_until(lambda: worlds['w'].cycle > killed_at + 30, timeout=60, what='play to go on after the resume')
