@@ -14,6 +14,13 @@ def add_parser(sub) -> None:
                    help='comma-separated batch sizes (default 1,64,1024,4096)')
     s.add_argument('--json', action='store_true', help='print one JSON line {"results": [...]}')
     s.set_defaults(run=run_sim)
+    m = which.add_parser('match', help='cycles/s of whole matches as process graphs against real time, latency, memory')
+    m.add_argument('--sizes', type=lambda v: [int(x) for x in v.split(',')], default=[1, 5, 11],
+                   help='players a side to measure (default 1,5,11)')
+    m.add_argument('--cycles', type=int, default=300, help='cycles per measured match')
+    m.add_argument('--realtime', action='store_true', help='also run the largest size in realtime mode (late commands)')
+    m.add_argument('--json', action='store_true', help='print one JSON line {"results": [...]}')
+    m.set_defaults(run=run_match)
 
 
 TARGETS = {(1, False): 2_000_000, (11, False): 100_000, (1, True): 200_000, (11, True): 20_000}
@@ -31,6 +38,87 @@ def run_sim(args) -> int:
               file=sys.stderr if args.json else sys.stdout, flush=True)
 
     results = bench.run(batches=args.batches or bench.BATCHES, seconds=args.seconds, progress=show)
+    if args.json:
+        print(json.dumps({'results': results}))
+    return 0
+
+
+REAL_TIME = 10.0      # cycles per second of the real soccer server (100 ms a cycle)
+
+
+def _rss_mb(pid: int) -> float:
+    try:
+        for line in open(f'/proc/{pid}/status'):
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return 0.0
+
+
+def _node_kind(pid: int) -> str | None:
+    try:
+        argv = open(f'/proc/{pid}/cmdline', 'rb').read().split(b'\0')
+    except OSError:
+        return None
+    for a in argv:
+        if a.startswith(b'__node:='):
+            return a[len(b'__node:='):].decode()
+    return None
+
+
+def measure_match(players: int, cycles: int, mode: str = 'sync') -> dict:
+    """One `il match` of `cycles` cycles: cycles/s and latency (from the simulator's log), and the peak
+    resident memory of each kind of node process."""
+    import re
+    import subprocess
+    import tempfile
+    import time
+    from pathlib import Path
+    out_dir = Path(tempfile.mkdtemp(prefix='il-bench-'))
+    argv = [sys.executable, '-m', 'il_cli.main', 'match', '--players', str(players), '--cycles', str(cycles),
+            '--mode', mode, '--log', str(out_dir / 'match.jsonl')]
+    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    peak: dict[int, tuple[str, float]] = {}
+    while proc.poll() is None:
+        for d in Path('/proc').iterdir():
+            if not d.name.isdigit():
+                continue
+            pid = int(d.name)
+            kind = _node_kind(pid)
+            if kind in ('sim', 'skills', 'individual', 'captain'):
+                rss = _rss_mb(pid)
+                if rss > peak.get(pid, ('', 0.0))[1]:
+                    peak[pid] = (kind, rss)
+        time.sleep(0.5)
+    sim_log = (out_dir / 'logs' / 'sim.log').read_text()
+    m = re.search(r'ran (\d+) cycles in ([\d.]+) s: ([\d.]+) cycles/s; percept-to-command latency median '
+                  r'([\d.na]+) ms, p99 ([\d.na]+) ms', sim_log)
+    late = re.search(r'(\d+) commands, (\d+) late', sim_log)
+    by_kind: dict[str, list[float]] = {}
+    for kind, rss in peak.values():
+        by_kind.setdefault(kind, []).append(rss)
+    rate = float(m.group(3)) if m else 0.0
+    row = {'players_per_side': players, 'mode': mode, 'processes': len(peak),
+           'cycles_per_s': rate, 'realtime_ratio': round(rate / REAL_TIME, 2),
+           'latency_median_ms': float(m.group(4)) if m else None, 'latency_p99_ms': float(m.group(5)) if m else None,
+           'late_fraction': round(int(late.group(2)) / max(int(late.group(1)), 1), 4) if late else None,
+           'rss_mb_max': {k: round(max(v), 1) for k, v in by_kind.items()}}
+    row['player_two_processes_mb'] = round(row['rss_mb_max'].get('skills', 0) + row['rss_mb_max'].get('individual', 0), 1)
+    return row
+
+
+def run_match(args) -> int:
+    results = []
+    runs = [(n, 'sync') for n in args.sizes] + ([(max(args.sizes), 'realtime')] if args.realtime else [])
+    for n, mode in runs:
+        row = measure_match(n, args.cycles, mode)
+        results.append(row)
+        print(f"{n:2d} v {n:<2d} {mode:8s} {row['processes']:2d} processes  {row['cycles_per_s']:7.1f} cycles/s = "
+              f"x{row['realtime_ratio']:<5} real time  latency median {row['latency_median_ms']} ms "
+              f"p99 {row['latency_p99_ms']} ms  late {row['late_fraction']}  player's two processes "
+              f"{row['player_two_processes_mb']} MB  peak RSS {row['rss_mb_max']}",
+              file=sys.stderr if args.json else sys.stdout, flush=True)
     if args.json:
         print(json.dumps({'results': results}))
     return 0

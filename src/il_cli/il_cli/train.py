@@ -20,6 +20,8 @@ TRAINERS = {
     'pass': 'il_skills.training.passing',
     'dribble': 'il_skills.training.dribble',
     'anticipate': 'il_skills.training.anticipate',
+    'dribble-pass': 'il_individual.training.dribble_pass',
+    'captain': 'il_team.training.captain',
 }
 
 
@@ -49,6 +51,14 @@ def add_parser(sub) -> None:
         q.add_argument('--weights-dir', type=Path, default=None, help='default: the shipped weights')
         q.add_argument('--json', action='store_true', help='print the result as one JSON line')
         q.set_defaults(run=run_eval, policy=name)
+    # `il eval team --matches N`: the issue's name for the captain's evaluation (matches = its episodes)
+    q = esub.add_parser('team', help='evaluate the learned captain (same as `il eval captain`)')
+    q.add_argument('--seed', type=int, default=0)
+    q.add_argument('--matches', '--episodes', dest='episodes', type=int, default=None, metavar='N',
+                   help='matches per captain (default: the policy\'s)')
+    q.add_argument('--weights-dir', type=Path, default=None, help='default: the shipped weights')
+    q.add_argument('--json', action='store_true', help='print the result as one JSON line')
+    q.set_defaults(run=run_eval, policy='captain')
 
 
 def _config_parser(name: str, cfg_cls):

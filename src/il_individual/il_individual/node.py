@@ -24,8 +24,9 @@ from rclpy.node import Node
 from std_msgs.msg import String
 
 from il_msgs_py import contract
-from il_msgs_py.messages import Command, ContractError, IndividualDecision, Percept, SkillRequest, TeamStrategy
+from il_msgs_py.messages import Command, IndividualDecision, Percept, SkillRequest, TeamStrategy
 from il_msgs_py.qos import topic_qos
+from il_msgs_py.rejections import Rejections
 from il_skills.nets import WeightsError
 from il_skills.skills import registry
 from il_skills.world_model import WorldModel
@@ -90,6 +91,7 @@ class IndividualNode(Node):
         self.last_command: Command | None = None
         self.last_percept_wall = None
         self.said: set[str] = set()
+        self.rejections = Rejections(self.get_logger().warning)
         s, u = self.side, self.unum
         self.skill_pub = self.create_publisher(String, contract.skill_topic(s, u), topic_qos('skill'))
         self.decision_pub = self.create_publisher(String, contract.decision_topic(s, u), topic_qos('decision'))
@@ -114,19 +116,14 @@ class IndividualNode(Node):
             self.formation = name
 
     def on_strategy(self, msg: String) -> None:
-        try:
-            strategy = TeamStrategy.decode(msg)
-        except ContractError as e:
-            self.say_once(f'bad-strategy:{e.field}', f'ignoring a malformed team strategy: {e}')
-            return
-        if strategy.side == self.side:
+        strategy = self.rejections.decode(TeamStrategy, msg, 'strategy')
+        if strategy is not None and strategy.side == self.side:
             self.set_formation(strategy.formation, f'captain {strategy.captain}')
 
     def on_command(self, msg: String) -> None:
-        try:
-            self.last_command = Command.decode(msg)
-        except ContractError:
-            pass    # the simulator counts malformed commands; here they only cost dead reckoning
+        command = self.rejections.decode(Command, msg, 'command')
+        if command is not None:
+            self.last_command = command
 
     def check_stale(self) -> None:
         if self.last_percept_wall is not None and time.monotonic() - self.last_percept_wall > STALE_S:
@@ -137,12 +134,11 @@ class IndividualNode(Node):
             self.said.discard('stale')
 
     def on_percept(self, msg: String) -> None:
-        try:
-            percept = Percept.decode(msg)
-        except ContractError as e:
-            self.say_once(f'bad-percept:{e.field}', f'ignoring a malformed percept: {e}')
+        percept = self.rejections.decode(Percept, msg, 'percept')
+        if percept is None:
             return
         if (percept.side, percept.unum) != (self.side, self.unum):
+            self.rejections.reject('percept', 'another_player', f'a percept for {percept.side} {percept.unum}')
             return
         self.last_percept_wall = time.monotonic()
         self.wm.update(percept, self.last_command)
@@ -172,6 +168,7 @@ def main(args=None):
         pass
     finally:
         if node is not None:
+            node.get_logger().info(node.rejections.summary())
             node.destroy_node()
         rclpy.try_shutdown()
     return 0

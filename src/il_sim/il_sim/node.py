@@ -110,6 +110,8 @@ class SimNode(Node):
         self.keys = {p: auth.load_key(auth.key_path(keys_dir, s, u)) for p, (s, u) in enumerate(self.players)} \
             if keys_dir else None
         self.last_accepted = [-1] * len(self.players)   # cycle of each player's last authenticated command
+        self.published_at = time.monotonic()        # when this cycle's percepts went out
+        self.latencies: list[float] = []            # percept out -> that cycle's command in, seconds
         self.stats = Counter()
         self.rejected = Counter()
         self.logged = set()                         # (player, reason) already logged once
@@ -151,6 +153,8 @@ class SimNode(Node):
             return
         if cmd.cycle < now:
             self.stats['late'] += 1
+        elif cmd.body is not None:
+            self.latencies.append(time.monotonic() - self.published_at)
         if p in self.pending:
             before = self.pending[p]
             if before.body is not None and cmd.body is not None:
@@ -188,6 +192,7 @@ class SimNode(Node):
         self.clock_pub.publish(clock_message(cycle))
         for pub, percept in zip(self.percept_pubs, sim.percept_messages(0)):
             pub.publish(percept.encode())
+        self.published_at = time.monotonic()
         self.game_pub.publish(sim.game_state(0).encode())
         if cycle % self.world_period == 0:
             self.world_pub.publish(sim.world_state(0).encode())
@@ -229,7 +234,8 @@ class SimNode(Node):
                 executor.spin_once(timeout_sec=0.05)
         self.refresh_connected()
         self.publish()
-        next_tick = time.monotonic() + self.period
+        started = time.monotonic()
+        next_tick = started + self.period
         while rclpy.ok() and not self.finished():
             if self.mode == 'sync':
                 deadline = time.monotonic() + self.timeout
@@ -258,6 +264,12 @@ class SimNode(Node):
             self.publish()
         self.publish_stats()
         g = self.sim.game_state(0)
+        wall = time.monotonic() - started
+        lat = sorted(self.latencies) or [float('nan')]
+        self.get_logger().info(
+            f'ran {self.stats["cycles"]} cycles in {wall:.1f} s: {self.stats["cycles"] / max(wall, 1e-9):.1f} cycles/s; '
+            f'percept-to-command latency median {1e3 * lat[len(lat) // 2]:.2f} ms, '
+            f'p99 {1e3 * lat[min(len(lat) - 1, int(len(lat) * 0.99))]:.2f} ms')
         self.get_logger().info(
             f'finished at cycle {g.cycle} ({g.play_mode}), score {g.score_left}:{g.score_right}; '
             f'{self.stats["commands_received"]} commands, {self.stats["late"]} late, '

@@ -17,8 +17,9 @@ from rclpy.node import Node
 from std_msgs.msg import String
 
 from il_msgs_py import auth, contract
-from il_msgs_py.messages import Command, ContractError, Percept, SayRequest, SkillRequest, WorldModelSummary
+from il_msgs_py.messages import Command, Percept, SayRequest, SkillRequest, WorldModelSummary
 from il_msgs_py.qos import topic_qos
+from il_msgs_py.rejections import Rejections
 
 from .nets import WeightsError
 from .skills import registry
@@ -46,6 +47,7 @@ class SkillNode(Node):
         self.request: SkillRequest | None = None
         self.last_command: Command | None = None
         self.said: set[str] = set()
+        self.rejections = Rejections(self.get_logger().warning)
         s, u = self.side, self.unum
         self.command_pub = self.create_publisher(String, contract.command_topic(s, u), topic_qos('command'))
         self.summary_pub = self.create_publisher(String, contract.world_model_topic(s, u), topic_qos('world_model'))
@@ -71,31 +73,26 @@ class SkillNode(Node):
             self.get_logger().warning(text + ' (said once)')
 
     def on_skill(self, msg: String) -> None:
-        try:
-            request = SkillRequest.decode(msg)
-        except ContractError as e:
-            self.say_once(f'bad-request:{e.field}', f'ignoring a malformed skill request: {e}')
+        request = self.rejections.decode(SkillRequest, msg, 'skill')
+        if request is None:
             return
         if request.skill not in self.skills:
-            self.say_once(f'unknown:{request.skill}', f'unknown skill {request.skill!r}: holding position; '
-                          f'known: {sorted(self.skills)}')
+            self.rejections.reject('skill', 'unknown_skill', f'unknown skill {request.skill!r}, known: '
+                                   f'{sorted(self.skills)}; keeping the last request')
             return
         self.request = request
 
     def on_say(self, msg: String) -> None:
-        try:
-            self.to_say = SayRequest.decode(msg).message
-        except ContractError as e:
-            self.say_once(f'bad-say:{e.field}', f'ignoring a malformed say request: {e}')
+        request = self.rejections.decode(SayRequest, msg, 'say')
+        if request is not None:
+            self.to_say = request.message
 
     def on_percept(self, msg: String) -> None:
-        try:
-            percept = Percept.decode(msg)
-        except ContractError as e:
-            self.say_once(f'bad-percept:{e.field}', f'ignoring a malformed percept: {e}')
+        percept = self.rejections.decode(Percept, msg, 'percept')
+        if percept is None:
             return
         if (percept.side, percept.unum) != (self.side, self.unum):
-            self.say_once('foreign', f'ignoring a percept for {percept.side} {percept.unum}')
+            self.rejections.reject('percept', 'another_player', f'a percept for {percept.side} {percept.unum}')
             return
         self.last_percept_wall = time.monotonic()
         self.wm.update(percept, self.last_command)
@@ -148,6 +145,7 @@ def main(args=None):
         pass
     finally:
         if node is not None:
+            node.get_logger().info(node.rejections.summary())
             node.destroy_node()
         rclpy.try_shutdown()
     return 0

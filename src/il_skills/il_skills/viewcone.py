@@ -165,6 +165,12 @@ def reward(vc: Viewcone) -> float:
     return r
 
 
+def mirror(index: int) -> int:
+    """The state seen in a mirror (left and right swapped): arcs reversed, the learner's arc i -> 5 - i."""
+    arcs, place = decode(index)
+    return state_index(tuple(reversed(arcs)), place if place == OUTSIDE else N_ARCS - 1 - place)
+
+
 def index_features(index: int) -> np.ndarray:
     """A state number as 6 arc weights and the learner's place (float32, for inspection and plots)."""
     arcs, place = decode(index)

@@ -24,8 +24,9 @@ from std_msgs.msg import String
 from il_individual import formations
 from il_individual.node import say_message
 from il_msgs_py import contract
-from il_msgs_py.messages import CaptainDecision, Command, ContractError, Percept, SayRequest, TeamStrategy
+from il_msgs_py.messages import CaptainDecision, Command, Percept, SayRequest, TeamStrategy
 from il_msgs_py.qos import topic_qos
+from il_msgs_py.rejections import Rejections
 from il_skills import nets
 from il_skills.world_model import WorldModel
 
@@ -73,6 +74,7 @@ class CaptainNode(Node):
         self.policy = make_policy(g('policy'), path, sorted(self.formations), rng)
         self.wm = WorldModel(self.side, self.unum)
         self.last_command: Command | None = None
+        self.rejections = Rejections(self.get_logger().warning)
         self.next_decision: int | None = None
         self.ball_at_decision: float | None = None
         s, u = self.side, self.unum
@@ -86,17 +88,16 @@ class CaptainNode(Node):
                                f'formations {sorted(self.formations)}')
 
     def on_command(self, msg: String) -> None:
-        try:
-            self.last_command = Command.decode(msg)
-        except ContractError:
-            pass
+        command = self.rejections.decode(Command, msg, 'command')
+        if command is not None:
+            self.last_command = command
 
     def on_percept(self, msg: String) -> None:
-        try:
-            percept = Percept.decode(msg)
-        except ContractError:
+        percept = self.rejections.decode(Percept, msg, 'percept')
+        if percept is None:
             return
         if (percept.side, percept.unum) != (self.side, self.unum):
+            self.rejections.reject('percept', 'another_player', f'a percept for {percept.side} {percept.unum}')
             return
         self.wm.update(percept, self.last_command)
         if self.next_decision is None or percept.cycle >= self.next_decision:
@@ -134,6 +135,7 @@ def main(args=None):
         pass
     finally:
         if node is not None:
+            node.get_logger().info(node.rejections.summary())
             node.destroy_node()
         rclpy.try_shutdown()
     return 0

@@ -91,18 +91,20 @@ class Config:
     warmup: int = hp(4, 'cycles every player watches before the decision (world models settle)')
     horizon: int = hp(60, 'cycle limit of a play-out')
     time_cost: float = hp(0.01, 'reward = distance gained - time_cost x cycles (the paper: 0.01)')
+    repeats: int = hp(1, 'play-outs of each decision per configuration (its reward: their mean)')
     tie_margin: float = hp(1.0, 'm: configurations whose two rewards differ by less are dropped (near-ties)')
     support: str = hp('hold', "teammates without the ball: 'hold' or 'anticipate'")
     x_min: float = hp(-40.0, 'learner x range, m (team frame)')
     x_max: float = hp(25.0, 'learner x range, m')
     y_max: float = hp(25.0, 'learner |y| at most, m')
-    body_spread: float = hp(45.0, "degrees: the learner's body within this of straight up the field")
+    body_spread: float = hp(180.0, "degrees: the learner's body within this of straight up the field")
+    view_spread: float = hp(40.0, "degrees: players placed 'in view' are within this of the learner's body")
+    mates_in_view: int = hp(2, 'teammates placed in view (the rest anywhere around the learner)')
+    opps_in_view: int = hp(2, 'opponents placed in view (the rest anywhere around the learner)')
     mate_min: float = hp(5.0, 'teammates at least this far from the learner, m')
     mate_max: float = hp(30.0, 'teammates at most this far, m')
-    mate_spread: float = hp(70.0, "degrees: teammates within this of the learner's body direction")
     opp_min: float = hp(3.0, 'opponents at least this far from the learner, m')
     opp_max: float = hp(25.0, 'opponents at most this far, m')
-    opp_spread: float = hp(70.0, "degrees: opponents within this of the learner's body direction")
     hidden: int = hp(16, 'units per hidden layer')
     layers: int = hp(2, 'hidden layers')
     epochs: int = hp(400, 'training epochs (full passes over the training set)')
@@ -170,10 +172,11 @@ def sample_situation(rng, params, cfg) -> Situation:
         body = rng.uniform(-cfg.body_spread, cfg.body_spread)
         taken = [(lx, ly)]
         groups = []
-        for n, lo, hi, spread in ((N_MATES, cfg.mate_min, cfg.mate_max, cfg.mate_spread),
-                                  (N_OPPS, cfg.opp_min, cfg.opp_max, cfg.opp_spread)):
+        for n, in_view, lo, hi in ((N_MATES, cfg.mates_in_view, cfg.mate_min, cfg.mate_max),
+                                   (N_OPPS, cfg.opps_in_view, cfg.opp_min, cfg.opp_max)):
             pts = []
             for _ in range(100 * n):
+                spread = cfg.view_spread if len(pts) < in_view else 180.0
                 x, y = _polar(lx, ly, rng.uniform(lo, hi), body + rng.uniform(-spread, spread))
                 if _inside(x, y, 1.5, params) and all(math.hypot(x - a, y - b) >= SEPARATION for a, b in taken):
                     pts.append((x, y))
@@ -338,17 +341,23 @@ def play_out(arena: Arena, decisions: np.ndarray, receivers: np.ndarray, skills,
     return x_end - x0, cycles, end
 
 
-def label_batch(cfg, rng, B: int, skills):
-    """B configurations played out both ways on copies: (features (n, 8), gain (n, 2), cycles (n, 2),
-    ends (n, 2), skipped) for the n configurations that were not skipped."""
+def label_batch(cfg, rng, B: int, skills, repeats: int | None = None) -> dict:
+    """B configurations, each played out both ways `repeats` times on copies (copy 2k: dribble, 2k + 1: pass,
+    of repeat k; every copy gets noise of its own). Returns, for the n configurations not skipped: x (n, 8),
+    gain / cycles / end (n, repeats, 2) [.., 0] dribble, [.., 1] pass; and the count skipped."""
+    K = cfg.repeats if repeats is None else int(repeats)
     arena, _, feats, receivers = prepare(cfg, rng, B, skills)
     keep = np.flatnonzero(receivers >= 0)
-    if len(keep) == 0:
-        return feats[:0], np.zeros((0, 2)), np.zeros((0, 2), int), np.zeros((0, 2), object), B
-    twin = fork_worlds(arena, [int(b) for b in keep for _ in DECISIONS])
-    decisions = np.tile(np.array([DRIBBLE, PASS]), len(keep))
-    gain, cycles, end = play_out(twin, decisions, np.repeat(receivers[keep], 2), skills, cfg.horizon, cfg.support)
-    return feats[keep], gain.reshape(-1, 2), cycles.reshape(-1, 2), end.reshape(-1, 2), B - len(keep)
+    n = len(keep)
+    if n == 0:
+        return {'x': feats[:0], 'gain': np.zeros((0, K, 2)), 'cycles': np.zeros((0, K, 2), int),
+                'end': np.zeros((0, K, 2), object), 'skipped': B}
+    twin = fork_worlds(arena, [int(b) for b in keep for _ in range(2 * K)])
+    decisions = np.tile(np.array([DRIBBLE, PASS]), n * K)
+    gain, cycles, end = play_out(twin, decisions, np.repeat(receivers[keep], 2 * K), skills, cfg.horizon,
+                                 cfg.support)
+    return {'x': feats[keep], 'gain': gain.reshape(n, K, 2), 'cycles': cycles.reshape(n, K, 2),
+            'end': end.reshape(n, K, 2), 'skipped': B - n}
 
 
 def rewards(gain: np.ndarray, cycles: np.ndarray, time_cost: float) -> np.ndarray:
@@ -356,20 +365,18 @@ def rewards(gain: np.ndarray, cycles: np.ndarray, time_cost: float) -> np.ndarra
 
 
 def generate(cfg, rng, skills, configurations: int, desc: str = 'dribble-pass play-outs') -> dict:
-    xs, gs, cs, es = [], [], [], []
-    skipped = 0
+    parts = []
     bar = progress(configurations, desc)
     done = 0
     while done < configurations:
         B = min(cfg.batch, configurations - done)
-        x, g, c, e, s = label_batch(cfg, rng, B, skills)
-        xs.append(x), gs.append(g), cs.append(c), es.append(e)
-        skipped += s
+        parts.append(label_batch(cfg, rng, B, skills))
         done += B
         bar.update(B)
     bar.close()
-    return {'x': np.concatenate(xs), 'gain': np.concatenate(gs), 'cycles': np.concatenate(cs),
-            'end': np.concatenate(es), 'skipped': skipped}
+    out = {k: np.concatenate([p[k] for p in parts]) for k in ('x', 'gain', 'cycles', 'end')}
+    out['skipped'] = sum(p['skipped'] for p in parts)
+    return out
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -377,6 +384,25 @@ def generate(cfg, rng, skills, configurations: int, desc: str = 'dribble-pass pl
 
 def _jsonable(d: dict) -> dict:
     return {k: (str(v) if isinstance(v, Path) else v) for k, v in d.items()}
+
+
+def label_stats(data: dict, time_cost: float, tie_margin: float) -> dict:
+    """Per configuration: the mean reward of each decision over its repeats (n, 2), the margin pass - dribble,
+    the target (1: pass better) and the mask of the configurations kept (not a near-tie)."""
+    r_each = rewards(data['gain'], data['cycles'], time_cost)                # (n, K, 2)
+    r = r_each.mean(axis=1)
+    margin = r[:, PASS] - r[:, DRIBBLE]
+    return {'reward': r, 'reward_each': r_each, 'margin': margin, 'y': (margin > 0).astype(np.float32),
+            'keep': np.abs(margin) >= tie_margin}
+
+
+def replay_agreement(r_each: np.ndarray) -> float | None:
+    """How often two play-outs (repeats) of the same configuration agree on the better decision."""
+    K = r_each.shape[1]
+    if K < 2 or len(r_each) == 0:
+        return None
+    sign = r_each[..., PASS] > r_each[..., DRIBBLE]
+    return float(np.mean([(sign[:, i] == sign[:, j]).mean() for i in range(K) for j in range(i + 1, K)]))
 
 
 def train(cfg: Config) -> dict:
@@ -388,38 +414,40 @@ def train(cfg: Config) -> dict:
     t0 = time.time()
     data = generate(cfg, rng, skills, cfg.configurations)
     t_data = time.time() - t0
-    r = rewards(data['gain'], data['cycles'], cfg.time_cost)
-    margin = r[:, PASS] - r[:, DRIBBLE]
-    y = (margin > 0).astype(np.float32)
-    keep = np.abs(margin) >= cfg.tie_margin
-    x, yk = data['x'][keep], y[keep]
+    L = label_stats(data, cfg.time_cost, cfg.tie_margin)
+    keep = L['keep']
+    x, y = data['x'][keep], L['y'][keep]
     meta = dict(runtime.META, name=NAME, config=_jsonable(asdict(cfg)), skills=describe_skills(cfg.skills_dir),
                 recreate='il train dribble-pass', time_cost=cfg.time_cost, tie_margin=cfg.tie_margin)
     t1 = time.time()
-    net, curve = train_mlp(x, yk[:, None], hidden=(cfg.hidden,) * cfg.layers, output='sigmoid',
+    net, curve = train_mlp(x, y[:, None], hidden=(cfg.hidden,) * cfg.layers, output='sigmoid',
                            epochs=cfg.epochs, lr=cfg.lr, batch_size=cfg.batch_size, seed=cfg.seed,
                            weight_decay=cfg.weight_decay, holdout=cfg.holdout, meta=meta, desc='train dribble-pass')
     t_train = time.time() - t1
-    n_fit = len(x) - int(round(len(x) * cfg.holdout))
-    iterations = [e * math.ceil(n_fit / cfg.batch_size) for e in curve['epoch']]
+    n_hold = int(round(len(x) * cfg.holdout))
+    per_epoch = math.ceil((len(x) - n_hold) / cfg.batch_size)
+    iterations = [e * per_epoch for e in curve['epoch']]
     net.meta['holdout_error'] = curve['holdout_error'][-1]
     cfg.out.mkdir(parents=True, exist_ok=True)
     net.save(cfg.out / f'{FILE}.npz')
+    r = L['reward']
+    best = int(np.argmin(curve['holdout_error']))
     metrics = {
         'name': NAME, 'config': _jsonable(asdict(cfg)), 'skills': describe_skills(cfg.skills_dir),
         'dataset': {
             'configurations': int(cfg.configurations), 'labelled': int(len(r)), 'skipped': int(data['skipped']),
-            'near_ties_dropped': int((~keep).sum()), 'used': int(len(x)),
-            'holdout': int(round(len(x) * cfg.holdout)),
-            'pass_better_rate': float(yk.mean()) if len(yk) else None,
+            'near_ties_dropped': int((~keep).sum()), 'used': int(len(x)), 'holdout': n_hold,
+            'play_outs': int(data['gain'].size), 'repeats': int(data['gain'].shape[1]),
+            'pass_better_rate': float(y.mean()) if len(y) else None,
+            'replay_agreement': replay_agreement(L['reward_each']),
             'mean_reward': {'dribble': float(r[:, DRIBBLE].mean()), 'pass': float(r[:, PASS].mean())},
-            'ends': {DECISIONS[k]: {e: int((data['end'][:, k] == e).sum()) for e in ('lost', 'out', 'limit')}
+            'ends': {DECISIONS[k]: {e: int((data['end'][..., k] == e).sum()) for e in ('lost', 'out', 'limit')}
                      for k in (DRIBBLE, PASS)},
         },
         'holdout_error': curve['holdout_error'][-1], 'holdout_loss': curve['holdout_loss'][-1],
         'train_error': curve['train_error'][-1],
-        'best_epoch_holdout_error': float(min(curve['holdout_error'])),
-        'majority_error': float(min(yk.mean(), 1 - yk.mean())) if len(yk) else None,
+        'best_epoch_holdout_error': float(curve['holdout_error'][best]), 'best_iterations': iterations[best],
+        'majority_error': float(min(y.mean(), 1 - y.mean())) if len(y) else None,
         'iterations': iterations[-1], 'paper': dict(PAPER),
         'data_seconds': round(t_data, 1), 'train_seconds': round(t_train, 1),
     }
@@ -451,50 +479,42 @@ def _mean_ci(v: np.ndarray) -> dict:
 
 def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = None,
              skills_dir=None, batch: int = 100) -> dict:
-    """Fresh configurations played out both ways; the learned choice, always-dribble, always-pass and a random
-    choice on the same copies. weights_dir: where dribble_pass.npz is (default the shipped one); the basic
-    skills come from skills_dir, else weights_dir where it holds them, else il_skills' shipped weights."""
-    episodes = 500 if episodes is None else int(episodes)
+    """Fresh configurations played out both ways (the trained config's scenario and repeats); the learned
+    choice, always-dribble, always-pass and a random choice read off the same copies. weights_dir: where
+    dribble_pass.npz is (default the shipped one); the basic skills come from skills_dir, else weights_dir
+    where it holds them, else the skills the net was trained with ('' = il_skills' shipped weights)."""
+    episodes = 300 if episodes is None else int(episodes)
     choice = runtime.load(weights_dir)
     trained = asdict(Config())
     trained.update({k: v for k, v in choice.net.meta.get('config', {}).items() if k in trained})
-    cfg = Config(**{k: (Path(v) if k == 'out' else v) for k, v in trained.items()})
+    trained['out'] = Path(trained['out'])
+    cfg = Config(**trained)
     if skills_dir is None:
         skills_dir = weights_dir if weights_dir is not None and any(
             (Path(weights_dir) / f'{f}.npz').is_file() for f in ('intercept', 'dribble')) else cfg.skills_dir
     skills = load_skills(skills_dir)
     rng = np.random.default_rng(seed)
     pick_rng = np.random.default_rng(seed + 7919)
-    xs, gs, cs = [], [], []
-    skipped, done = 0, 0
-    bar = progress(episodes, 'eval dribble-pass')
-    while done < episodes:
-        B = min(batch, episodes - done)
-        x, g, c, _, s = label_batch(cfg, rng, B, skills)
-        xs.append(x), gs.append(g), cs.append(c)
-        skipped += s
-        done += B
-        bar.update(B)
-    bar.close()
-    x, g, c = np.concatenate(xs), np.concatenate(gs), np.concatenate(cs)
+    data = generate(cfg, rng, skills, episodes, desc='eval dribble-pass')
+    x = data['x']
     n = len(x)
-    r = rewards(g, c, cfg.time_cost)
+    L = label_stats(data, cfg.time_cost, cfg.tie_margin)
+    gain, cyc = data['gain'].mean(axis=1), data['cycles'].mean(axis=1)     # (n, 2) per configuration
     learned = (choice.p_pass_better(x) >= runtime.THRESHOLD).astype(int) if n else np.zeros(0, int)
     picks = {'learned': learned, 'dribble': np.zeros(n, int), 'pass': np.ones(n, int),
-             'random': pick_rng.integers(0, 2, n), 'oracle': (r[:, PASS] > r[:, DRIBBLE]).astype(int)}
+             'random': pick_rng.integers(0, 2, n), 'oracle': L['y'].astype(int)}
     rows = np.arange(n)
     out = {}
     for name, k in picks.items():
-        out[name] = {'distance_gained': _mean_ci(g[rows, k]), 'possession_cycles': _mean_ci(c[rows, k]),
-                     'reward': _mean_ci(r[rows, k]), 'pass_rate': round(float(k.mean()), 3) if n else None}
-    margin = r[:, PASS] - r[:, DRIBBLE]
-    clear = np.abs(margin) >= cfg.tie_margin
-    wrong = learned[clear] != (margin[clear] > 0)
-    err = float(wrong.mean()) if clear.any() else math.nan
+        out[name] = {'distance_gained': _mean_ci(gain[rows, k]), 'possession_cycles': _mean_ci(cyc[rows, k]),
+                     'reward': _mean_ci(L['reward'][rows, k]), 'pass_rate': round(float(k.mean()), 3) if n else None}
+    keep = L['keep']
+    err = float((learned[keep] != picks['oracle'][keep]).mean()) if keep.any() else math.nan
     out.update({
         'holdout_error': choice.net.meta.get('holdout_error'),
-        'eval_error': round(err, 4), 'eval_error_all': round(float((learned != picks['oracle']).mean()), 4),
-        'eval_labelled': int(clear.sum()), 'paper': dict(PAPER),
-        'episodes': int(n), 'skipped': int(skipped), 'seed': seed, 'tie_margin': cfg.tie_margin,
+        'eval_error': round(err, 4), 'eval_error_with_ties': round(float((learned != picks['oracle']).mean()), 4),
+        'eval_labelled': int(keep.sum()), 'replay_agreement': replay_agreement(L['reward_each']),
+        'paper': dict(PAPER), 'episodes': int(n), 'skipped': int(data['skipped']), 'seed': seed,
+        'repeats': cfg.repeats, 'tie_margin': cfg.tie_margin,
     })
     return out

@@ -35,9 +35,11 @@ from .base import SkillError, hold, number
 NAME = 'anticipate'
 ACTIONS = ('stay', 'dash_to_passer', 'turn_right_dash', 'turn_left_dash')
 HEADINGS = (None, 0.0, -90.0, 90.0)     # run direction relative to the learner -> passer direction
+MIRROR_ACTION = (0, 1, 3, 2)            # the same action seen in a mirror (right and left swapped)
 PASSER_RADIUS = 3.0                     # m: the passer is the teammate this close to the ball, if any
 STAY_TURN = 20.0
 VIEW = 'wide'                           # the view width the skill asks for (sees the arcs beside it)
+PRIOR_VISITS = 10.0                     # weight (in visits) of the coarse table's Q in a state's play-time Q
 SCAN_PERIOD = 3                         # cycles per look (a wide view gives a visual every 3 cycles)
 SCAN_PATTERN = (0.0, 90.0, 0.0, -90.0)  # face directions relative to the passer's, in turn
 
@@ -162,8 +164,12 @@ class Anticipate:
             raise nets.WeightsError(f'anticipate Q-table has shape {table.q.shape}, expected '
                                     f'{(viewcone.N_STATES, len(ACTIONS))}; {nets.recreate_hint(NAME)}')
         self.table = table
-        self.coarse = fallback_table(table.q, table.visits)
-        self.known = table.visits.sum(axis=1) > 0
+        coarse = fallback_table(table.q, table.visits)
+        keys = np.array([coarse_key(s) for s in range(viewcone.N_STATES)])
+        k = float(table.meta.get('prior_visits', PRIOR_VISITS))
+        n = table.visits.astype(np.float64)
+        # the Q used at play time: each state's own, shrunk towards the coarse table's by its visit count
+        self.q = ((n * table.q + k * coarse[keys]) / np.maximum(n + k, 1e-9)).astype(np.float32)
 
     @classmethod
     def load(cls, weights_dir: Path | None = None) -> 'Anticipate':
@@ -171,9 +177,7 @@ class Anticipate:
         return cls(nets.QTable.load(path, NAME))
 
     def best(self, s: int) -> int:
-        if self.known[s]:
-            return self.table.best(s)
-        return int(np.argmax(self.coarse[coarse_key(s)]))
+        return int(np.argmax(self.q[s]))
 
     def act(self, wm, args: dict) -> Command:
         if not isinstance(args, dict):

@@ -62,8 +62,8 @@ class Config:
     iterations: int = hp(30000, 'learning iterations (decisions with a Q update); the paper: over 28000')
     batch: int = hp(16, 'worlds played at once')
     steps_per_episode: int = hp(20, 'decisions per episode before the world is placed anew')
-    step_cycles: int = hp(5, 'cycles one decision lasts')
-    alpha: float = hp(0.1, 'learning rate floor: alpha_n = max(alpha, 1 / visits)')
+    step_cycles: int = hp(8, 'cycles one decision lasts')
+    alpha: float = hp(0.02, 'learning rate floor: alpha_n = max(alpha, 1 / visits)')
     gamma: float = hp(0.8, 'discount per decision')
     epsilon: float = hp(0.4, 'epsilon-greedy exploration at the start (decays linearly)')
     epsilon_min: float = hp(0.05, 'epsilon at the end')
@@ -72,9 +72,11 @@ class Config:
     passer_min: float = hp(8.0, 'm: the learner starts at least this far from the passer')
     passer_max: float = hp(30.0, 'm: and at most this far')
     min_gap: float = hp(1.5, 'm: players start at least this far apart')
+    warmup_cycles: int = hp(12, 'cycles the learner looks around (stay) before its first decision of an episode')
     eval_episodes: int = hp(300, 'evaluation situations (placements) at the end of training')
     eval_steps: int = hp(4, 'decisions per evaluation placement')
     curve_every: int = hp(1000, 'iterations per point of the learning curve')
+    mirror: bool = hp(True, 'also learn from each transition seen in a mirror (the scenario is left-right symmetric)')
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -156,10 +158,11 @@ class Anticipating:
         cmd = Command(cycle=0, body=Dash(self.cfg.drift_power))
         return {(b, q): cmd for b in worlds for q in _other_indices()}
 
-    def warm_up(self, worlds, cycles: int = 3) -> None:
-        """A few cycles for the learner's model to see the passer (facing it, no decisions)."""
+    def warm_up(self, worlds) -> None:
+        """warmup_cycles cycles of 'stay' (facing the passer, the neck scanning around) without decisions, so
+        that the learner's model has seen the passer and the players about, as it would in a match."""
         a = self.arena
-        for _ in range(cycles):
+        for _ in range(self.cfg.warmup_cycles):
             a.observe([LEARNER], worlds)
             cmds = self._drift_commands(worlds)
             for b in worlds:
@@ -194,6 +197,14 @@ class Anticipating:
 
 # ---------------------------------------------------------------------------------------------------------
 # Q-TD
+
+def update(q: np.ndarray, visits: np.ndarray, s: int, a: int, r: float, s2: int | None, cfg: Config) -> None:
+    """One Q-TD update: Q(s, a) += alpha_n (r + gamma max Q(s') - Q(s, a)); s2 None: no bootstrap."""
+    visits[s, a] += 1
+    boot = 0.0 if s2 is None else cfg.gamma * q[s2].max()
+    alpha = max(cfg.alpha, 1.0 / visits[s, a])
+    q[s, a] += alpha * (r + boot - q[s, a])
+
 
 def train(cfg: Config) -> dict:
     torch.set_num_threads(1)
@@ -234,10 +245,10 @@ def train(cfg: Config) -> dict:
             st, a = s[b], actions[b]
             if st is None:
                 continue
-            visits[st, a] += 1
-            boot = 0.0 if s2[b] is None else cfg.gamma * q[s2[b]].max()
-            alpha = max(cfg.alpha, 1.0 / visits[st, a])
-            q[st, a] += alpha * (r + boot - q[st, a])
+            update(q, visits, st, a, r, s2[b], cfg)
+            if cfg.mirror:
+                update(q, visits, viewcone.mirror(st), skill.MIRROR_ACTION[a], r,
+                       None if s2[b] is None else viewcone.mirror(s2[b]), cfg)
             it += 1
             bar.update(1)
             if it % cfg.curve_every == 0:

@@ -10,10 +10,13 @@ one-step Q-TD on each decision:
     Q(s, a) += step * (r + gamma * max_a' Q(s', a') - Q(s, a)),   step = max(alpha, 1 / n(s, a))
 
 (the first visits of a state-action average their targets; the last window of a match is terminal: target r).
+A short run meets most of the 1944 states once or never, so the values acted on, bootstrapped from and shipped
+back off to a second Q-TD table over the ball's band alone, weighted by how often the state was tried
+(`Learner`, `prior_visits`).
 
-Ball advance across a reset: the referee puts the ball back on the centre spot at every kick-off (after a
-goal, at half time); those jumps are not play and are not counted (`ball_advance`). So a goal we score
-counts as the ball's run up to the goal line, and the return of a whole match telescopes to about
+Ball advance across a reset: the referee puts the ball back on the centre spot when a goal is scored and at
+half time; those jumps are not play and are not counted (`ball_advance`): a goal we score counts as the
+ball's run up to the goal line, and the return of a whole match telescopes to about
 52.5 m x goal difference + where the ball ends.
 
 Matches: full matches (two halves, kick-offs, goals, set plays by the referee) on the vectorised simulator
@@ -43,6 +46,7 @@ from pathlib import Path
 import numpy as np
 
 from il_msgs_py.contract import PLAY_MODES
+from il_msgs_py.field import FIELD
 from il_skills import nets
 from il_skills.training.common import hp, progress, write_metrics
 
@@ -54,6 +58,7 @@ DEFAULT_OPPONENTS = 'scripted,random,fixed:half_half,fixed:offensive,fixed:defen
 DEFAULT_EVAL_MATCHES = 12
 # the referee teleports the ball to the centre spot when it switches to these modes (kick-off, half time)
 RESET_MODES = np.array([PLAY_MODES.index(m) for m in ('before_kick_off', 'kick_off_l', 'kick_off_r')])
+HALF_LENGTH = FIELD.pitch_length / 2
 
 
 @dataclass
@@ -70,6 +75,8 @@ class Config:
     captain: int = hp(2, "the captain's uniform number, on both sides (must be <= players)")
     alpha: float = hp(0.1, 'least Q-TD step size; a state-action averages its first 1/alpha targets')
     gamma: float = hp(0.9, 'discount per decision (per 100 cycles)')
+    prior_visits: float = hp(4.0, "weight, in visits, of the ball band's Q-values in a state's (the back-off of "
+                             'rarely seen states; 0: the plain table)')
     epsilon_start: float = hp(1.0, 'exploration rate of the first match')
     epsilon_end: float = hp(0.2, 'exploration rate once the decay is over')
     epsilon_decay: float = hp(0.75, 'share of the training matches over which epsilon falls linearly')
@@ -82,18 +89,36 @@ class Config:
 
 
 # -- the reward ----------------------------------------------------------------------------------------------
-def ball_advance(prev_x: np.ndarray, x: np.ndarray, reset: np.ndarray) -> np.ndarray:
-    """One cycle's advance of the ball towards the opponents' goal (team frame x), 0 where the referee put
-    the ball back on the centre spot this cycle (kick-off after a goal, half time)."""
-    return np.where(reset, 0.0, np.asarray(x, np.float64) - np.asarray(prev_x, np.float64))
+def ball_advance(prev_x, x, reset=None, goal=None) -> np.ndarray:
+    """One cycle's advance of the ball towards the opponents' goal (team frame x, metres). The referee's
+    resets are not play: where it put the ball back on the centre spot (`reset`: a kick-off, half time) the
+    advance is 0, and where a goal was scored this cycle (`goal`: +1 ours, -1 theirs; the ball is reset in the
+    same cycle) it is the run from prev_x to the goal line (+-52.5 m)."""
+    prev_x, x = np.asarray(prev_x, np.float64), np.asarray(x, np.float64)
+    d = x - prev_x
+    if reset is not None:
+        d = np.where(reset, 0.0, d)
+    if goal is not None:
+        goal = np.asarray(goal)
+        d = np.where(goal > 0, HALF_LENGTH - prev_x, np.where(goal < 0, -HALF_LENGTH - prev_x, d))
+    return d
 
 
-def window_reward(xs, resets=None) -> float:
+def cycle_advance(world, report, prev_x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(advance of the ball for the LEFT team in each world this cycle, the ball's x now) from the simulator's
+    world after a step and that step's report; prev_x is the ball's x before the step."""
+    x = world.ball_pos[:, 0].astype(np.float64)
+    reset = report.mode_changed & np.isin(world.play_mode, RESET_MODES)
+    goal = np.sign(report.goals[:, 0] - report.goals[:, 1])
+    return ball_advance(prev_x, x, reset, goal), x.copy()
+
+
+def window_reward(xs, resets=None, goals=None) -> float:
     """The reward of a decision: the ball's advance over a window, from its team-frame x at the decision
-    (xs[0]) and at every cycle after (xs[1:]); resets[k] marks a referee reset between xs[k] and xs[k+1]."""
+    (xs[0]) and at every cycle after (xs[1:]); resets[k] marks a referee reset of the ball to the centre spot
+    between xs[k] and xs[k+1], goals[k] a goal (+1 ours, -1 theirs) there."""
     xs = np.asarray(xs, np.float64)
-    resets = np.zeros(len(xs) - 1, bool) if resets is None else np.asarray(resets, bool)
-    return float(ball_advance(xs[:-1], xs[1:], resets).sum())
+    return float(ball_advance(xs[:-1], xs[1:], resets, goals).sum())
 
 
 # -- captains ------------------------------------------------------------------------------------------------
@@ -118,7 +143,10 @@ def parse_opponents(text: str, formations: list[str]) -> list[str]:
     for n in names:
         if n == 'learned':
             raise ValueError('opponents: the learned captain cannot be its own opponent here')
-        make_captain(n, formations, random.Random(0))
+        try:
+            make_captain(n, formations, random.Random(0))
+        except ValueError as e:
+            raise ValueError(f'opponents: {e}') from None
     return names
 
 
@@ -180,11 +208,7 @@ class MatchEnv:
                 self.play.set_formation(b, 'right', opp.choose(self.state(b, 'right')))
         report = self.arena.step({(b, p): self.play.command(b, p)
                                   for b in range(self.batch) for p in self.play.players})
-        w = self.arena.sim.world
-        x = w.ball_pos[:, 0].astype(np.float64)
-        reset = report.mode_changed & np.isin(w.play_mode, RESET_MODES)
-        d = ball_advance(self.prev_x, x, reset)
-        self.prev_x = x.copy()
+        d, self.prev_x = cycle_advance(self.arena.sim.world, report, self.prev_x)
         self.t += 1
         return d
 
@@ -230,12 +254,47 @@ def play_round(env, columns: list[str], choose, period: int, on_transition=None)
 
 
 # -- Q-TD ------------------------------------------------------------------------------------------------------
-def td_update(q: np.ndarray, visits: np.ndarray, s: int, a: int, r: float, s_next: int | None,
-              alpha: float, gamma: float) -> float:
-    """One Q-TD step on (s, a); returns the TD error."""
+class Learner:
+    """Q-TD over the captain's 1944 states, with a back-off for states seen too rarely to trust.
+
+    `q` / `visits` are the Q-table over (state, formation), updated by one-step Q-TD. A match of 1000 cycles
+    has only 10 decisions and they scatter over hundreds of states, so most states are met once or never. A
+    second Q-TD table `qc` over the ball's band alone (6 states, same transitions) backs them off: the values
+    acted on, bootstrapped from and shipped are
+
+        Q'(s, a) = (n(s, a) Q(s, a) + k Qc(band(s), a)) / (n(s, a) + k),     k = prior_visits
+
+    so a state tried often follows its own estimate, an unseen one what was learned of its ball band
+    (k = 0: the plain table, with unseen state-actions taking the band's value)."""
+
+    def __init__(self, n_actions: int, alpha: float, gamma: float, prior_visits: float):
+        self.q = np.zeros((captain.N_STATES, n_actions))
+        self.visits = np.zeros((captain.N_STATES, n_actions), np.int64)
+        self.qc = np.zeros((captain.PARTITIONS, n_actions))
+        self.visits_c = np.zeros((captain.PARTITIONS, n_actions), np.int64)
+        self.alpha, self.gamma, self.k = alpha, gamma, prior_visits
+
+    def values(self, s: int) -> np.ndarray:
+        n = self.visits[s].astype(np.float64)
+        w = np.divide(n, n + self.k, out=np.zeros_like(n), where=(n + self.k) > 0)
+        return w * self.q[s] + (1.0 - w) * self.qc[s % captain.PARTITIONS]
+
+    def table(self) -> np.ndarray:
+        return np.stack([self.values(s) for s in range(captain.N_STATES)]).astype(np.float32)
+
+    def update(self, s: int, a: int, r: float, s_next: int | None) -> float:
+        """One Q-TD step on (s, a) (and on its band); returns the TD error of the table."""
+        boot = 0.0 if s_next is None else self.gamma * float(self.values(s_next).max())
+        boot_c = 0.0 if s_next is None else self.gamma * float(self.qc[s_next % captain.PARTITIONS].max())
+        err = td_step(self.q, self.visits, s, a, r + boot, self.alpha)
+        td_step(self.qc, self.visits_c, s % captain.PARTITIONS, a, r + boot_c, self.alpha)
+        return err
+
+
+def td_step(q: np.ndarray, visits: np.ndarray, s: int, a: int, target: float, alpha: float) -> float:
+    """Q(s, a) += step (target - Q(s, a)), step = max(alpha, 1 / n(s, a)); returns the error."""
     visits[s, a] += 1
     step = max(alpha, 1.0 / visits[s, a])
-    target = r if s_next is None else r + gamma * float(q[s_next].max())
     err = target - float(q[s, a])
     q[s, a] += step * err
     return err
@@ -250,22 +309,6 @@ def epsilon_at(cfg: Config, match: int) -> float:
     span = max(1.0, cfg.epsilon_decay * cfg.matches)
     f = min(1.0, match / span)
     return cfg.epsilon_start + (cfg.epsilon_end - cfg.epsilon_start) * f
-
-
-def fill_unvisited(q: np.ndarray, visits: np.ndarray) -> np.ndarray:
-    """The shipped table: every state-action never tried gets the visit-weighted mean Q of that formation
-    over the visited states with the same ball band (else over all visited states), so that the greedy
-    captain falls back on what it learned of the situation instead of on column 0."""
-    out = q.astype(np.float64).copy()
-    bands = np.arange(q.shape[0]) % captain.PARTITIONS
-    for a in range(q.shape[1]):
-        seen = visits[:, a] > 0
-        overall = float(np.average(q[seen, a], weights=visits[seen, a])) if seen.any() else 0.0
-        for band in range(captain.PARTITIONS):
-            here = seen & (bands == band)
-            value = float(np.average(q[here, a], weights=visits[here, a])) if here.any() else overall
-            out[(bands == band) & ~seen, a] = value
-    return out.astype(np.float32)
 
 
 def _setting(cfg: Config, choice: str) -> dict:
@@ -285,8 +328,8 @@ def train(cfg: Config, env_factory=None) -> dict:
     choice = resolve_choice(cfg.choice) if env_factory is None else cfg.choice
     setting = _setting(cfg, choice)
     make_env = env_factory or real_env
-    q = np.zeros((captain.N_STATES, len(columns)), np.float64)
-    visits = np.zeros((captain.N_STATES, len(columns)), np.int64)
+    learner = Learner(len(columns), cfg.alpha, cfg.gamma, cfg.prior_visits)
+    q, visits = learner.q, learner.visits
     curve = {'match': [], 'reward_per_window': [], 'goal_difference': [], 'epsilon': [], 'opponent': []}
     td_errors = []
     rounds = math.ceil(cfg.matches / cfg.batch)
@@ -301,10 +344,10 @@ def train(cfg: Config, env_factory=None) -> dict:
         def choose(b, s):
             if rng.random() < eps[b]:
                 return int(rng.integers(len(columns)))
-            return greedy(q[s], rng)
+            return greedy(learner.values(s), rng)
 
         def learn(b, s, a, rew, s_next):
-            td_errors.append(abs(td_update(q, visits, s, a, rew, s_next, cfg.alpha, cfg.gamma)))
+            td_errors.append(abs(learner.update(s, a, rew, s_next)))
 
         out = play_round(env, columns, choose, cfg.decision_period, learn)
         for b in range(n):
@@ -321,7 +364,7 @@ def train(cfg: Config, env_factory=None) -> dict:
     bar.close()
     seconds = time.time() - t0
 
-    shipped = fill_unvisited(q, visits)
+    shipped = learner.table()
     visited = visits.sum(1) > 0
     meta = {
         'name': NAME, 'formations': columns, 'states': captain.N_STATES,
@@ -329,9 +372,11 @@ def train(cfg: Config, env_factory=None) -> dict:
                  "from the captain's own world model",
         'reward': 'ball advance towards the opponents\' goal (team frame x, truth) over the decision period; '
                   'kick-off resets not counted',
-        'algorithm': 'one-step Q-TD, step max(alpha, 1/n(s,a)), epsilon-greedy exploration',
-        'unvisited': 'state-actions never tried hold the visit-weighted mean Q of that formation over visited '
-                     'states with the same ball band (else over all); visits holds the true counts',
+        'algorithm': 'one-step Q-TD, step max(alpha, 1/n(s,a)), epsilon-greedy exploration; q = (n Q + k Qc) / '
+                     '(n + k), Qc the Q-TD table over the ball band alone, k = prior_visits '
+                     '(il_team.training.captain.Learner); visits holds the true counts',
+        'prior_visits': cfg.prior_visits,
+        'band_q': [[round(float(v), 3) for v in row] for row in learner.qc],
         'opponents': opponents, 'matches': cfg.matches, 'seed': cfg.seed, 'alpha': cfg.alpha, 'gamma': cfg.gamma,
         'batch': cfg.batch, **setting,
         'recreate': 'il train captain',
@@ -340,7 +385,7 @@ def train(cfg: Config, env_factory=None) -> dict:
     table = nets.QTable(shipped, visits.astype(np.int32), meta)
     table.save(cfg.out / f'{NAME}.npz')
 
-    greedy_choice = np.argmax(q, axis=1)
+    greedy_choice = np.argmax(shipped, axis=1)
     by_band = {}
     for band in range(captain.PARTITIONS):
         rows = visited & (np.arange(captain.N_STATES) % captain.PARTITIONS == band)
@@ -365,6 +410,10 @@ def train(cfg: Config, env_factory=None) -> dict:
         'mean_q_visited': {c: round(float(q[visits[:, i] > 0, i].mean()), 3) if (visits[:, i] > 0).any() else None
                            for i, c in enumerate(columns)},
         'greedy_choice_of_visited_states_by_ball_band': by_band,
+        'band_q': {str(b): {c: round(float(learner.qc[b, i]), 2) for i, c in enumerate(columns)}
+                   for b in range(captain.PARTITIONS)},
+        'band_visits': {str(b): {c: int(learner.visits_c[b, i]) for i, c in enumerate(columns)}
+                        for b in range(captain.PARTITIONS)},
         'mean_abs_td_error_first_half': round(float(np.mean(td_errors[:len(td_errors) // 2] or [0])), 3),
         'mean_abs_td_error_second_half': round(float(np.mean(td_errors[len(td_errors) // 2:] or [0])), 3),
         'training': {

@@ -1,0 +1,36 @@
+"""Decoding on the receiving side: a malformed message is counted by reason and logged once, never raised."""
+from __future__ import annotations
+
+from collections import Counter
+from typing import Callable
+
+from .messages import ContractError
+
+
+class Rejections:
+    """Counts the messages a node refused, by 'topic:field', and logs the first of each reason."""
+
+    def __init__(self, log: Callable[[str], None]):
+        self.counts: Counter = Counter()
+        self.accepted: Counter = Counter()
+        self.log = log
+
+    def decode(self, cls, msg, topic: str):
+        """cls.decode(msg), or None (counted, and logged the first time for its reason)."""
+        try:
+            value = cls.decode(msg)
+        except ContractError as e:
+            self.reject(topic, e.field, str(e))
+            return None
+        self.accepted[topic] += 1
+        return value
+
+    def reject(self, topic: str, reason: str, detail: str = '') -> None:
+        key = f'{topic}:{reason}'
+        self.counts[key] += 1
+        if self.counts[key] == 1:
+            self.log(f'ignoring a message on {topic} ({detail or reason}); further ones are counted')
+
+    def summary(self) -> str:
+        return (f'accepted {dict(self.accepted)}; rejected {sum(self.counts.values())} by reason '
+                f'{dict(self.counts)}')

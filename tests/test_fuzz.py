@@ -1,0 +1,66 @@
+"""Bad input refused: a fuzzer floods every topic the nodes subscribe to during a running match."""
+import json
+import os
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytestmark = [pytest.mark.node, pytest.mark.slow, pytest.mark.timeout(300)]
+HERE = Path(__file__).resolve().parent
+
+
+def test_fuzzing_every_subscribed_topic_during_a_match(tmp_path):
+    env = dict(os.environ, ROS_DOMAIN_ID='151', ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    log = tmp_path / 'match.jsonl'
+    match = subprocess.Popen([sys.executable, '-m', 'il_cli.main', 'match', '--players', '1', '--half-time', '150',
+                              '--seed', '2', '--log', str(log), '--json'], env=env, text=True,
+                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    lines = []
+    while True:
+        line = match.stdout.readline()
+        assert line, ''.join(lines)
+        lines.append(line)
+        if line.startswith('all '):
+            break
+    topics = ['/clock=clock']
+    for side in ('left', 'right'):
+        topics += [f'/{side}/p1/percept=percept', f'/{side}/p1/skill=skill', f'/{side}/p1/say=say',
+                   f'/{side}/p1/command=command', f'/{side}/strategy=strategy']
+    fuzz = subprocess.run([sys.executable, str(HERE / 'fuzzer.py'), '8', *topics], env=env, capture_output=True,
+                          text=True, timeout=120)
+    assert fuzz.returncode == 0, fuzz.stderr
+    sent = json.loads(fuzz.stdout.strip().splitlines()[-1])
+    out, _ = match.communicate(timeout=240)
+    out = ''.join(lines) + out
+    assert match.returncode == 0, out
+    assert 'exited with code' not in out                      # no node died
+    # the result is valid: the score equals the goals in the log
+    records = [json.loads(x) for x in log.read_text().splitlines()]
+    result = json.loads(out.strip().splitlines()[-1])
+    increments = sum(1 for a, b in zip(records, records[1:])
+                     if (b['score_left'], b['score_right']) != (a['score_left'], a['score_right']))
+    assert increments == sum(result['score']) and result['cycles'] == 300
+    # every node counted what it refused, by reason
+    rejected, accepted = {}, {}
+    for node_log in (log.parent / 'logs').glob('*.log'):
+        text = node_log.read_text()
+        for m in re.finditer(r"accepted (\{.*?\}); rejected \d+ by reason (\{.*?\})", text):
+            for key, n in eval(m.group(2)).items():           # noqa: S307 (our own log line: a dict literal)
+                topic = key.split(':')[0]
+                rejected[topic] = rejected.get(topic, 0) + n
+            for topic, n in eval(m.group(1)).items():         # noqa: S307
+                accepted[topic] = accepted.get(topic, 0) + n
+        if node_log.name == 'sim.log':
+            m = re.search(r"(\d+) rejected (\{.*\})", text)
+            assert m, text[-500:]
+            rejected['command(sim)'] = int(m.group(1))
+    print('\nmessages sent by the fuzzer per topic:', json.dumps(sent))
+    print('rejected by the nodes per topic kind:', json.dumps(rejected))
+    print('accepted by the nodes per topic kind:', json.dumps(accepted))
+    for kind in ('percept', 'skill', 'say', 'strategy'):
+        assert rejected.get(kind, 0) > 50, (kind, rejected)
+    assert rejected['command(sim)'] > 50
