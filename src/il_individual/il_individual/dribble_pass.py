@@ -10,7 +10,10 @@ teammates with conf >= CONF_MIN; opponents with conf >= CONF_MIN, and, to be saf
 it could not tell (as the anticipate skill counts them).
 
 The net's inputs (FEATURES, 8): the six arc weights and the direction of the opponents' goal centre relative
-to the body as (sin, cos). Its output (sigmoid): P(pass is better), the probability that passing to the pass
+to the body as (sin, cos), in the mirror form: a situation and its left-right mirror image (y -> -y: the field
+and the goal are symmetric about the x axis) are the same problem, so when the goal lies to the right of the
+body (direction < 0) the arcs are read in reverse order (arc k <-> arc 5 - k) and the direction negated; the
+net always sees goal_sin >= 0 and never has to learn the symmetry. Its output (sigmoid): P(pass is better), the probability that passing to the pass
 skill's max-min receiver gains more reward than dribbling, where reward = distance gained - 0.01 x time
 consumed (il_individual.training.dribble_pass). `LearnedChoice.choose` passes when it is at least 0.5.
 
@@ -41,6 +44,7 @@ META = {
             "direction): six 15-degree arcs, arc 0 the rightmost; weight of the closest player: 0 empty, "
             "1 teammate, 2 opponent",
     'goal': 'direction of the opponents\' goal centre relative to the body, as sin and cos',
+    'mirror': 'goal direction < 0: arcs reversed and the direction negated (goal_sin >= 0 always)',
     'output': 'sigmoid: P(passing to the max-min receiver gives a higher reward than dribbling)',
 }
 
@@ -66,9 +70,13 @@ def goal_direction(wm) -> float:
 
 
 def features(wm) -> np.ndarray:
-    """The net's 8 inputs: arc weights 0..5 and (sin, cos) of the goal direction relative to the body."""
-    a = math.radians(goal_direction(wm))
-    return np.array([*cone(wm).arcs, math.sin(a), math.cos(a)], np.float32)
+    """The net's 8 inputs: arc weights 0..5 and (sin, cos) of the goal direction relative to the body, in the
+    mirror form (see the module docstring)."""
+    arcs, g = list(cone(wm).arcs), goal_direction(wm)
+    if g < 0.0:
+        arcs, g = arcs[::-1], -g
+    a = math.radians(g)
+    return np.array([*arcs, math.sin(a), math.cos(a)], np.float32)
 
 
 class LearnedChoice:

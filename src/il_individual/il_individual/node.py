@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from std_msgs.msg import String
@@ -35,6 +36,8 @@ from . import formations
 from .strategy import Individual, RandomChoice, ScriptedChoice
 
 POLICIES = ('learned', 'scripted', 'random')
+# timers run on wall time: with use_sim_time the ROS clock stops whenever the simulator waits or is gone
+WALL = Clock(clock_type=ClockType.STEADY_TIME)
 STALE_S = 1.0            # no percept for this long (wall time): the world model is stale
 
 
@@ -98,7 +101,7 @@ class IndividualNode(Node):
         self.create_subscription(String, contract.percept_topic(s, u), self.on_percept, topic_qos('percept'))
         self.create_subscription(String, contract.command_topic(s, u), self.on_command, topic_qos('command'))
         self.create_subscription(String, contract.strategy_topic(s), self.on_strategy, topic_qos('strategy'))
-        self.create_timer(STALE_S, self.check_stale)
+        self.create_timer(STALE_S, self.check_stale, clock=WALL)
         self.get_logger().info(f'{s} {u}: {self.policy} individual strategy, formation {self.formation}')
 
     def say_once(self, key: str, text: str) -> None:

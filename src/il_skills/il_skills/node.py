@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from std_msgs.msg import String
@@ -26,7 +27,10 @@ from .skills import registry
 from .skills.base import SkillError, hold
 from .world_model import WorldModel
 
-STALE_S = 1.0       # no percept for this long (wall time): the simulator is gone
+# timers run on wall time: with use_sim_time the ROS clock stops whenever the simulator waits or is gone
+WALL = Clock(clock_type=ClockType.STEADY_TIME)
+STALE_S = 1.0           # no percept for this long (wall time): the simulator is gone
+REQUEST_WAIT_S = 0.05   # longest wait for this cycle's skill request before acting on the last one
 
 
 class SkillNode(Node):
@@ -52,11 +56,15 @@ class SkillNode(Node):
         self.command_pub = self.create_publisher(String, contract.command_topic(s, u), topic_qos('command'))
         self.summary_pub = self.create_publisher(String, contract.world_model_topic(s, u), topic_qos('world_model'))
         self.create_subscription(String, contract.percept_topic(s, u), self.on_percept, topic_qos('percept'))
-        self.create_subscription(String, contract.skill_topic(s, u), self.on_skill, topic_qos('skill'))
+        self.skill_topic = contract.skill_topic(s, u)
+        self.create_subscription(String, self.skill_topic, self.on_skill, topic_qos('skill'))
+        self.waiting = False        # a percept waits for this cycle's skill request
+        self.wait_timer = self.create_timer(REQUEST_WAIT_S, self.on_wait_timeout, clock=WALL)
+        self.wait_timer.cancel()
         self.create_subscription(String, contract.say_topic(s, u), self.on_say, topic_qos('say'))
         self.to_say: str | None = None
         self.last_percept_wall: float | None = None
-        self.create_timer(STALE_S, self.check_stale)
+        self.create_timer(STALE_S, self.check_stale, clock=WALL)
         self.get_logger().info(f'{s} {u}: skills {sorted(self.skills)}')
 
     def check_stale(self) -> None:
@@ -81,6 +89,8 @@ class SkillNode(Node):
                                    f'{sorted(self.skills)}; keeping the last request')
             return
         self.request = request
+        if self.waiting and request.cycle >= self.wm.cycle:
+            self.act()
 
     def on_say(self, msg: String) -> None:
         request = self.rejections.decode(SayRequest, msg, 'say')
@@ -96,6 +106,24 @@ class SkillNode(Node):
             return
         self.last_percept_wall = time.monotonic()
         self.wm.update(percept, self.last_command)
+        # Top-down: when an individual-strategy node drives this player, wait (briefly) for its request for
+        # this very cycle, so that the skill acts on this cycle's decision, not the last one's.
+        fresh = self.request is not None and self.request.cycle >= percept.cycle
+        if fresh or self.count_publishers(self.skill_topic) == 0:
+            self.act()
+        else:
+            self.waiting = True
+            self.wait_timer.reset()
+
+    def on_wait_timeout(self) -> None:
+        self.wait_timer.cancel()
+        if self.waiting:
+            self.act()
+
+    def act(self) -> None:
+        """Run the requested skill on the world model of this cycle and send the command."""
+        self.waiting = False
+        self.wait_timer.cancel()
         command, skill = self.decide()
         if self.to_say is not None:
             command = Command(cycle=command.cycle, body=command.body, turn_neck=command.turn_neck,

@@ -56,7 +56,8 @@ from pathlib import Path
 
 import numpy as np
 
-from il_msgs_py.messages import Command
+from il_msgs_py.contract import PLAY_MODES
+from il_sim.core import vision
 from il_sim.core.params import NoiseConfig
 from il_sim.core.state import PLAY_MODE
 from il_skills import motion
@@ -76,6 +77,7 @@ DRIBBLE, PASS = 0, 1
 DECISIONS = ('dribble', 'pass')
 BALL_AHEAD = 0.55               # m in front of the learner's body
 SEPARATION = 2.5                # m between any two players at the start
+WATCH_RADIUS = 10.0             # m: a teammate without the ball starts watching once the ball comes this near
 PASS_LOCKOUT = 3                # cycles after its kick in which the passer cannot take the ball back
 
 
@@ -86,31 +88,31 @@ class Config:
     seed: int = hp(0, 'random seed (placements, simulator, training)')
     out: Path = hp(runtime.WEIGHTS_DIR, 'where dribble_pass.npz / .metrics.json / .png are written')
     skills_dir: str = hp('', "the basic skills' weights ('' = il_skills' shipped weights)")
-    configurations: int = hp(3000, 'budget: configurations placed and played out both ways')
+    configurations: int = hp(1800, 'budget: configurations placed and played out both ways')
     batch: int = hp(100, 'configurations simulated at once (each forked into a dribble and a pass copy)')
     warmup: int = hp(4, 'cycles every player watches before the decision (world models settle)')
-    horizon: int = hp(60, 'cycle limit of a play-out')
+    horizon: int = hp(40, 'cycle limit of a play-out')
     time_cost: float = hp(0.01, 'reward = distance gained - time_cost x cycles (the paper: 0.01)')
-    repeats: int = hp(1, 'play-outs of each decision per configuration (its reward: their mean)')
-    tie_margin: float = hp(1.0, 'm: configurations whose two rewards differ by less are dropped (near-ties)')
+    repeats: int = hp(3, 'play-outs of each decision per configuration (its reward: their mean)')
+    tie_margin: float = hp(3.0, 'm: configurations whose two rewards differ by less are dropped (near-ties)')
     support: str = hp('hold', "teammates without the ball: 'hold' or 'anticipate'")
     x_min: float = hp(-40.0, 'learner x range, m (team frame)')
     x_max: float = hp(25.0, 'learner x range, m')
     y_max: float = hp(25.0, 'learner |y| at most, m')
     body_spread: float = hp(180.0, "degrees: the learner's body within this of straight up the field")
     view_spread: float = hp(40.0, "degrees: players placed 'in view' are within this of the learner's body")
-    mates_in_view: int = hp(2, 'teammates placed in view (the rest anywhere around the learner)')
-    opps_in_view: int = hp(2, 'opponents placed in view (the rest anywhere around the learner)')
+    mates_in_view: int = hp(4, 'teammates placed in view (the rest anywhere around the learner)')
+    opps_in_view: int = hp(4, 'opponents placed in view (the rest anywhere around the learner)')
     mate_min: float = hp(5.0, 'teammates at least this far from the learner, m')
     mate_max: float = hp(30.0, 'teammates at most this far, m')
     opp_min: float = hp(3.0, 'opponents at least this far from the learner, m')
     opp_max: float = hp(25.0, 'opponents at most this far, m')
     hidden: int = hp(16, 'units per hidden layer')
-    layers: int = hp(2, 'hidden layers')
-    epochs: int = hp(400, 'training epochs (full passes over the training set)')
+    layers: int = hp(1, 'hidden layers')
+    epochs: int = hp(150, 'training epochs (full passes over the training set)')
     lr: float = hp(3e-3, 'Adam learning rate')
     batch_size: int = hp(64, 'minibatch size')
-    weight_decay: float = hp(1e-4, 'Adam weight decay')
+    weight_decay: float = hp(1e-3, 'Adam weight decay')
     holdout: float = hp(0.2, 'share of the labelled configurations held out to measure the error')
     eval_episodes: int = hp(0, 'configurations evaluated after training (0: none; il eval dribble-pass does it)')
 
@@ -253,10 +255,29 @@ def fork_worlds(arena: Arena, worlds: list[int]) -> Arena:
     return fork(arena, worlds)
 
 
+def observe_some(arena: Arena, players: dict[int, list[int]]) -> None:
+    """Arena.observe for a different set of players in each world (world -> player indices): the visual
+    percepts of the whole batch are computed as always (the same random draws whoever looks at them)."""
+    sim = arena.sim
+    arena._visual = vision.compute_visual(sim.world, arena.params, sim.noise, sim.vision_rng, sim.due,
+                                          out=arena._visual)
+    body = vision.body_sense(sim.world, arena.params)
+    for b, ps in players.items():
+        mode = PLAY_MODES[sim.world.play_mode[b]]
+        for p in ps:
+            arena.models[b][p].update(vision.percept_message(sim.world, arena._visual, body, b, p, mode),
+                                      arena.last[b][p])
+
+
 def play_out(arena: Arena, decisions: np.ndarray, receivers: np.ndarray, skills, horizon: int,
-             support: str = 'hold') -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+             support: str = 'hold', watch_radius: float = WATCH_RADIUS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Play world b out with decisions[b] (DRIBBLE / PASS to player index receivers[b]) as the module
-    docstring says. Returns (distance gained (B,), cycles (B,), end (B,) str: 'lost', 'out', 'limit')."""
+    docstring says. Returns (distance gained (B,), cycles (B,), end (B,) str: 'lost', 'out', 'limit').
+
+    Teammates without the ball stand still, without looking, until the ball (ground truth) first comes within
+    watch_radius m of them; from then on they watch and `support` (saves the time of world models nobody
+    needs; their models catch up when they start watching). The owner, the receiver and the opponents
+    always watch."""
     B, P = arena.batch, arena.n_players
     w = arena.sim.world
     n_left = w.n_left
@@ -266,6 +287,10 @@ def play_out(arena: Arena, decisions: np.ndarray, receivers: np.ndarray, skills,
     x0 = w.ball_pos[:, 0].astype(np.float64).copy()
     owner = np.where(decisions == PASS, receivers, LEARNER)
     pending = decisions == PASS                  # the receiver has not had the ball yet: it intercepts
+    watching = np.zeros((B, P), bool)
+    watching[:, n_left:] = True
+    watching[np.arange(B), owner] = True
+    watching[:, LEARNER] = True
     ended = np.zeros(B, bool)
     end = np.array(['limit'] * B, dtype=object)
     cycles = np.full(B, horizon)
@@ -280,44 +305,37 @@ def play_out(arena: Arena, decisions: np.ndarray, receivers: np.ndarray, skills,
         except base.SkillError:
             return base.hold(wm)
 
-    # the decision: the learner's first command
-    first = {}
-    for b in range(B):
-        wm = arena.models[b][LEARNER]
-        if decisions[b] == PASS:
-            first[(b, LEARNER)] = cmd(sk_pass, wm, {'target': arena.unums[receivers[b]]})
-        else:
-            first[(b, LEARNER)] = cmd(sk_drib, wm)
-    cmds = first
     for t in range(horizon):
+        live = np.flatnonzero(~ended)
+        if len(live) == 0:
+            break
         if t > 0:
-            live = np.flatnonzero(~ended)
-            if len(live) == 0:
-                break
-            arena.observe(list(range(P)), live)
-            cmds = {}
-            for b in live:
-                models = arena.models[b]
-                o = owner[b]
-                for p in range(P):
-                    wm = models[p]
-                    if p >= n_left:
-                        cmds[(b, p)] = cmd(icpt[b][p], wm)
-                    elif p == o:
-                        cmds[(b, p)] = cmd(icpt[b][p], wm) if pending[b] else cmd(sk_drib, wm)
-                    elif support == 'anticipate':
-                        cmds[(b, p)] = cmd(sk_ant, wm, {'passer': arena.unums[o]})
+            observe_some(arena, {int(b): list(np.flatnonzero(watching[b])) for b in live})
+        cmds = {}
+        for b in live:
+            models = arena.models[b]
+            o = owner[b]
+            for p in range(P):
+                wm = models[p]
+                if not watching[b, p]:
+                    cmds[(b, p)] = None
+                elif p >= n_left:
+                    cmds[(b, p)] = cmd(icpt[b][p], wm)
+                elif t == 0 and p == LEARNER:            # the decision
+                    if decisions[b] == PASS:
+                        cmds[(b, p)] = cmd(sk_pass, wm, {'target': arena.unums[receivers[b]]})
                     else:
-                        cmds[(b, p)] = base.hold(wm)
-        for b in range(B):
-            if not ended[b]:
-                for p in range(n_left, P):
-                    cmds.setdefault((b, p), cmd(icpt[b][p], arena.models[b][p]))
-                for p in range(1, n_left):
-                    cmds.setdefault((b, p), base.hold(arena.models[b][p]))
-        arena.step({k: v for k, v in cmds.items() if not ended[k[0]]})
+                        cmds[(b, p)] = cmd(sk_drib, wm)
+                elif p == o:
+                    cmds[(b, p)] = cmd(icpt[b][p], wm) if pending[b] else cmd(sk_drib, wm)
+                elif support == 'anticipate':
+                    cmds[(b, p)] = cmd(sk_ant, wm, {'passer': arena.unums[o]})
+                else:
+                    cmds[(b, p)] = base.hold(wm)
+        arena.step(cmds)
         # ground truth after the step: who has the ball, is it still in play
         d = np.linalg.norm(w.pos - w.ball_pos[:, None, :], axis=-1)            # (B, P)
+        watching |= d <= watch_radius
         dm = d[:, :n_left].copy()
         if t < PASS_LOCKOUT:
             dm[decisions == PASS, LEARNER] = np.inf
@@ -329,6 +347,7 @@ def play_out(arena: Arena, decisions: np.ndarray, receivers: np.ndarray, skills,
         take = ~ended & got_m & ~got_o
         owner[take] = near_mate[take]
         pending[take] = False
+        watching[take, near_mate[take]] = True
         stop = ~ended & (got_o | out)
         end[stop & got_o] = 'lost'
         end[stop & ~got_o] = 'out'
@@ -341,23 +360,34 @@ def play_out(arena: Arena, decisions: np.ndarray, receivers: np.ndarray, skills,
     return x_end - x0, cycles, end
 
 
+def decisions_for(decision: int, receivers: np.ndarray) -> np.ndarray:
+    """Every configuration takes `decision`; a skipped one (no receiver) dribbles (its score is not used)."""
+    return np.where(receivers >= 0, decision, DRIBBLE)
+
+
 def label_batch(cfg, rng, B: int, skills, repeats: int | None = None) -> dict:
-    """B configurations, each played out both ways `repeats` times on copies (copy 2k: dribble, 2k + 1: pass,
-    of repeat k; every copy gets noise of its own). Returns, for the n configurations not skipped: x (n, 8),
-    gain / cycles / end (n, repeats, 2) [.., 0] dribble, [.., 1] pass; and the count skipped."""
+    """B configurations, each played out both ways `repeats` times on copies. Every decision is played in a
+    copy of the whole warmed-up batch of its own (repeats copies of each world, with noise of their own), in
+    which every configuration takes that decision: the noise a world gets depends on what the other worlds of
+    its simulator do (kick and turn noise are drawn for the players that kick or turn), so this is what makes
+    a decision's scores exactly those of re-running the batch from scratch with that decision.
+    Returns, for the n configurations not skipped: x (n, 8), gain / cycles / end (n, repeats, 2) with
+    [.., 0] dribble and [.., 1] pass; and the count skipped."""
     K = cfg.repeats if repeats is None else int(repeats)
     arena, _, feats, receivers = prepare(cfg, rng, B, skills)
     keep = np.flatnonzero(receivers >= 0)
     n = len(keep)
-    if n == 0:
-        return {'x': feats[:0], 'gain': np.zeros((0, K, 2)), 'cycles': np.zeros((0, K, 2), int),
-                'end': np.zeros((0, K, 2), object), 'skipped': B}
-    twin = fork_worlds(arena, [int(b) for b in keep for _ in range(2 * K)])
-    decisions = np.tile(np.array([DRIBBLE, PASS]), n * K)
-    gain, cycles, end = play_out(twin, decisions, np.repeat(receivers[keep], 2 * K), skills, cfg.horizon,
-                                 cfg.support)
-    return {'x': feats[keep], 'gain': gain.reshape(n, K, 2), 'cycles': cycles.reshape(n, K, 2),
-            'end': end.reshape(n, K, 2), 'skipped': B - n}
+    gain, cycles = np.zeros((n, K, 2)), np.zeros((n, K, 2), int)
+    end = np.empty((n, K, 2), object)
+    if n:
+        for d in (DRIBBLE, PASS):
+            twin = fork_worlds(arena, [b for b in range(B) for _ in range(K)])
+            g, c, e = play_out(twin, np.repeat(decisions_for(d, receivers), K), np.repeat(receivers, K), skills,
+                               cfg.horizon, cfg.support)
+            gain[..., d] = g.reshape(B, K)[keep]
+            cycles[..., d] = c.reshape(B, K)[keep]
+            end[..., d] = e.reshape(B, K)[keep]
+    return {'x': feats[keep], 'gain': gain, 'cycles': cycles, 'end': end, 'skipped': B - n}
 
 
 def rewards(gain: np.ndarray, cycles: np.ndarray, time_cost: float) -> np.ndarray:

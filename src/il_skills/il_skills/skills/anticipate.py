@@ -15,10 +15,13 @@ same whatever the body faces, as the state does):
   1 dash toward the passer;
   2 turn right and dash: run 90 degrees clockwise of the passer direction;
   3 turn left and dash: run 90 degrees counter-clockwise of it.
-Every command turns the neck so that the face stays on the passer (the model keeps seeing the passer and
-the players around it). Each cycle act() re-decides argmax Q (no learning at play time); a state never met
-in training falls back to a coarser table: the visit-weighted mean Q of the trained states with the same
-learner place and the same two neighbouring arc weights.
+Every command asks for the wide view (VIEW) and turns the neck so that the face is on the passer most of
+the time and, in turn, over either shoulder (scan_offset: SCAN_PATTERN, SCAN_PERIOD cycles per look): the
+model so keeps seeing the passer and also the players beside and behind the learner, which decide the arcs
+next to its own. Each cycle act() re-decides argmax Q (no learning at play time). The Q used at play time is
+each state's own shrunk towards a coarser table by its visit count n: (n Q + k Qc) / (n + k), k =
+PRIOR_VISITS, Qc the visit-weighted mean Q of the trained states with the same learner place and the same
+two neighbouring arc weights (fallback_table); a state never met in training so gets Qc.
 """
 from __future__ import annotations
 
@@ -48,7 +51,7 @@ META = {
              'least significant) * 7 + learner place (0..5 arc, 6 outside the cone)',
     'arcs': '6 arcs of 15 degrees over the passer\'s 90-degree field, centred on its body direction; weight of '
             'the closest player to the passer: 0 empty, 1 teammate (the learner included), 2 opponent',
-    'actions': list(ACTIONS),
+    'action_names': list(ACTIONS),
     'action_meaning': 'stay / dash toward the passer / run 90 deg right of it / run 90 deg left of it',
 }
 

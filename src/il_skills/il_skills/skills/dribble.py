@@ -51,7 +51,7 @@ META = {
     'dist_edges': list(DIST_EDGES),
     'opponent_direction': 'degrees relative to the goal direction; bins split at DIR_EDGES, beyond +-135 = bin 0',
     'dir_edges': list(DIR_EDGES),
-    'actions': list(ACTIONS),
+    'action_directions': list(ACTIONS),
     'action_meaning': 'dribble direction relative to the goal direction, degrees',
     'kick_dist': KICK_DIST,
     'kick_end_speed': KICK_END_SPEED,

@@ -14,19 +14,24 @@ of skills.anticipate, carried out with skills.anticipate.command for step_cycles
 viewcone's (viewcone.reward) of the state reached, computed from the ground truth (true positions and the
 passer's true body direction): what the passer would really see. Q(s, a) += alpha_n (r + gamma max Q(s') -
 Q(s, a)), alpha_n = max(alpha, 1 / n(s, a)), epsilon-greedy with epsilon decaying linearly from epsilon to
-epsilon_min over the iterations. One iteration = one decision and its Q update; an episode is
-steps_per_episode decisions, then the world is placed anew. At least 28,000 iterations (the paper's count).
+epsilon_min over the iterations. The scenario is left-right symmetric, so each transition is also learned
+as seen in a mirror (viewcone.mirror, right and left actions swapped; `mirror`). One iteration = one
+decision and its Q update; an episode is warmup_cycles of looking around (the skill's neck scan, no
+decisions: the model gets to know the players about, as it would have in a match) and then
+steps_per_episode decisions; then the world is placed anew. Default 60,000 iterations (the paper: over
+28,000).
 
-Evaluation (`evaluate`): "appropriate direction". A decision taken in a situation s (ground truth, before
-the step) is appropriate when the true reward of the situation it leads to, after step_cycles cycles, is
-higher than that of s: reward(s') > reward(s) + 1e-9; when reward(s) is already R_MAX (nothing is higher),
-keeping it (reward(s') == R_MAX) counts as appropriate. Situations: `episodes` fresh placements of the
+Evaluation (`evaluate`): "appropriate direction". A decision taken in a situation s is appropriate when
+the true reward (viewcone.reward of the ground-truth viewcone) of the situation it leads to, step_cycles
+cycles later, is strictly higher than that of s: reward(s') > reward(s) + 1e-9. (Where s is already at
+R_MAX nothing is appropriate by this count, for either policy; a secondary count, "keep_max", also counts
+keeping R_MAX there.) Situations: `episodes` fresh placements of the
 training scenario (its own seed); in each, after a warm-up, eval_steps decisions in a row; at each one the
 situation is forked (a deep copy of the worlds, world models and random streams): one copy takes the
 learned policy's action, one a uniformly random action (the baseline), and the walk goes on from the
 random copy (so that the situations are the scenario's, not the learned policy's favourites). Reported:
-appropriate / total / rate for both, and improvement = learned_rate / random_rate - 1 (the paper: about
-0.7, "approximately 70% more often").
+appropriate / total / rate (with a 95% Wilson interval) for both, and improvement = learned_rate /
+random_rate - 1 (the paper: about 0.7, "approximately 70% more often"); the same under "keep_max".
 """
 from __future__ import annotations
 
@@ -59,10 +64,10 @@ class Config:
 
     seed: int = hp(0, 'random seed (simulator, placements, exploration)')
     out: Path = hp(nets.WEIGHTS_DIR, 'where anticipate.npz / .metrics.json / .png are written')
-    iterations: int = hp(30000, 'learning iterations (decisions with a Q update); the paper: over 28000')
+    iterations: int = hp(60000, 'learning iterations (decisions with a Q update); the paper: over 28000')
     batch: int = hp(16, 'worlds played at once')
     steps_per_episode: int = hp(20, 'decisions per episode before the world is placed anew')
-    step_cycles: int = hp(8, 'cycles one decision lasts')
+    step_cycles: int = hp(5, 'cycles one decision lasts')
     alpha: float = hp(0.02, 'learning rate floor: alpha_n = max(alpha, 1 / visits)')
     gamma: float = hp(0.8, 'discount per decision')
     epsilon: float = hp(0.4, 'epsilon-greedy exploration at the start (decays linearly)')
@@ -73,7 +78,7 @@ class Config:
     passer_max: float = hp(30.0, 'm: and at most this far')
     min_gap: float = hp(1.5, 'm: players start at least this far apart')
     warmup_cycles: int = hp(12, 'cycles the learner looks around (stay) before its first decision of an episode')
-    eval_episodes: int = hp(300, 'evaluation situations (placements) at the end of training')
+    eval_episodes: int = hp(500, 'evaluation situations (placements) at the end of training')
     eval_steps: int = hp(4, 'decisions per evaluation placement')
     curve_every: int = hp(1000, 'iterations per point of the learning curve')
     mirror: bool = hp(True, 'also learn from each transition seen in a mirror (the scenario is left-right symmetric)')
@@ -304,8 +309,10 @@ def _jsonable(cfg: Config) -> dict:
 # ---------------------------------------------------------------------------------------------------------
 # evaluation
 
-def appropriate(r0: float, r1: float, keep_max: bool = True) -> bool:
-    """The evaluation's criterion (see the module docstring); keep_max False: strictly higher only."""
+def appropriate(r0: float, r1: float, keep_max: bool = False) -> bool:
+    """Whether a decision was appropriate: the true reward after it, r1, is higher than before it, r0
+    (r1 > r0 + 1e-9). keep_max (the secondary count): at R_MAX, where nothing is higher, keeping R_MAX
+    counts too."""
     if keep_max and r0 >= viewcone.R_MAX - 1e-9:
         return r1 >= viewcone.R_MAX - 1e-9
     return r1 > r0 + 1e-9
@@ -315,33 +322,46 @@ def _fork(game: Anticipating) -> Anticipating:
     return copy.deepcopy(game)
 
 
-def compare(game: Anticipating, worlds: list[int], policies: dict, steps: int, rng: np.random.Generator) -> dict:
-    """From the current situations of `worlds`, `steps` times: fork once per policy, one decision each,
-    count appropriate decisions; the walk continues from the fork of the policy named 'random'."""
-    counts = {name: [0, 0] for name in policies}
-    counts.update({name + '_strict': [0, 0] for name in policies})
+def compare(game: Anticipating, worlds: list[int], policies: dict, steps: int) -> dict:
+    """From the current situations of `worlds`, `steps` times: fork once per policy, one decision each;
+    returns per policy [appropriate, appropriate with keep_max, total]. The walk goes on from the fork of
+    the policy named 'random'."""
+    counts = {name: [0, 0, 0] for name in policies}
     for _ in range(steps):
         r0 = {b: viewcone.reward(truth_cone(game.arena, b)) for b in worlds}
         s = game.states(worlds)
-        nxt = None
+        nxt = game
         for name, policy in policies.items():
             g = _fork(game)
             g.run_step({b: policy(s[b]) for b in worlds})
             for b in worlds:
                 r1 = viewcone.reward(truth_cone(g.arena, b))
                 counts[name][0] += appropriate(r0[b], r1)
-                counts[name][1] += 1
-                counts[name + '_strict'][0] += appropriate(r0[b], r1, keep_max=False)
-                counts[name + '_strict'][1] += 1
+                counts[name][1] += appropriate(r0[b], r1, keep_max=True)
+                counts[name][2] += 1
             if name == 'random':
                 nxt = g
         game = nxt
     return counts
 
 
+def _rates(counts: dict, k: int) -> dict:
+    out = {}
+    for name, c in counts.items():
+        a, t = c[k], c[2]
+        lo, hi = wilson(a, t)
+        out[name] = {'appropriate': a, 'total': t, 'rate': round(a / max(t, 1), 4),
+                     'rate_95ci': [round(lo, 4), round(hi, 4)]}
+    rr = out['random']['rate']
+    out['improvement'] = round(out['learned']['rate'] / rr - 1.0, 4) if rr > 0 else None
+    return out
+
+
 def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = None) -> dict:
-    """How often the learned policy moves in an appropriate direction vs a random policy, from the same
-    situations (forks): {"learned": {appropriate, total, rate}, "random": {...}, "improvement"}."""
+    """How often the learned policy moves in an appropriate direction vs a uniformly random policy, from
+    the same situations (forks; see the module docstring): {"learned": {appropriate, total, rate},
+    "random": {...}, "improvement": learned_rate / random_rate - 1, "keep_max": the same with the
+    keep-R_MAX count}."""
     torch.set_num_threads(1)
     weights_dir = Path(weights_dir or nets.WEIGHTS_DIR)
     learned = skill.Anticipate.load(weights_dir)
@@ -350,7 +370,9 @@ def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = 
     episodes = episodes or cfg.eval_episodes
     rng = np.random.default_rng(seed)
     rand = np.random.default_rng(seed + 1)
-    totals = {k: [0, 0] for k in ('learned', 'random', 'learned_strict', 'random_strict')}
+    policies = {'learned': lambda st: 0 if st is None else learned.best(st),
+                'random': lambda st: int(rand.integers(N_ACTIONS))}
+    totals = {name: [0, 0, 0] for name in policies}
     chunk = 50
     for start in range(0, episodes, chunk):
         n = min(chunk, episodes - start)
@@ -359,21 +381,10 @@ def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = 
         for b in worlds:
             game.reset(b, sample_situation(rng, cfg))
         game.warm_up(worlds)
-        policies = {'learned': lambda st: 0 if st is None else learned.best(st),
-                    'random': lambda st: int(rand.integers(N_ACTIONS))}
-        counts = compare(game, worlds, policies, cfg.eval_steps, rand)
-        for k, (a, t) in counts.items():
-            totals[k][0] += a
-            totals[k][1] += t
-    result = {}
-    for k, (a, t) in totals.items():
-        lo, hi = wilson(a, t)
-        result[k] = {'appropriate': a, 'total': t, 'rate': round(a / max(t, 1), 4),
-                     'rate_95ci': [round(lo, 4), round(hi, 4)]}
-    rr = result['random']['rate']
-    result['improvement'] = round(result['learned']['rate'] / rr - 1.0, 4) if rr > 0 else None
-    rs = result['random_strict']['rate']
-    result['improvement_strict'] = round(result['learned_strict']['rate'] / rs - 1.0, 4) if rs > 0 else None
+        for name, c in compare(game, worlds, policies, cfg.eval_steps).items():
+            totals[name] = [x + y for x, y in zip(totals[name], c)]
+    result = _rates(totals, 0)
+    result['keep_max'] = _rates(totals, 1)
     result['situations'] = episodes * cfg.eval_steps
     result['paper_improvement'] = 0.7
     return result

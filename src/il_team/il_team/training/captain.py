@@ -69,7 +69,7 @@ class Config:
     out: Path = hp(DEFAULT_OUT, 'where captain.npz, captain.metrics.json and captain.png are written')
     players: int = hp(5, 'players a side (the paper: 11; 5 keeps a match affordable on a shared 2-core machine)')
     half_time: int = hp(500, 'cycles per half (the paper: 3000); a match is two halves')
-    matches: int = hp(48, 'training matches')
+    matches: int = hp(64, 'training matches')
     batch: int = hp(4, 'matches played at once (worlds of one simulator batch)')
     decision_period: int = hp(100, "cycles between the captain's decisions = the reward window")
     captain: int = hp(2, "the captain's uniform number, on both sides (must be <= players)")

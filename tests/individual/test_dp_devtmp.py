@@ -1,0 +1,170 @@
+"""The learned dribble-or-pass choice: its features, labels played out on copied states (and their
+determinism), a tiny training run that beats the random choice, the net at play time, its weights file."""
+import math
+import time
+
+import numpy as np
+import pytest
+from fake_world import FakeWorld, Me, Thing
+
+from il_individual import dribble_pass as dp
+from il_skills import nets
+from il_skills import viewcone
+
+SKILLS = ('intercept', 'pass', 'dribble', 'anticipate')
+
+
+def _skills_or_skip():
+    missing = []
+    if missing:
+        pytest.skip(f'basic-skill weights not trained yet: {missing}')
+
+
+@pytest.fixture(scope='module')
+def training():
+    """A tiny-budget training run on a fixed seed into a temporary folder."""
+    _skills_or_skip()
+    import tempfile
+    from pathlib import Path
+
+    from il_individual.training import dribble_pass as tr
+    out = Path(tempfile.mkdtemp(prefix='dribble_pass_'))
+    cfg = tr.Config(seed=3, out=out, skills_dir='/tmp/dpdev', configurations=120, batch=60, horizon=25, repeats=1, tie_margin=0.5,
+                    epochs=80, hidden=8)
+    metrics = tr.train(cfg)
+    return tr, cfg, metrics
+
+
+def small(**kw):
+    from il_individual.training import dribble_pass as tr
+    base = dict(seed=0, batch=4, horizon=12, repeats=1, warmup=4)
+    base.update(kw)
+    return tr.Config(**base)
+
+
+# -- features ------------------------------------------------------------------------------------------
+
+def test_features_are_the_learners_own_viewcone_and_the_goal_direction():
+    wm = FakeWorld(me=Me(x=0.0, y=0.0, body=0.0), ball=Thing(0.5, 0.0),
+                   teammates=[Thing(10.0, 1.0, unum=7), Thing(-10.0, 0.0, unum=8)],
+                   opponents=[Thing(10.0, 10.0 * math.tan(math.radians(20.0)), unum=4),
+                              Thing(8.0, -8.0 * math.tan(math.radians(40.0)), unum=5, conf=0.1)])
+    x = dp.features(wm)
+    assert x.shape == (len(dp.FEATURES),) and x.dtype == np.float32
+    arcs = x[:viewcone.N_ARCS]
+    # teammate at +5.7 deg: arc 3; opponent at +20 deg: arc 4; the one behind and the unsure opponent don't count
+    assert list(arcs) == [0, 0, 0, viewcone.TEAMMATE, viewcone.OPPONENT, 0]
+    # the goal is straight ahead of the body: sin 0, cos 1
+    assert x[6] == pytest.approx(0.0, abs=1e-6) and x[7] == pytest.approx(1.0)
+    # turned to face up the left touchline, the goal is 90 degrees to the right of the body: the mirror form
+    # (arcs reversed, direction negated) sees it 90 degrees to the left
+    wm.me = Me(x=0.0, y=0.0, body=90.0)
+    x = dp.features(wm)
+    assert x[6] == pytest.approx(1.0) and x[7] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_a_situation_and_its_mirror_image_have_the_same_features():
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        me = Me(x=rng.uniform(-40, 40), y=rng.uniform(-25, 25), body=rng.uniform(-180, 180))
+        mates = [Thing(me.x + rng.uniform(-20, 20), me.y + rng.uniform(-20, 20), unum=k) for k in range(2, 6)]
+        opps = [Thing(me.x + rng.uniform(-20, 20), me.y + rng.uniform(-20, 20), unum=k) for k in range(1, 5)]
+        wm = FakeWorld(me=me, ball=Thing(me.x, me.y), teammates=mates, opponents=opps)
+        flip = lambda t: Thing(t.x, -t.y, unum=t.unum)  # noqa: E731
+        mirrored = FakeWorld(me=Me(x=me.x, y=-me.y, body=-me.body), ball=flip(wm.ball),
+                             teammates=[flip(t) for t in mates], opponents=[flip(t) for t in opps])
+        np.testing.assert_allclose(dp.features(wm), dp.features(mirrored), atol=1e-5)
+        assert dp.features(wm)[6] >= 0.0
+
+
+def test_closest_player_in_an_arc_decides_its_weight():
+    wm = FakeWorld(me=Me(body=0.0), ball=Thing(0.5, 0.0), teammates=[Thing(20.0, -1.0, unum=7)],
+                   opponents=[Thing(8.0, -0.5, unum=3)])
+    assert dp.features(wm)[2] == viewcone.OPPONENT        # the opponent in front of the teammate hides it
+
+
+# -- labels on copied states ---------------------------------------------------------------------------
+
+def test_labels_from_copies_equal_replays_from_scratch():
+    """Same seed, same decision: a play-out from a copy and one re-run from scratch score identically."""
+    _skills_or_skip()
+    from il_individual.training import dribble_pass as tr
+    cfg = small()
+    skills = tr.load_skills('/tmp/dpdev')
+    first = tr.label_batch(cfg, np.random.default_rng(11), cfg.batch, skills)
+    again = tr.label_batch(cfg, np.random.default_rng(11), cfg.batch, skills)
+    assert len(first['x']) > 0
+    np.testing.assert_array_equal(first['gain'], again['gain'])
+    np.testing.assert_array_equal(first['cycles'], again['cycles'])
+    np.testing.assert_array_equal(first['x'], again['x'])
+    # from scratch: the same placements and warm-up, then each decision played on the original state (no copy)
+    for decision in (tr.DRIBBLE, tr.PASS):
+        arena, _, feats, receivers = tr.prepare(cfg, np.random.default_rng(11), cfg.batch, skills)
+        keep = receivers >= 0
+        gain, cycles, _ = tr.play_out(arena, tr.decisions_for(decision, receivers), receivers, skills,
+                                      cfg.horizon, cfg.support)
+        np.testing.assert_array_equal(gain[keep], first['gain'][:, 0, decision])
+        np.testing.assert_array_equal(cycles[keep], first['cycles'][:, 0, decision])
+        np.testing.assert_array_equal(feats[keep], first['x'])
+
+
+def test_the_two_decisions_really_differ_and_rewards_follow_the_formula():
+    _skills_or_skip()
+    from il_individual.training import dribble_pass as tr
+    cfg = small(batch=6, horizon=20)
+    data = tr.label_batch(cfg, np.random.default_rng(5), cfg.batch, tr.load_skills('/tmp/dpdev'))
+    L = tr.label_stats(data, cfg.time_cost, 0.0)
+    assert np.any(data['gain'][:, 0, 0] != data['gain'][:, 0, 1])
+    np.testing.assert_allclose(L['reward'], data['gain'][:, 0] - 0.01 * data['cycles'][:, 0])
+    assert set(np.unique(data['end'])) <= {'lost', 'out', 'limit'}
+    assert (data['cycles'] >= 1).all() and (data['cycles'] <= cfg.horizon).all()
+
+
+# -- a tiny training run -------------------------------------------------------------------------------
+
+def test_tiny_training_beats_random(training):
+    tr, cfg, metrics = training
+    for suffix in ('npz', 'metrics.json', 'png'):
+        assert (cfg.out / f'dribble_pass.{suffix}').is_file()
+    assert metrics['dataset']['used'] > 50
+    result = tr.evaluate(seed=8, episodes=60, weights_dir=cfg.out)
+    assert result['learned']['reward']['mean'] > result['random']['reward']['mean']
+    assert result['eval_error'] < 0.4
+    again = tr.evaluate(seed=8, episodes=60, weights_dir=cfg.out)
+    assert again['learned'] == result['learned']          # same seed, same result
+
+
+def test_numpy_and_torch_inference_agree(training):
+    from il_skills.training.common import torch_forward
+    _, cfg, _ = training
+    choice = dp.load(cfg.out)
+    x = np.random.default_rng(0).uniform(-1, 2, (64, len(dp.FEATURES))).astype(np.float32)
+    np.testing.assert_allclose(choice.net(x), torch_forward(choice.net, x), atol=1e-5)
+
+
+def test_choose_from_a_world_model_in_an_arena(training):
+    from il_individual.training import dribble_pass as tr
+    _, cfg, _ = training
+    choice = dp.load(cfg.out)
+    arena, _, _, receivers = tr.prepare(small(batch=2), np.random.default_rng(2), 2, tr.load_skills('/tmp/dpdev'))
+    wm = arena.models[0][tr.LEARNER]
+    skill, p = choice.choose(wm, 0.7)
+    assert skill in ('pass', 'dribble') and 0.0 <= p <= 1.0 and (skill == 'pass') == (p >= 0.5)
+    assert choice.name == 'learned'
+    t = time.perf_counter()
+    for _ in range(100):
+        choice.choose(wm, 0.7)
+    assert (time.perf_counter() - t) / 100 < 1e-3
+
+
+def test_missing_or_corrupt_weights_raise_naming_the_file(tmp_path):
+    with pytest.raises(nets.WeightsError, match='dribble_pass.npz.*il train dribble-pass'):
+        dp.load(tmp_path)
+    (tmp_path / 'dribble_pass.npz').write_bytes(b'not a zip file')
+    with pytest.raises(nets.WeightsError, match='dribble_pass.npz.*corrupt'):
+        dp.load(tmp_path)
+    wrong = nets.MLP([np.zeros((3, 1), np.float32)], [np.zeros(1, np.float32)], np.zeros(3, np.float32),
+                     np.ones(3, np.float32), 'tanh', 'sigmoid', {})
+    wrong.save(tmp_path / 'dribble_pass.npz')
+    with pytest.raises(nets.WeightsError, match='8 and 1 sigmoid'):
+        dp.load(tmp_path)

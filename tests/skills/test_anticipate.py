@@ -1,0 +1,178 @@
+"""Anticipating a pass (Q-TD over the viewcone): the viewcone's state space and weights on hand-made
+positions, the reward ordering, a tiny training run that must be appropriate more often than random, act()
+from a world model in a small arena, weights errors, inference time."""
+import time
+
+import numpy as np
+import pytest
+
+from il_msgs_py.messages import Command, Dash, Turn
+from il_skills import nets, viewcone as V
+from il_skills.skills import anticipate as skill
+from il_skills.skills.base import SkillError
+from il_skills.training import anticipate as T
+
+P = (0.0, 0.0)          # the passer, facing +x (0 degrees)
+
+
+def at(dist, direction):
+    """A point dist m from the passer, direction degrees from its facing."""
+    a = np.radians(direction)
+    return (float(dist * np.cos(a)), float(dist * np.sin(a)))
+
+
+def test_state_space_is_5103():
+    assert V.N_STATES == 3 ** 6 * 7 == 5103
+    seen = set()
+    for s in range(V.N_STATES):
+        arcs, place = V.decode(s)
+        assert V.state_index(arcs, place) == s
+        assert V.mirror(V.mirror(s)) == s
+        seen.add((arcs, place))
+    assert len(seen) == 5103
+    with pytest.raises(ValueError):
+        V.decode(5103)
+    with pytest.raises(ValueError):
+        V.state_index((0, 0, 0, 0, 0, 3), 0)
+
+
+def test_arcs():
+    assert [V.arc_of(d) for d in (-44, -31, -29, -1, 0, 14, 16, 44, 45)] == [0, 0, 1, 2, 3, 3, 4, 5, 5]
+    assert V.arc_of(46) == V.arc_of(-46) == V.arc_of(180) == V.OUTSIDE
+
+
+def test_viewcone_weights():
+    # arc 1 ([-30, -15)): a teammate at 20 m, an opponent at 10 m -> the opponent (closer) decides: 2
+    # arc 4 ([15, 30)): a teammate at 12 m, an opponent at 25 m -> 1; arc 5: an opponent alone -> 2
+    # the learner at 18 m in arc 3, nobody else there: unobstructed
+    vc = V.viewcone(P, 0.0, at(18, 7), teammates=[at(20, -22), at(12, 22), at(8, 120)],
+                    opponents=[at(10, -20), at(25, 20), at(30, 40), at(5, -90)])
+    assert vc.arcs == (0, 2, 0, 1, 1, 2)
+    assert vc.learner_arc == 3 and vc.unobstructed
+    assert vc.neighbours() == (0, 1)
+    assert vc.index == V.state_index((0, 2, 0, 1, 1, 2), 3)
+    # the same, the facing turned: everything is relative to the passer's facing
+    vc2 = V.viewcone(P, 90.0, at(18, 97), teammates=[at(20, 68), at(12, 112)],
+                     opponents=[at(10, 70), at(25, 110), at(30, 130)])
+    assert vc2.arcs == vc.arcs and vc2.learner_arc == 3
+    # the learner outside the cone: place 6, never unobstructed
+    out = V.viewcone(P, 0.0, at(15, 60), teammates=[at(10, 0)], opponents=[at(10, -40)])
+    assert out.learner_arc == V.OUTSIDE == 6 and not out.unobstructed
+    assert out.arcs == (2, 0, 0, 1, 0, 0)
+    # behind another player in its arc: obstructed, the arc shows the closer one
+    behind = V.viewcone(P, 0.0, at(20, 5), teammates=[], opponents=[at(10, 3)])
+    assert behind.learner_arc == 3 and not behind.unobstructed and behind.blocker == V.OPPONENT
+    assert behind.arcs[3] == V.OPPONENT
+    # in front of an opponent of its arc: unobstructed, the learner (a teammate, 1) is the arc's weight
+    front = V.viewcone(P, 0.0, at(10, 5), opponents=[at(20, 3)])
+    assert front.unobstructed and front.arcs[3] == V.TEAMMATE
+
+
+def test_reward_ordering():
+    def r(arcs, place, **kw):
+        learner = at(15, -45 + 15 * place + 7.5) if place < 6 else at(15, 70)
+        mates = [at(10, -45 + 15 * i + 7.5) for i, w in enumerate(arcs) if w == 1 and i != place]
+        opps = [at(10, -45 + 15 * i + 7.5) for i, w in enumerate(arcs) if w == 2 and i != place]
+        return V.viewcone(P, 0.0, learner, mates, opps).reward
+
+    best = r((0, 0, 1, 0, 0, 0), 2)                  # 0, +1, 0
+    mate_one = r((0, 1, 1, 0, 0, 0), 2)
+    mate_two = r((0, 1, 1, 1, 0, 0), 2)
+    opp = r((0, 2, 1, 0, 0, 0), 2)
+    outside = r((0, 0, 0, 0, 0, 0), 6)
+    behind = V.viewcone(P, 0.0, at(20, -7), teammates=[at(10, -7)]).reward
+    assert best == V.R_MAX
+    assert best > mate_one > mate_two > 0 > opp
+    assert outside < 0 and behind < 0 and opp < 0
+    assert best > mate_two > max(opp, outside, behind)
+
+
+@pytest.fixture(scope='module')
+def trained(tmp_path_factory):
+    out = tmp_path_factory.mktemp('anticipate')
+    t0 = time.time()
+    metrics = T.train(T.Config(seed=0, out=out, iterations=8000, eval_episodes=0))
+    return out, metrics, time.time() - t0
+
+
+def test_tiny_training_beats_random(trained):
+    out, metrics, seconds = trained
+    for f in ('anticipate.npz', 'anticipate.metrics.json', 'anticipate.png'):
+        assert (out / f).is_file()
+    assert metrics['iterations'] >= 8000
+    table = nets.QTable.load(out / 'anticipate.npz', 'anticipate')
+    assert table.q.shape == (5103, 4) and table.meta['states'] == 5103
+    result = T.evaluate(seed=11, episodes=100, weights_dir=out)
+    print(seconds, result)
+    for k in ('learned', 'random'):
+        assert set(result[k]) >= {'appropriate', 'total', 'rate'} and result[k]['total'] == 400
+    assert result['learned']['rate'] > result['random']['rate']
+    assert result['improvement'] == pytest.approx(result['learned']['rate'] / result['random']['rate'] - 1, abs=1e-3)
+    assert T.evaluate(seed=11, episodes=100, weights_dir=out) == result      # same seed, same result
+
+
+def test_default_config_meets_the_paper_budget():
+    assert T.Config().iterations >= 28000
+
+
+def _world():
+    game = T.Anticipating(1, 4, T.Config())
+    rng = np.random.default_rng(3)
+    game.reset(0, T.sample_situation(rng, T.Config()))
+    game.warm_up([0])
+    return game, game.arena.models[0][T.LEARNER]
+
+
+def test_act_from_world_model(trained):
+    out, _, _ = trained
+    antic = skill.load(out)
+    game, wm = _world()
+    passer = skill.find_passer(wm, T.PASSER_UNUM)
+    assert passer is not None and passer.unum == T.PASSER_UNUM
+    assert skill.find_passer(wm) is not None          # also found as the teammate with the ball
+    s = skill.state(wm, T.PASSER_UNUM)
+    assert 0 <= s < 5103
+    f = skill.features(wm, T.PASSER_UNUM)
+    assert f.shape == (8,) and V.state_index(tuple(int(x) for x in f[:6]), int(f[6])) == s
+    cmd = antic.act(wm, {'passer': T.PASSER_UNUM})
+    assert isinstance(cmd, Command) and cmd.cycle == wm.cycle
+    assert cmd.body is None or isinstance(cmd.body, (Dash, Turn))
+    assert cmd.change_view == 'wide'
+    for a in range(4):
+        c = skill.command(wm, a, passer)
+        assert c.body is None or isinstance(c.body, (Dash, Turn))
+    with pytest.raises(SkillError):
+        antic.act(wm, {'passer': 'two'})
+
+
+def test_inference_time(trained):
+    out, _, _ = trained
+    antic = skill.load(out)
+    _, wm = _world()
+    antic.act(wm, {})
+    n = 200
+    t0 = time.perf_counter()
+    for _ in range(n):
+        antic.act(wm, {})
+    per = (time.perf_counter() - t0) / n
+    assert per < 1e-3, per
+
+
+def test_unvisited_states_use_the_coarse_table(trained):
+    out, _, _ = trained
+    antic = skill.load(out)
+    unvisited = np.flatnonzero(antic.table.visits.sum(1) == 0)
+    assert unvisited.size > 0
+    for s in unvisited[:50]:
+        assert antic.best(int(s)) == int(np.argmax(skill.fallback_table(antic.table.q, antic.table.visits)[skill.coarse_key(int(s))]))
+
+
+def test_weights_errors(tmp_path):
+    with pytest.raises(nets.WeightsError, match='anticipate.npz'):
+        skill.load(tmp_path)
+    (tmp_path / 'anticipate.npz').write_bytes(b'\x00garbage')
+    with pytest.raises(nets.WeightsError, match='anticipate.npz'):
+        skill.load(tmp_path)
+    nets.QTable(q=np.zeros((10, 4), np.float32), visits=np.zeros((10, 4), np.int64), meta={}).save(tmp_path / 'anticipate.npz')
+    with pytest.raises(nets.WeightsError, match='anticipate'):
+        skill.load(tmp_path)

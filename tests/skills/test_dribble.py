@@ -1,0 +1,145 @@
+"""The dribble skill (Q-TD): its discretisation, the stopping rule, a tiny training run that must beat a
+random dribble direction, act() from a world model in a small arena, weights errors, inference time."""
+import math
+import time
+
+import numpy as np
+import pytest
+
+from il_msgs_py.messages import Command, Dash, Kick, Turn
+from il_skills import nets
+from il_skills.skills import dribble as skill
+from il_skills.skills.base import SkillError
+from il_skills.training import dribble as T
+
+
+def test_state_space_and_bins():
+    assert skill.N_STATES == 5 * 7 * 8 == 280
+    seen = {skill.discretise(g, d, r) for g in (-50, -20, 0, 20, 50) for d in (1, 3, 5, 9, 13, 20, 30)
+            for r in (-160, -110, -70, -35, 0, 35, 70, 110)}
+    assert seen == set(range(skill.N_STATES))          # every bin reachable, no two collide
+    assert skill.discretise(0.0, 5.0, 170.0) == skill.discretise(0.0, 5.0, -170.0)   # "behind" is one bin
+    # no opponent known: the farthest distance bin, direction "ahead"
+    assert skill.discretise(0.0, math.inf, 0.0) == skill.discretise(0.0, 30.0, 0.0)
+    assert skill.discretise(0.0, math.inf, 0.0) == (2 * skill.N_DIST + skill.N_DIST - 1) * skill.N_DIR + 4
+
+
+def test_stopping_rule():
+    cfg = T.Config(window=5, min_epochs=10, min_threshold=2.0, max_tol=0.5)
+    rising = [float(e) for e in range(40)]
+    assert T.stopping_epoch([3.0] * 40, rising, cfg) is None                 # the max keeps rising
+    flat = [10.0] * 40
+    assert T.stopping_epoch([1.0] * 40, flat, cfg) is None                   # the min stays below
+    e = T.stopping_epoch([3.0] * 40, flat, cfg)
+    assert e is not None and 10 <= e <= 15
+
+
+@pytest.fixture(scope='module')
+def trained(tmp_path_factory):
+    out = tmp_path_factory.mktemp('dribble')
+    t0 = time.time()
+    metrics = T.train(T.Config(seed=0, out=out, max_epochs=80, eval_episodes=0))
+    return out, metrics, time.time() - t0
+
+
+def test_tiny_training_beats_random(trained):
+    out, metrics, seconds = trained
+    assert (out / 'dribble.npz').is_file() and (out / 'dribble.png').is_file()
+    assert (out / 'dribble.metrics.json').is_file()
+    assert metrics['epochs'] == 80 and len(metrics['per_epoch']['min']) == 80
+    assert metrics['qtable']['states'] == skill.N_STATES
+    table = nets.QTable.load(out / 'dribble.npz', 'dribble')
+    assert table.q.shape == (skill.N_STATES, 5) and table.meta['action_directions'] == list(skill.ACTIONS)
+    result = T.evaluate(seed=11, episodes=48, weights_dir=out)
+    print(seconds, result)
+    assert set(result) >= {'learned', 'straight', 'random', 'epochs_to_stop'}
+    for k in ('learned', 'straight', 'random'):
+        assert set(result[k]) >= {'min', 'mean', 'max', 'kept_rate'}
+    assert result['learned']['mean'] > result['random']['mean'] + 1.0
+    assert T.evaluate(seed=11, episodes=48, weights_dir=out) == result     # same seed, same result
+
+
+def _game(opp_dist=12.0):
+    game = T.Dribbling(1, 3, T.Config(), T.AnalyticIntercept(), lambda b, s, wm: 2)
+    game.reset(0, (-20.0, 0.0, 0.0, -20.0 + opp_dist, 2.0, 180.0))
+    a = game.arena
+    for _ in range(3):
+        a.observe([T.D, T.O])
+        a.step({})
+    a.observe([T.D, T.O])
+    return game, a.models[0][T.D]
+
+
+def test_act_from_world_model(trained):
+    out, _, _ = trained
+    dribble = skill.load(out)
+    game, wm = _game()
+    assert skill.controlled(wm)
+    cmd = dribble.act(wm, {})
+    assert isinstance(cmd, Command) and isinstance(cmd.body, Kick) and cmd.cycle == wm.cycle
+    s = skill.state(wm)
+    assert skill.opponent(wm) is not None
+    g, d, r = skill.features(wm)
+    assert abs(d - 12.0) < 1.5 and abs(r - math.degrees(math.atan2(2.0, 12.0))) < 8.0 and abs(g) < 2.0
+    assert cmd.body == skill.kick(wm, dribble.table.best(s)).body
+    # ball away from the feet: the skill chases it
+    game.arena.sim.place_ball(-16.0, 3.0)
+    for _ in range(2):
+        game.arena.observe([T.D])
+        game.arena.step({})
+    game.arena.observe([T.D])
+    wm = game.arena.models[0][T.D]
+    cmd = dribble.act(wm, {})
+    assert isinstance(cmd.body, (Dash, Turn))
+    with pytest.raises(SkillError):
+        dribble.act(wm, None)
+
+
+def test_remembered_opponent():
+    """With no opponent tracked, the state uses wm.last_opponent."""
+    game, wm = _game()
+
+    class Forgetful:
+        def __init__(self, wm):
+            self._wm = wm
+
+        def __getattr__(self, k):
+            return getattr(self._wm, k)
+
+        @property
+        def opponents(self):
+            return []
+
+    f = Forgetful(wm)
+    assert wm.last_opponent is not None
+    assert skill.state(f) == skill.state(wm)
+
+
+def test_inference_time(trained):
+    out, _, _ = trained
+    dribble = skill.load(out)
+    _, wm = _game()
+    dribble.act(wm, {})
+    n = 200
+    t0 = time.perf_counter()
+    for _ in range(n):
+        dribble.act(wm, {})
+    per = (time.perf_counter() - t0) / n
+    assert per < 1e-3, per
+
+
+def test_weights_errors(tmp_path, trained):
+    with pytest.raises(nets.WeightsError, match='dribble.npz'):
+        skill.load(tmp_path)
+    (tmp_path / 'dribble.npz').write_bytes(b'not a zip file')
+    with pytest.raises(nets.WeightsError, match='dribble.npz'):
+        skill.load(tmp_path)
+    # a Q-table of the wrong shape
+    nets.QTable(q=np.zeros((3, 5), np.float32), visits=np.zeros((3, 5), np.int64), meta={}).save(tmp_path / 'dribble.npz')
+    with pytest.raises(nets.WeightsError, match='dribble'):
+        skill.load(tmp_path)
+
+
+def test_interceptor_stand_in(tmp_path):
+    opp, desc = T.load_interceptor(tmp_path)            # no intercept weights there
+    assert isinstance(opp, T.AnalyticIntercept) and 'stand-in' in desc
