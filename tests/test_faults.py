@@ -59,12 +59,17 @@ def test_sim_killed_players_notice_and_a_new_sim_resumes(ros_graph, tmp_path):
                              in p.log_path.read_bytes() for p in players), timeout=10, what='players to notice')
     noticed = time.monotonic() - t0
     print(f'players noticed the simulator gone within {noticed:.2f} s')
-    assert noticed < 3.0
+    assert noticed < 2.0
     time.sleep(1.5)
     for p in players:
         text = p.log_path.read_bytes()
         assert text.count(b'is the simulator gone') + text.count(b'world model is stale') == 1   # said once
         assert p.popen.poll() is None
+    end = time.monotonic() + 1.0                      # drain what the old sim had sent
+    while time.monotonic() < end:
+        g.executor.spin_once(timeout_sec=0.05)
+    killed_at = max([killed_at] + after_kill)
+    after_kill.clear()
     g.start('/sim', python_node('il_sim.node', 'sim', '', sim_params))
     g.spin_until(lambda: after_kill, timeout=60, what='the new sim')
     print(f'killed at cycle {killed_at}, resumed from the checkpoint at cycle {after_kill[0]}')

@@ -67,11 +67,10 @@ def test_each_requested_skill_drives_the_player(ros_graph):
     ask('move', {'x': -10.0, 'y': 5.0}, {'move'}, cycles=3)
     g.spin_until(lambda: 'world' in box and (box['world'].players[0].x, box['world'].players[0].y) == (-10.0, 5.0),
                  what='the move to take effect')
-    ask('go_to', {'x': -20.0, 'y': 5.0}, {'dash', 'turn'})
+    ask('go_to', {'x': -20.0, 'y': 5.0}, {'dash', 'turn'}, cycles=20)
+    assert box['world'].players[0].x < -10.5            # it ran from the move spot towards -20
     ask('intercept', {}, {'dash', 'turn', 'none'})
     ask('mark', {}, {'dash', 'turn', 'none'})
     ask('anticipate', {}, {'dash', 'turn', 'none'})
     ask('hold', {}, {'turn', 'none'})
-    stats = box['stats']
-    assert stats.commands_applied > 20
-    assert box['world'].players[0].x < -10.0            # it ran towards -20 and beyond the move spot
+    assert box['stats'].commands_applied > 40

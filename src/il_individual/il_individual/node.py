@@ -38,7 +38,7 @@ from .strategy import Individual, RandomChoice, ScriptedChoice
 POLICIES = ('learned', 'scripted', 'random')
 # timers run on wall time: with use_sim_time the ROS clock stops whenever the simulator waits or is gone
 WALL = Clock(clock_type=ClockType.STEADY_TIME)
-STALE_S = 1.0            # no percept for this long (wall time): the world model is stale
+STALE_S = 0.75           # no percept for this long (wall time): the world model is stale
 
 
 def say_message(formation: str) -> str:
@@ -101,7 +101,7 @@ class IndividualNode(Node):
         self.create_subscription(String, contract.percept_topic(s, u), self.on_percept, topic_qos('percept'))
         self.create_subscription(String, contract.command_topic(s, u), self.on_command, topic_qos('command'))
         self.create_subscription(String, contract.strategy_topic(s), self.on_strategy, topic_qos('strategy'))
-        self.create_timer(STALE_S, self.check_stale, clock=WALL)
+        self.create_timer(STALE_S / 4, self.check_stale, clock=WALL)
         self.get_logger().info(f'{s} {u}: {self.policy} individual strategy, formation {self.formation}')
 
     def say_once(self, key: str, text: str) -> None:
@@ -130,7 +130,7 @@ class IndividualNode(Node):
 
     def check_stale(self) -> None:
         if self.last_percept_wall is not None and time.monotonic() - self.last_percept_wall > STALE_S:
-            self.say_once('stale', f'no percept for over {STALE_S:.0f} s: the world model is stale, '
+            self.say_once('stale', f'no percept for over {STALE_S} s: the world model is stale, '
                           f'asking the skill node to hold')
             self.skill_pub.publish(SkillRequest(cycle=self.wm.cycle, skill='hold', args={}).encode())
         else:

@@ -112,7 +112,8 @@ class Individual:
         if mates:
             receiver, S = self.skills['pass'].choose_receiver(wm, mates, opps)
             scores['pass_success'] = round(float(S.min(axis=1).max()), 3)
-            scores['receiver'] = receiver.unum
+            if receiver.unum is not None:
+                scores['receiver'] = receiver.unum
         nearest = min((math.hypot(o.x - wm.me.x, o.y - wm.me.y) for o in opps), default=99.0)
         if not mates and nearest < CLEAR_PRESSURE and wm.me.x < 0:
             return Decision(kind, 'clear', scores=scores, reason='pressed in our half with no one to pass to')

@@ -29,7 +29,7 @@ from .world_model import WorldModel
 
 # timers run on wall time: with use_sim_time the ROS clock stops whenever the simulator waits or is gone
 WALL = Clock(clock_type=ClockType.STEADY_TIME)
-STALE_S = 1.0           # no percept for this long (wall time): the simulator is gone
+STALE_S = 0.75          # no percept for this long (wall time): the simulator is gone
 REQUEST_WAIT_S = 0.05   # longest wait for this cycle's skill request before acting on the last one
 
 
@@ -64,14 +64,14 @@ class SkillNode(Node):
         self.create_subscription(String, contract.say_topic(s, u), self.on_say, topic_qos('say'))
         self.to_say: str | None = None
         self.last_percept_wall: float | None = None
-        self.create_timer(STALE_S, self.check_stale, clock=WALL)
+        self.create_timer(STALE_S / 4, self.check_stale, clock=WALL)
         self.get_logger().info(f'{s} {u}: skills {sorted(self.skills)}')
 
     def check_stale(self) -> None:
         """No percept for STALE_S (wall time, as sim time stops with the simulator): say so once and send
         nothing, so the player stands still; speak again once percepts are back and stop again."""
         if self.last_percept_wall is not None and time.monotonic() - self.last_percept_wall > STALE_S:
-            self.say_once('stale', f'no percept for over {STALE_S:.0f} s: is the simulator gone? holding still')
+            self.say_once('stale', f'no percept for over {STALE_S} s: is the simulator gone? holding still')
         else:
             self.said.discard('stale')
 

@@ -1,50 +1,53 @@
 """Train and evaluate the dribble-or-pass choice (the paper's "Dribble/Pass", individual strategy layer).
 
 Scenario (as the paper): the learner (left 1) with the ball at its feet among four teammates (left 2-5) and
-four opponents (right 1-4), every one of them running the learned basic skills through its own world model.
-Placement (global frame = the learner's team frame): the learner at x in [x_min, x_max], |y| <= y_max, its
-body within +-body_spread degrees of straight up the field, the ball BALL_AHEAD m in front of it; the
-teammates mate_min..mate_max m away within +-mate_spread degrees of the body, the opponents opp_min..opp_max
-m away within +-opp_spread degrees of the body (none nearer than SEPARATION m to another player), everyone
-inside the field, facing the ball. Every player watches for `warmup` cycles (the learner keeps still) so
-that the world models have settled; then the learner's world model gives the net's inputs
-(il_individual.dribble_pass.features: its own viewcone arcs and the goal direction) and the pass skill's
-max-min receiver among the teammates it knows. A configuration where the learner does not have the ball
-in its model, or knows no teammate to pass to (the individual layer then never asks this choice), is skipped.
+four opponents (right 1-4), all of them running the learned basic skills through their own world models.
+Placement (global frame = the learner's team frame): the learner at x in [x_min, x_max], |y| <= y_max, its body
+any way (within +-body_spread degrees of straight up the field), the ball BALL_AHEAD m in front of it; the
+teammates mate_min..mate_max m away, the opponents opp_min..opp_max m away, mates_in_view / opps_in_view of
+them within +-view_spread degrees of the learner's body (in its 90-degree view: by default all of them, so
+that what decides the play-outs is what the learner's viewcone can show), the rest anywhere around it; no two
+players nearer than SEPARATION m, everyone inside the field facing the ball. Every player watches for
+`warmup` cycles (the learner keeps still) so that the world models have settled; then the learner's world
+model gives the net's inputs (il_individual.dribble_pass.features: its own viewcone arcs and the goal
+direction, from its own visual data) and the pass skill's max-min receiver among the teammates it knows. A
+configuration where the learner's model does not have the ball kickable or knows no teammate to pass to (the
+individual layer never asks this choice there) is skipped.
 
-Labels (as the paper: both decisions are tried on the same configuration): the simulator state, the world
-models and the random generators are copied (il_skills.training.passing.fork_worlds: Simulator copies
-through WorldBatch.take) into one copy per decision:
+Labels (as the paper: both decisions are tested on the same configuration): the warmed-up simulator state,
+world models and random generators are copied (Simulator copies via il_skills.training.passing.fork_worlds)
+and each decision is played out on copies of its own (see label_batch):
 
 - dribble: the learner runs the dribble skill;
-- pass: the learner runs the pass skill at its max-min receiver, which then runs the intercept skill until
+- pass: the learner kicks with the pass skill to its max-min receiver, which runs the intercept skill until
   it has the ball.
 
-From then on, whoever of the learner's team has the ball within kickable distance (ground truth) becomes
-the ball's owner and runs the dribble skill (teammates only dribble after receiving a pass: nobody passes
-again; the passer cannot take the ball back in the PASS_LOCKOUT cycles after its kick); the other teammates
-`support` ('hold': face the ball, or 'anticipate': the anticipate skill with the owner as the passer); all
-four opponents run the learned intercept skill. A play-out ends when an opponent has the ball within
-kickable distance, the ball leaves the field or play stops (a goal), or after `horizon` cycles. Its reward:
+From then on whoever of the learner's team has the ball within kickable distance (ground truth) is the
+owner and runs the dribble skill (teammates only dribble after receiving a pass: nobody passes again; the
+passer cannot take the ball back in the PASS_LOCKOUT cycles after its kick); the other teammates `support`
+('hold': face the ball, or 'anticipate': the anticipate skill with the owner as the passer) once the ball has
+come within WATCH_RADIUS m of them, and stand still before that; all four opponents run the learned intercept
+skill. A play-out ends when an opponent has the ball within kickable distance, the ball leaves the field or
+play stops (a goal), or after `horizon` cycles. Its reward is the paper's:
 
     reward = (distance gained) - time_cost x (time consumed),
 
 distance gained = the ball's advance in x towards the opponents' goal from the decision to the end (ground
-truth, team frame), time consumed = the play-out's cycles. The better decision is the target (1: pass).
-Configurations whose two rewards differ by less than `tie_margin` m are near-ties: the outcome there is
-decided by the noise of the play-out rather than by the situation, so they are dropped from the data set
-(the metrics report how many). The net (il_skills.training.common.train_mlp, back-propagation, binary
-cross-entropy) is trained on the rest; `holdout` of it is held out to measure the error.
-
-Determinism: the noise a world gets depends on the seed, its place in the batch and the cycle, never on what
-the other worlds do, so the score of a decision played from a copy is the same as when the same batch is
-re-run from scratch with that decision (tests/individual/test_dribble_pass.py checks it).
+truth, team frame), time consumed = the play-out's cycles. The play-outs are noisy (every noise source is
+on: the same decision on the same configuration may be intercepted in one play-out and not in the next), so
+each decision is played `repeats` times, each copy with noise of its own, and its reward is the mean. The
+better decision is the target (1: pass). Configurations whose two mean rewards differ by less than
+`tie_margin` m are near-ties, where the label is decided by the noise of the play-outs more than by the
+situation: they are dropped from the data set (the metrics say how many). The net (il_skills.training.
+common.train_mlp: back-propagation, Adam, binary cross-entropy) is trained on the rest, `holdout` of it held
+out to measure the error; the learning curve is drawn against minibatch iterations (the paper's unit).
 
 Evaluation (`il eval dribble-pass`): fresh configurations (another seed), both decisions played out on
-copies of each, the learned choice, always-dribble, always-pass and a random choice read off the same copies:
-the distance gained per possession (mean with a 95% interval), the possession length (cycles until the
-opponents have the ball, mean with a 95% interval), the reward, and the net's error on these situations
-(near-ties dropped as in training) beside its held-out error from training.
+copies of each as above; the learned choice, always-dribble, always-pass, a random choice and the oracle
+(the better one in hindsight) read off the same play-outs: the distance gained per possession and the
+possession length (cycles until the opponents have the ball, or the limit) with 95% intervals over the
+configurations, the reward, and the net's error on these situations (near-ties dropped as in training)
+beside its held-out error from training.
 """
 from __future__ import annotations
 

@@ -69,16 +69,17 @@ class Config:
     out: Path = hp(DEFAULT_OUT, 'where captain.npz, captain.metrics.json and captain.png are written')
     players: int = hp(5, 'players a side (the paper: 11; 5 keeps a match affordable on a shared 2-core machine)')
     half_time: int = hp(500, 'cycles per half (the paper: 3000); a match is two halves')
-    matches: int = hp(64, 'training matches')
+    matches: int = hp(80, 'training matches')
     batch: int = hp(4, 'matches played at once (worlds of one simulator batch)')
     decision_period: int = hp(100, "cycles between the captain's decisions = the reward window")
     captain: int = hp(2, "the captain's uniform number, on both sides (must be <= players)")
     alpha: float = hp(0.1, 'least Q-TD step size; a state-action averages its first 1/alpha targets')
-    gamma: float = hp(0.9, 'discount per decision (per 100 cycles)')
-    prior_visits: float = hp(4.0, "weight, in visits, of the ball band's Q-values in a state's (the back-off of "
+    gamma: float = hp(0.5, 'discount per decision (per 100 cycles): a formation is judged mostly by the next '
+                       'few windows; a long horizon adds the noise of many windows')
+    prior_visits: float = hp(8.0, "weight, in visits, of the ball band's Q-values in a state's (the back-off of "
                              'rarely seen states; 0: the plain table)')
     epsilon_start: float = hp(1.0, 'exploration rate of the first match')
-    epsilon_end: float = hp(0.2, 'exploration rate once the decay is over')
+    epsilon_end: float = hp(0.3, 'exploration rate once the decay is over')
     epsilon_decay: float = hp(0.75, 'share of the training matches over which epsilon falls linearly')
     opponents: str = hp(DEFAULT_OPPONENTS, "the right team's captains (comma separated), one per match in turn: "
                         'scripted, random, fixed:<formation>')
@@ -456,9 +457,10 @@ def plot(path: Path, curve: dict, evaluation: dict | None = None) -> None:
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
     if evaluation:
-        for name, res in evaluation['captains'].items():
-            axes[1].axhline(res['goal_difference'], ls='--', lw=0.8)
-            axes[1].annotate(f'eval {name}', (xs[0] if xs else 0, res['goal_difference']), fontsize=7)
+        for i, (name, res) in enumerate(evaluation['captains'].items()):
+            axes[1].axhline(res['goal_difference'], ls='--', lw=1.0, color=f'C{i + 2}',
+                            label=f"eval {name}: {res['goal_difference']:+.2f}")
+        axes[1].legend(loc='lower right', fontsize=7, ncol=2)
     ax2 = axes[0].twinx()
     ax2.plot(xs, curve['epsilon'], color='grey', lw=0.8, ls=':')
     ax2.set_ylabel('epsilon', color='grey')
