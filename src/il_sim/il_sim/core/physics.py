@@ -21,6 +21,7 @@ REFUSED_REASONS = ('', 'not_kickable', 'kick_not_allowed', 'move_not_allowed', '
 NOT_KICKABLE, KICK_NOT_ALLOWED, MOVE_NOT_ALLOWED, CATCH_NOT_ALLOWED = 1, 2, 3, 4
 
 DEG = np.float32(np.pi / 180.0)
+_PAIR_BLOCK_ELEMENTS = 65536     # worlds x P x P per block of the pair test (about 256 kB a temporary)
 
 
 @dataclass
@@ -216,18 +217,26 @@ def resolve_collisions(w: WorldBatch, params: ServerParams, ball_free: np.ndarra
         collided[bi, pi] = True
         ball_collided[bi] = True
 
-    # player pairs: all pairs by broadcasting (cheaper than gathering the upper triangle's indices)
+    # player pairs: all pairs by broadcasting (cheaper than gathering the upper triangle's indices), a
+    # block of worlds at a time so that the (worlds, P, P) temporaries stay in the CPU's cache
     if P > 1:
-        x, y = w.pos[..., 0], w.pos[..., 1]
-        dx = x[:, None, :] - x[:, :, None]                  # (B, i, j): from i to j
-        dy = y[:, None, :] - y[:, :, None]
-        d2 = dx * dx + dy * dy
-        d2 += _lower_triangle_inf(P)                          # each pair once, never a player with itself
         rr = 2 * params.player_size
-        bk, ii, jj = np.nonzero(d2 < rr * rr)
-        if bk.size:
-            d = np.sqrt(d2[bk, ii, jj])
-            rel = np.stack([dx[bk, ii, jj], dy[bk, ii, jj]], axis=-1)
+        tri = _lower_triangle_inf(P)                  # each pair once, never a player with itself
+        block = max(1, _PAIR_BLOCK_ELEMENTS // (P * P))
+        hits = []
+        for b0 in range(0, B, block):
+            x, y = w.pos[b0:b0 + block, :, 0], w.pos[b0:b0 + block, :, 1]
+            dx = x[:, None, :] - x[:, :, None]        # (worlds, i, j): from i to j
+            dy = y[:, None, :] - y[:, :, None]
+            d2 = dx * dx + dy * dy
+            d2 += tri
+            bk, ii, jj = np.nonzero(d2 < rr * rr)
+            if bk.size:
+                hits.append((bk + b0, ii, jj, dx[bk, ii, jj], dy[bk, ii, jj], d2[bk, ii, jj]))
+        if hits:
+            bk, ii, jj, rx, ry, d2 = (np.concatenate(c) for c in zip(*hits))
+            d = np.sqrt(d2)
+            rel = np.stack([rx, ry], axis=-1)
             n = np.where(d[:, None] > 1e-6, rel / np.maximum(d, 1e-6)[:, None], np.array([1.0, 0.0]))
             push = ((0.5 * (rr - d))[:, None] * n).astype(np.float32)
             np.add.at(w.pos, (bk, jj), push)
