@@ -30,7 +30,7 @@ def training():
     from il_individual.training import dribble_pass as tr
     out = Path(tempfile.mkdtemp(prefix='dribble_pass_'))
     cfg = tr.Config(seed=3, out=out, configurations=120, batch=60, horizon=25, repeats=1, tie_margin=0.5,
-                    epochs=80, hidden=8)
+                    epochs=80, hidden=8, eval_episodes=0)
     metrics = tr.train(cfg)
     return tr, cfg, metrics
 

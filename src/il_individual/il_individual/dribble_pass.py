@@ -13,9 +13,11 @@ The net's inputs (FEATURES, 8): the six arc weights and the direction of the opp
 to the body as (sin, cos), in the mirror form: a situation and its left-right mirror image (y -> -y: the field
 and the goal are symmetric about the x axis) are the same problem, so when the goal lies to the right of the
 body (direction < 0) the arcs are read in reverse order (arc k <-> arc 5 - k) and the direction negated; the
-net always sees goal_sin >= 0 and never has to learn the symmetry. Its output (sigmoid): P(pass is better), the probability that passing to the pass
-skill's max-min receiver gains more reward than dribbling, where reward = distance gained - 0.01 x time
-consumed (il_individual.training.dribble_pass). `LearnedChoice.choose` passes when it is at least 0.5.
+net always sees goal_sin >= 0 and never has to learn the symmetry.
+
+Its output (sigmoid): P(pass is better), the probability that passing to the pass skill's max-min receiver
+gains more reward than dribbling, where reward = distance gained - 0.01 x time consumed (the labels:
+il_individual.training.dribble_pass). `LearnedChoice.choose` passes when it is at least 0.5.
 
 The pass skill's own estimate (`pass_success`, the max-min receiver's P(success)) is not an input: the paper
 feeds the net the viewcone and the goal direction only.

@@ -63,7 +63,6 @@ from il_msgs_py.contract import PLAY_MODES
 from il_sim.core import vision
 from il_sim.core.params import NoiseConfig
 from il_sim.core.state import PLAY_MODE
-from il_skills import motion
 from il_skills import nets as skill_nets
 from il_skills.skills import base
 from il_skills.training.arena import Arena
@@ -91,7 +90,7 @@ class Config:
     seed: int = hp(0, 'random seed (placements, simulator, training)')
     out: Path = hp(runtime.WEIGHTS_DIR, 'where dribble_pass.npz / .metrics.json / .png are written')
     skills_dir: str = hp('', "the basic skills' weights ('' = il_skills' shipped weights)")
-    configurations: int = hp(1800, 'budget: configurations placed and played out both ways')
+    configurations: int = hp(1500, 'budget: configurations placed and played out both ways')
     batch: int = hp(100, 'configurations simulated at once (each forked into a dribble and a pass copy)')
     warmup: int = hp(4, 'cycles every player watches before the decision (world models settle)')
     horizon: int = hp(40, 'cycle limit of a play-out')
@@ -117,7 +116,7 @@ class Config:
     batch_size: int = hp(64, 'minibatch size')
     weight_decay: float = hp(1e-3, 'Adam weight decay')
     holdout: float = hp(0.2, 'share of the labelled configurations held out to measure the error')
-    eval_episodes: int = hp(0, 'configurations evaluated after training (0: none; il eval dribble-pass does it)')
+    eval_episodes: int = hp(300, 'configurations evaluated after training (0: none): il eval --seed <seed + 1>')
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -465,6 +464,8 @@ def train(cfg: Config) -> dict:
     net.save(cfg.out / f'{FILE}.npz')
     r = L['reward']
     best = int(np.argmin(curve['holdout_error']))
+    hold = np.random.default_rng(cfg.seed).permutation(len(x))[:n_hold]     # train_mlp's held-out split
+    wrong = (net(x[hold])[:, 0] >= runtime.THRESHOLD) != (y[hold] > 0.5)
     metrics = {
         'name': NAME, 'config': _jsonable(asdict(cfg)), 'skills': describe_skills(cfg.skills_dir),
         'dataset': {
@@ -481,6 +482,7 @@ def train(cfg: Config) -> dict:
         'train_error': curve['train_error'][-1],
         'best_epoch_holdout_error': float(curve['holdout_error'][best]), 'best_iterations': iterations[best],
         'majority_error': float(min(y.mean(), 1 - y.mean())) if len(y) else None,
+        'holdout_by_goal_direction': by_goal_direction(x[hold], y[hold], wrong),
         'iterations': iterations[-1], 'paper': dict(PAPER),
         'data_seconds': round(t_data, 1), 'train_seconds': round(t_train, 1),
     }
@@ -497,6 +499,21 @@ def train(cfg: Config) -> dict:
         metrics['eval_seconds'] = round(time.time() - t2, 1)
     write_metrics(cfg.out / f'{FILE}.metrics.json', metrics)
     return metrics
+
+
+def by_goal_direction(x: np.ndarray, y: np.ndarray, wrong: np.ndarray) -> dict:
+    """The error split by |goal direction relative to the body| (degrees): count, pass-better rate, the net's
+    error and the error of the bin's majority label (what the goal direction alone would give)."""
+    g = np.degrees(np.arctan2(np.abs(x[:, 6]), x[:, 7]))
+    out = {}
+    for lo, hi in ((0, 30), (30, 60), (60, 90), (90, 120), (120, 181)):
+        s = (g >= lo) & (g < hi)
+        if s.any():
+            p = float(y[s].mean())
+            out[f'{lo}-{min(hi, 180)}'] = {'n': int(s.sum()), 'pass_better': round(p, 3),
+                                           'error': round(float(wrong[s].mean()), 3),
+                                           'majority_error': round(min(p, 1 - p), 3)}
+    return out
 
 
 # ---------------------------------------------------------------------------------------------------------
