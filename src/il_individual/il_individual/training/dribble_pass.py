@@ -558,6 +558,10 @@ def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = 
     for name, k in picks.items():
         out[name] = {'distance_gained': _mean_ci(gain[rows, k]), 'possession_cycles': _mean_ci(cyc[rows, k]),
                      'reward': _mean_ci(L['reward'][rows, k]), 'pass_rate': round(float(k.mean()), 3) if n else None}
+    # paired (the same situations): learned minus each baseline, per configuration
+    out['learned_minus'] = {name: {'distance_gained': _mean_ci(gain[rows, learned] - gain[rows, picks[name]]),
+                                   'reward': _mean_ci(L['reward'][rows, learned] - L['reward'][rows, picks[name]])}
+                            for name in ('dribble', 'pass', 'random')}
     keep = L['keep']
     err = float((learned[keep] != picks['oracle'][keep]).mean()) if keep.any() else math.nan
     out.update({

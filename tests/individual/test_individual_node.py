@@ -1,0 +1,82 @@
+"""The individual-strategy node in a running match: the learned one keeps the ball longer than the random one,
+and a new team strategy on the topic changes every player's home area within one decision period."""
+import json
+import math
+import os
+import subprocess
+import sys
+
+import pytest
+from std_msgs.msg import String
+
+from il_cli.processes import python_node
+from il_msgs_py import contract
+from il_msgs_py.messages import IndividualDecision, TeamStrategy
+from il_msgs_py.qos import topic_qos
+
+pytestmark = [pytest.mark.node, pytest.mark.slow, pytest.mark.timeout(400)]
+
+
+def possession(log_path) -> float:
+    """Share of play_on cycles in which a left player is the one at the ball (within 1.5 m, nearest)."""
+    ours = total = 0
+    for line in open(log_path):
+        r = json.loads(line)
+        if r['play_mode'] != 'play_on':
+            continue
+        b = r['ball']
+        near = min(r['players'], key=lambda p: math.hypot(p['x'] - b['x'], p['y'] - b['y']))
+        if math.hypot(near['x'] - b['x'], near['y'] - b['y']) < 1.5:
+            total += 1
+            ours += near['side'] == 'left'
+    return ours / max(total, 1)
+
+
+def test_learned_individual_keeps_the_ball_longer_than_random(tmp_path):
+    shares = {}
+    for k, policy in enumerate(('learned', 'random')):
+        log = tmp_path / f'{policy}.jsonl'
+        env = dict(os.environ, ROS_DOMAIN_ID=str(161 + k), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+        out = subprocess.run([sys.executable, '-m', 'il_cli.main', 'match', '--players', '3', '--half-time', '300',
+                              '--seed', '1', '--left', 'learned', '--left-individual', policy, '--right', 'scripted',
+                              '--log', str(log)], env=env, capture_output=True, text=True, timeout=380)
+        assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
+        shares[policy] = possession(log)
+    print(f'\nshare of the contested ball held by the left team: {shares}')
+    assert shares['learned'] > shares['random'] + 0.05
+
+
+def test_a_new_strategy_switches_every_players_home_area(ros_graph):
+    g = ros_graph
+    n = 2
+    g.start('/sim', python_node('il_sim.node', 'sim', '', {
+        'players_left': n, 'players_right': 0, 'seed': 1, 'command_timeout': 0.3, 'half_time': 100000,
+        'wait_for_players': n, 'kick_off_wait': 100000}))
+    for unum in range(1, n + 1):
+        ns = contract.player_namespace('left', unum)
+        base = {'side': 'left', 'unum': unum, 'use_sim_time': True}
+        g.start(f'{ns}/skills', python_node('il_skills.node', 'skills', ns, base))
+        g.start(f'{ns}/individual', python_node('il_individual.node', 'individual', ns,
+                                                {**base, 'policy': 'scripted', 'formation': 'defensive'}))
+    seen = {}
+
+    def on_decision(msg):
+        d = IndividualDecision.decode(msg)
+        seen[d.unum] = (d.cycle, d.formation, d.args)
+    for unum in range(1, n + 1):
+        g.node.create_subscription(String, contract.decision_topic('left', unum), on_decision, topic_qos('decision'))
+    g.spin_until(lambda: len(seen) == n and all(f == 'defensive' for _, f, _ in seen.values()), timeout=120,
+                 what='every player in the defensive formation')
+    strategy = g.node.create_publisher(String, contract.strategy_topic('left'), topic_qos('strategy'))
+    at = max(c for c, _, _ in seen.values())
+    strategy.publish(TeamStrategy(cycle=at, side='left', formation='offensive', captain=1).encode())
+    g.spin_until(lambda: all(f == 'offensive' for _, f, _ in seen.values()), timeout=30,
+                 what='every player to switch to offensive')
+    switched = max(c for c, _, _ in seen.values())
+    print(f'switched within {switched - at} cycles')
+    assert switched - at <= 100
+    from il_individual import formations
+    off = formations.load_dir()['offensive']
+    for unum, (_, _, args) in seen.items():
+        if 'x' in args:              # before the kick-off each moves to its home area of the new formation
+            assert args['x'] == pytest.approx(min(off.home(unum).x, -1.0), abs=10.0)
