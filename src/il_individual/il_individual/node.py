@@ -18,13 +18,11 @@ import sys
 import time
 from pathlib import Path
 
-import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from std_msgs.msg import String
 
-from il_msgs_py import contract
+from il_msgs_py import contract, node_main
 from il_msgs_py.messages import Command, IndividualDecision, Percept, SkillRequest, TeamStrategy
 from il_msgs_py.qos import topic_qos
 from il_msgs_py.rejections import Rejections
@@ -156,25 +154,7 @@ class IndividualNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = IndividualNode()
-        rclpy.spin(node)
-    except (WeightsError, formations.FormationError) as e:
-        print(f'il_individual: {e}', file=sys.stderr)
-        return 1
-    except ValueError as e:
-        print(f'il_individual: bad parameter: {e}', file=sys.stderr)
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.get_logger().info(node.rejections.summary())
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return node_main.run(IndividualNode, 'il_individual', fatal=(WeightsError, formations.FormationError), args=args)
 
 
 if __name__ == '__main__':

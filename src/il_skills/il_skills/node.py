@@ -11,13 +11,11 @@ import sys
 import time
 from pathlib import Path
 
-import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from std_msgs.msg import String
 
-from il_msgs_py import auth, contract
+from il_msgs_py import auth, contract, node_main
 from il_msgs_py.messages import Command, Percept, SayRequest, SkillRequest, WorldModelSummary
 from il_msgs_py.qos import topic_qos
 from il_msgs_py.rejections import Rejections
@@ -158,25 +156,7 @@ class SkillNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = SkillNode()
-        rclpy.spin(node)
-    except (WeightsError, auth.KeyFileError) as e:
-        print(f'il_skills: {e}', file=sys.stderr)
-        return 1
-    except ValueError as e:
-        print(f'il_skills: bad parameter: {e}', file=sys.stderr)
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.get_logger().info(node.rejections.summary())
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return node_main.run(SkillNode, 'il_skills', fatal=(WeightsError, auth.KeyFileError), args=args)
 
 
 if __name__ == '__main__':

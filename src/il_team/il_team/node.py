@@ -16,14 +16,12 @@ import random
 import sys
 from pathlib import Path
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from std_msgs.msg import String
 
 from il_individual import formations
 from il_individual.node import say_message
-from il_msgs_py import contract
+from il_msgs_py import contract, node_main
 from il_msgs_py.messages import CaptainDecision, Command, Percept, SayRequest, TeamStrategy
 from il_msgs_py.qos import topic_qos
 from il_msgs_py.rejections import Rejections
@@ -120,25 +118,7 @@ class CaptainNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = CaptainNode()
-        rclpy.spin(node)
-    except (nets.WeightsError, formations.FormationError) as e:
-        print(f'il_team: {e}', file=sys.stderr)
-        return 1
-    except ValueError as e:
-        print(f'il_team: bad parameter: {e}', file=sys.stderr)
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.get_logger().info(node.rejections.summary())
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return node_main.run(CaptainNode, 'il_team', fatal=(nets.WeightsError, formations.FormationError), args=args)
 
 
 if __name__ == '__main__':

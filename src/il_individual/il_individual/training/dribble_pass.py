@@ -66,7 +66,7 @@ from il_sim.core.state import PLAY_MODE
 from il_skills import nets as skill_nets
 from il_skills.skills import base
 from il_skills.training.arena import Arena
-from il_skills.training.common import hp, progress, seed_everything, write_metrics
+from il_skills.training.common import config_json, hp, progress, seed_everything, write_metrics
 
 from .. import dribble_pass as runtime
 
@@ -414,9 +414,6 @@ def generate(cfg, rng, skills, configurations: int, desc: str = 'dribble-pass pl
 # ---------------------------------------------------------------------------------------------------------
 # training
 
-def _jsonable(d: dict) -> dict:
-    return {k: (str(v) if isinstance(v, Path) else v) for k, v in d.items()}
-
 
 def label_stats(data: dict, time_cost: float, tie_margin: float) -> dict:
     """Per configuration: the mean reward of each decision over its repeats (n, 2), the margin pass - dribble,
@@ -449,7 +446,7 @@ def train(cfg: Config) -> dict:
     L = label_stats(data, cfg.time_cost, cfg.tie_margin)
     keep = L['keep']
     x, y = data['x'][keep], L['y'][keep]
-    meta = dict(runtime.META, name=NAME, config=_jsonable(asdict(cfg)), skills=describe_skills(cfg.skills_dir),
+    meta = dict(runtime.META, name=NAME, config=config_json(cfg), skills=describe_skills(cfg.skills_dir),
                 recreate='il train dribble-pass', time_cost=cfg.time_cost, tie_margin=cfg.tie_margin)
     t1 = time.time()
     net, curve = train_mlp(x, y[:, None], hidden=(cfg.hidden,) * cfg.layers, output='sigmoid',
@@ -467,7 +464,7 @@ def train(cfg: Config) -> dict:
     hold = np.random.default_rng(cfg.seed).permutation(len(x))[:n_hold]     # train_mlp's held-out split
     wrong = (net(x[hold])[:, 0] >= runtime.THRESHOLD) != (y[hold] > 0.5)
     metrics = {
-        'name': NAME, 'config': _jsonable(asdict(cfg)), 'skills': describe_skills(cfg.skills_dir),
+        'name': NAME, 'config': config_json(cfg), 'skills': describe_skills(cfg.skills_dir),
         'dataset': {
             'configurations': int(cfg.configurations), 'labelled': int(len(r)), 'skipped': int(data['skipped']),
             'near_ties_dropped': int((~keep).sum()), 'used': int(len(x)), 'holdout': n_hold,

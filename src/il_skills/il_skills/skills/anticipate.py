@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from il_msgs_py.messages import Command, Dash, Turn
+from il_msgs_py.messages import Command, Turn
 
 from .. import motion, nets, viewcone
 from .base import SkillError, hold, number

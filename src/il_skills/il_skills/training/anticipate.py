@@ -38,7 +38,7 @@ from __future__ import annotations
 import copy
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -50,7 +50,7 @@ from .. import nets, viewcone
 from ..skills import anticipate as skill
 from ..world_model import WorldModel
 from .arena import Arena
-from .common import hp, plot_curves, progress, seed_everything, wilson, write_metrics
+from .common import config_json, hp, plot_curves, progress, rounded, seed_everything, wilson, write_metrics
 
 N_LEFT = N_RIGHT = 5
 PASSER, LEARNER = 1, 2          # player indices: left 2 holds the ball, left 3 learns
@@ -273,7 +273,7 @@ def train(cfg: Config) -> dict:
     bar.close()
     train_s = time.time() - t0
     table = nets.QTable(q=q.astype(np.float32), visits=visits, meta=dict(
-        skill.META, name='anticipate', trainer='il_skills.training.anticipate', config=_jsonable(cfg),
+        skill.META, name='anticipate', trainer='il_skills.training.anticipate', config=config_json(cfg),
         command='il train anticipate'))
     out = Path(cfg.out)
     table.save(out / 'anticipate.npz')
@@ -282,12 +282,12 @@ def train(cfg: Config) -> dict:
                  'passer sees the learner unobstructed (rate)': (curve_it, curve_unobstructed)},
                 'iteration', 'reward / rate', reference={'R_MAX (0, +1, 0)': viewcone.R_MAX})
     metrics = {
-        'skill': 'anticipate', 'method': 'tabular Q-learning (Q-TD) over the viewcone', 'config': _jsonable(cfg),
+        'skill': 'anticipate', 'method': 'tabular Q-learning (Q-TD) over the viewcone', 'config': config_json(cfg),
         'iterations': it, 'qtable': {'states': viewcone.N_STATES, 'actions': N_ACTIONS,
                                      'states_visited': int((visits.sum(1) > 0).sum()),
                                      'state_actions_visited': int((visits > 0).sum())},
-        'curve': {'iteration': curve_it, 'mean_reward': _r(curve_r), 'unobstructed_rate': _r(curve_unobstructed),
-                  'epsilon': _r(curve_eps)},
+        'curve': {'iteration': curve_it, 'mean_reward': rounded(curve_r), 'unobstructed_rate': rounded(curve_unobstructed),
+                  'epsilon': rounded(curve_eps)},
         'paper': {'iterations': 28000, 'states': 5103, 'improvement_over_random': 0.7},
         'train_seconds': round(train_s, 1),
     }
@@ -298,12 +298,6 @@ def train(cfg: Config) -> dict:
     return metrics
 
 
-def _r(xs):
-    return [round(float(x), 4) for x in xs]
-
-
-def _jsonable(cfg: Config) -> dict:
-    return {k: (str(v) if isinstance(v, Path) else v) for k, v in asdict(cfg).items()}
 
 
 # ---------------------------------------------------------------------------------------------------------

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import math
 import random
-from dataclasses import field
+from dataclasses import asdict, field
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +15,16 @@ from tqdm import tqdm
 from ..nets import MLP
 
 ACT = {'tanh': torch.nn.Tanh, 'relu': torch.nn.ReLU}
+
+
+def config_json(cfg) -> dict:
+    """A training Config as JSON-ready values (paths as strings), for metrics and weights' meta."""
+    return {k: (str(v) if isinstance(v, Path) else v) for k, v in asdict(cfg).items()}
+
+
+def rounded(xs, digits: int = 4) -> list[float]:
+    """A learning curve's values, rounded for the metrics JSON."""
+    return [round(float(x), digits) for x in xs]
 
 
 def hp(default, help: str):

@@ -49,7 +49,7 @@ from __future__ import annotations
 import copy
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -62,7 +62,7 @@ from .. import motion, nets
 from ..skills import dribble as skill
 from ..world_model import WorldModel
 from .arena import Arena
-from .common import hp, progress, seed_everything, write_metrics
+from .common import config_json, hp, progress, rounded, seed_everything, write_metrics
 
 D, O = 0, 1                     # player indices: the dribbler (left 1), the opponent (right 1)
 N_ACTIONS = len(skill.ACTIONS)
@@ -349,20 +349,20 @@ def train(cfg: Config) -> dict:
     bar.close()
     train_s = time.time() - t0
     table = nets.QTable(q=learner.q.astype(np.float32), visits=learner.visits, meta=dict(
-        skill.META, name='dribble', trainer='il_skills.training.dribble', config=_jsonable(cfg),
+        skill.META, name='dribble', trainer='il_skills.training.dribble', config=config_json(cfg),
         opponent=opponent_desc, command='il train dribble'))
     out = Path(cfg.out)
     table.save(out / 'dribble.npz')
     plot(out / 'dribble.png', mins, means, maxs, stop, cfg)
     metrics = {
-        'skill': 'dribble', 'method': 'tabular Q-learning (Q-TD)', 'config': _jsonable(cfg),
+        'skill': 'dribble', 'method': 'tabular Q-learning (Q-TD)', 'config': config_json(cfg),
         'opponent': opponent_desc,
         'epochs': len(mins), 'epochs_to_stop': stop, 'episodes': len(mins) * cfg.episodes_per_epoch,
         'q_updates': learner.updates, 'simulated_cycles': cycles * cfg.batch,
         'qtable': {'states': skill.N_STATES, 'actions': N_ACTIONS,
                    'states_visited': int((learner.visits.sum(1) > 0).sum()),
                    'state_actions_visited': int((learner.visits > 0).sum())},
-        'per_epoch': {'min': _r(mins), 'mean': _r(means), 'max': _r(maxs), 'kept_rate': _r(kept)},
+        'per_epoch': {'min': rounded(mins, 3), 'mean': rounded(means, 3), 'max': rounded(maxs, 3), 'kept_rate': rounded(kept, 3)},
         'paper': {'epochs_to_stop': 400, 'min_threshold_m': 20},
         'train_seconds': round(train_s, 1),
     }
@@ -371,14 +371,6 @@ def train(cfg: Config) -> dict:
         metrics['evaluation'] = evaluate(cfg.seed + 1000, cfg.eval_episodes, out)
         write_metrics(out / 'dribble.metrics.json', metrics)
     return metrics
-
-
-def _r(xs):
-    return [round(float(x), 3) for x in xs]
-
-
-def _jsonable(cfg: Config) -> dict:
-    return {k: (str(v) if isinstance(v, Path) else v) for k, v in asdict(cfg).items()}
 
 
 def plot(path: Path, mins, means, maxs, stop: int | None, cfg: Config) -> None:

@@ -28,7 +28,7 @@ from __future__ import annotations
 import copy
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -42,7 +42,7 @@ from .. import motion, nets
 from ..skills import intercept as skill
 from ..skills.base import hold
 from .arena import Arena
-from .common import hp, plot_curves, progress, seed_everything, train_mlp, wilson, write_metrics
+from .common import config_json, hp, plot_curves, progress, seed_everything, train_mlp, wilson, write_metrics
 
 
 @dataclass
@@ -336,7 +336,7 @@ def train(cfg: Config) -> dict:
     ev = evaluate(cfg.eval_seed, cfg.eval_episodes, out) if cfg.eval_episodes > 0 else None
     eval_s = time.time() - t2
     metrics = {
-        'config': {k: str(v) if isinstance(v, Path) else v for k, v in asdict(cfg).items()},
+        'config': config_json(cfg),
         'dataset': dict(stats, samples=int(len(x)), trials=int(times.size), holdout=int(len(hold))),
         'holdout_loss': curve['holdout_loss'][-1], 'holdout_loss_first_epoch': curve['holdout_loss'][0],
         'holdout_rmse_cycles': float(np.sqrt(((pred - filled[hold]) ** 2).mean())),

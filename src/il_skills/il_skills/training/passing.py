@@ -37,7 +37,7 @@ import copy
 import hashlib
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -49,7 +49,7 @@ from .. import motion, nets
 from ..skills import base
 from ..skills import passing as skill
 from .arena import Arena
-from .common import hp, plot_curves, progress, seed_everything, train_mlp, wilson, write_metrics
+from .common import config_json, hp, plot_curves, progress, seed_everything, train_mlp, wilson, write_metrics
 from il_sim.core.params import NoiseConfig
 from il_sim.core.state import PLAY_MODE
 
@@ -360,7 +360,7 @@ def train(cfg: Config) -> dict:
     meta = {
         'name': NAME, 'features': list(skill.FEATURES), 'end_speed': cfg.end_speed,
         'feature_min': [float(v) for v in x.min(axis=0)], 'feature_max': [float(v) for v in x.max(axis=0)],
-        'intercept': policy_desc, 'config': _jsonable(asdict(cfg)),
+        'intercept': policy_desc, 'config': config_json(cfg),
         'recreate': 'il train pass',
     }
     t1 = time.time()
@@ -370,7 +370,7 @@ def train(cfg: Config) -> dict:
     net.save(cfg.out / f'{NAME}.npz')
     pred = net(x)[:, 0]
     metrics = {
-        'name': NAME, 'config': _jsonable(asdict(cfg)), 'intercept': policy_desc,
+        'name': NAME, 'config': config_json(cfg), 'intercept': policy_desc,
         'dataset': {'situations': int(len(x)), 'skipped': int(data['skipped']),
                     'success_rate': float(y.mean())},
         'holdout_error': curve['holdout_error'][-1], 'holdout_loss': curve['holdout_loss'][-1],
@@ -398,9 +398,6 @@ def _fit(cfg: Config, x: np.ndarray, y: np.ndarray, meta: dict):
                      lr=cfg.lr, batch_size=cfg.batch_size, seed=cfg.seed, weight_decay=cfg.weight_decay,
                      holdout=cfg.holdout, meta=meta, desc='train pass')
 
-
-def _jsonable(d: dict) -> dict:
-    return {k: (str(v) if isinstance(v, Path) else v) for k, v in d.items()}
 
 
 # ---------------------------------------------------------------------------------------------------------

@@ -24,7 +24,7 @@ from __future__ import annotations
 import copy
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -39,7 +39,7 @@ from ..skills import intercept as intercept_skill
 from ..skills import shoot as skill
 from ..skills.base import hold
 from .arena import Arena
-from .common import hp, plot_curves, progress, seed_everything, train_mlp, wilson, write_metrics
+from .common import config_json, hp, plot_curves, progress, seed_everything, train_mlp, wilson, write_metrics
 
 
 @dataclass
@@ -262,7 +262,7 @@ def train(cfg: Config) -> dict:
     ev = evaluate(cfg.eval_seed, cfg.eval_episodes, out) if cfg.eval_episodes > 0 else None
     eval_s = time.time() - t2
     metrics = {
-        'config': {k: str(v) if isinstance(v, Path) else v for k, v in asdict(cfg).items()},
+        'config': config_json(cfg),
         'dataset': {'situations': int(len(x)), 'trials': int(y.size), 'goals': int(y.sum()),
                     'goal_rate_per_aim': {f'{a:g}': float(r) for a, r in zip(AIMS, y.mean(0))},
                     'holdout': int(len(hold_idx))},
