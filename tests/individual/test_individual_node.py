@@ -38,7 +38,9 @@ def test_learned_individual_keeps_the_ball_longer_than_random(tmp_path):
         log = tmp_path / f'{policy}.jsonl'
         env = dict(os.environ, ROS_DOMAIN_ID=str(161 + k), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
         out = subprocess.run([sys.executable, '-m', 'il_cli.main', 'match', '--players', '3', '--half-time', '300',
-                              '--seed', '1', '--left', 'learned', '--left-individual', policy, '--right', 'scripted',
+                              '--seed', '1', '--left', 'learned', '--left-individual', policy,
+                              '--left-captain', 'fixed:half_half', '--right', 'scripted',
+                              '--right-captain', 'fixed:half_half',
                               '--log', str(log)], env=env, capture_output=True, text=True, timeout=380)
         assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
         shares[policy] = possession(log)
