@@ -16,7 +16,7 @@ HERE = Path(__file__).resolve().parent
 def test_fuzzing_every_subscribed_topic_during_a_match(tmp_path):
     env = dict(os.environ, ROS_DOMAIN_ID='151', ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     log = tmp_path / 'match.jsonl'
-    match = subprocess.Popen([sys.executable, '-m', 'il_cli.main', 'match', '--players', '1', '--half-time', '150',
+    match = subprocess.Popen([sys.executable, '-m', 'il_cli.main', 'match', '--players', '1', '--half-time', '1000',
                               '--seed', '2', '--log', str(log), '--json'], env=env, text=True,
                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     lines = []
@@ -43,7 +43,7 @@ def test_fuzzing_every_subscribed_topic_during_a_match(tmp_path):
     result = json.loads(out.strip().splitlines()[-1])
     increments = sum(1 for a, b in zip(records, records[1:])
                      if (b['score_left'], b['score_right']) != (a['score_left'], a['score_right']))
-    assert increments == sum(result['score']) and result['cycles'] == 300
+    assert increments == sum(result['score']) and result['cycles'] == 2000
     # every node counted what it refused, by reason
     rejected, accepted = {}, {}
     for node_log in (log.parent / 'logs').glob('*.log'):
