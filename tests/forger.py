@@ -4,6 +4,7 @@ import sys
 import time
 
 import rclpy
+from rclpy.qos import QoSProfile
 from std_msgs.msg import String
 
 from il_msgs_py import contract
@@ -18,7 +19,8 @@ def main():
     topic = contract.command_topic(side, unum)
     pub = node.create_publisher(String, topic, topic_qos('command'))
     overheard = []
-    node.create_subscription(String, topic, lambda m: overheard.append(m), topic_qos('command'))
+    # deep enough that its own forgeries (it hears them too) never push the genuine commands out
+    node.create_subscription(String, topic, lambda m: overheard.append(m), QoSProfile(depth=500))
     end, cycle = time.monotonic() + seconds, 0
     while time.monotonic() < end:
         rclpy.spin_once(node, timeout_sec=0.02)
@@ -34,6 +36,7 @@ def main():
         overheard.clear()
         pub.publish(Command(cycle=cycle, body=Turn(90.0), tag='f' * 64).encode())
         pub.publish(Command(cycle=cycle, body=Turn(-90.0)).encode())
+        time.sleep(0.005)
     rclpy.try_shutdown()
 
 

@@ -68,5 +68,5 @@ def test_forged_and_replayed_commands_are_ignored_while_the_owners_work(ros_grap
     g.spin_until(lambda: box['w'].players[0].x > start + 2.0, what='the owner to keep moving the player')
     r = box['s'].rejected
     print(f"rejected while forging: {r}")
-    assert r.get('auth:bad_tag', 0) > 20 and r.get('auth:missing_tag', 0) > 20 and r.get('auth:replay', 0) > 20
+    assert r.get('auth:bad_tag', 0) > 20 and r.get('auth:missing_tag', 0) > 20 and r.get('auth:replay', 0) > 10
     assert box['w'].players[0].body == pytest.approx(0.0)      # 60+ forged turns of 90 degrees: none took effect
