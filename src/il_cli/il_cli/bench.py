@@ -56,6 +56,26 @@ def _rss_mb(pid: int) -> float:
     return 0.0
 
 
+def _children(pid: int) -> set[int]:
+    """Every process descended from pid (this match's nodes, not another match's running beside it)."""
+    from pathlib import Path
+    parent = {}
+    for d in Path('/proc').iterdir():
+        if d.name.isdigit():
+            try:
+                parent[int(d.name)] = int((d / 'stat').read_text().rsplit(')', 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+    out, todo = set(), [pid]
+    while todo:
+        p = todo.pop()
+        for c, pp in parent.items():
+            if pp == p and c not in out:
+                out.add(c)
+                todo.append(c)
+    return out
+
+
 def _node_kind(pid: int) -> str | None:
     try:
         argv = open(f'/proc/{pid}/cmdline', 'rb').read().split(b'\0')
@@ -81,10 +101,7 @@ def measure_match(players: int, cycles: int, mode: str = 'sync') -> dict:
     proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     peak: dict[int, tuple[str, float]] = {}
     while proc.poll() is None:
-        for d in Path('/proc').iterdir():
-            if not d.name.isdigit():
-                continue
-            pid = int(d.name)
+        for pid in _children(proc.pid):
             kind = _node_kind(pid)
             if kind in ('sim', 'skills', 'individual', 'captain'):
                 rss = _rss_mb(pid)
