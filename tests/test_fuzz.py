@@ -46,7 +46,7 @@ def test_fuzzing_every_subscribed_topic_during_a_match(tmp_path):
     assert increments == sum(result['score']) and result['cycles'] == 2000
     # every node counted what it refused, by reason
     rejected, accepted = {}, {}
-    for node_log in (log.parent / 'logs').glob('*.log'):
+    for node_log in (log.parent / 'match.run' / 'logs').glob('*.log'):
         text = node_log.read_text()
         for m in re.finditer(r"accepted (\{.*?\}); rejected \d+ by reason (\{.*?\})", text):
             for key, n in eval(m.group(2)).items():           # noqa: S307 (our own log line: a dict literal)

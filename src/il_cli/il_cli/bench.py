@@ -108,7 +108,7 @@ def measure_match(players: int, cycles: int, mode: str = 'sync') -> dict:
                 if rss > peak.get(pid, ('', 0.0))[1]:
                     peak[pid] = (kind, rss)
         time.sleep(0.5)
-    sim_log = (out_dir / 'logs' / 'sim.log').read_text()
+    sim_log = (out_dir / 'match.run' / 'logs' / 'sim.log').read_text()
     m = re.search(r'ran (\d+) cycles in ([\d.]+) s: ([\d.]+) cycles/s; percept-to-command latency median '
                   r'([\d.na]+) ms, p99 ([\d.na]+) ms', sim_log)
     late = re.search(r'(\d+) commands, (\d+) late', sim_log)

@@ -170,10 +170,12 @@ def run(args) -> int:
     _check(args)
     run_dir = Path('runs') / f'{datetime.now():%Y%m%d-%H%M%S}-seed{args.seed}'
     log = MatchLog(args.log or run_dir / 'match.jsonl')
-    keys_dir = log.path.parent / 'keys'
+    # keys and node logs beside the match log, in a folder of this match's own (matches may share a folder)
+    own = log.path.with_name(log.path.stem + '.run')
+    keys_dir = own / 'keys'
     auth.write_keys(keys_dir, [(side, u) for side in contract.SIDES for u in range(1, args.players + 1)])
     planned = plan(args, keys_dir)
-    group = ProcessGroup(log_dir=log.path.parent / 'logs')
+    group = ProcessGroup(log_dir=own / 'logs')
     rclpy.init()
     node = Node('match')
     state = {'game': None, 'last_cycle': -1}
