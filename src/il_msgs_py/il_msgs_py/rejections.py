@@ -25,6 +25,15 @@ class Rejections:
         self.accepted[topic] += 1
         return value
 
+    def own_percept(self, msg, side: str, unum: int):
+        """The Percept in msg if it is well formed and for this player (side, unum), else None (counted)."""
+        from .messages import Percept
+        percept = self.decode(Percept, msg, 'percept')
+        if percept is not None and (percept.side, percept.unum) != (side, unum):
+            self.reject('percept', 'another_player', f'a percept for {percept.side} {percept.unum}')
+            return None
+        return percept
+
     def reject(self, topic: str, reason: str, detail: str = '') -> None:
         key = f'{topic}:{reason}'
         self.counts[key] += 1

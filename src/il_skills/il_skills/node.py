@@ -16,7 +16,7 @@ from rclpy.node import Node
 from std_msgs.msg import String
 
 from il_msgs_py import auth, contract, node_main
-from il_msgs_py.messages import Command, Percept, SayRequest, SkillRequest, WorldModelSummary
+from il_msgs_py.messages import Command, SayRequest, SkillRequest, WorldModelSummary
 from il_msgs_py.qos import topic_qos
 from il_msgs_py.rejections import Rejections
 
@@ -96,11 +96,8 @@ class SkillNode(Node):
             self.to_say = request.message
 
     def on_percept(self, msg: String) -> None:
-        percept = self.rejections.decode(Percept, msg, 'percept')
+        percept = self.rejections.own_percept(msg, self.side, self.unum)
         if percept is None:
-            return
-        if (percept.side, percept.unum) != (self.side, self.unum):
-            self.rejections.reject('percept', 'another_player', f'a percept for {percept.side} {percept.unum}')
             return
         self.last_percept_wall = time.monotonic()
         self.wm.update(percept, self.last_command)

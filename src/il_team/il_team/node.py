@@ -22,7 +22,7 @@ from std_msgs.msg import String
 from il_individual import formations
 from il_individual.node import say_message
 from il_msgs_py import contract, node_main
-from il_msgs_py.messages import CaptainDecision, Command, Percept, SayRequest, TeamStrategy
+from il_msgs_py.messages import CaptainDecision, Command, SayRequest, TeamStrategy
 from il_msgs_py.qos import topic_qos
 from il_msgs_py.rejections import Rejections
 from il_skills import nets
@@ -91,11 +91,8 @@ class CaptainNode(Node):
             self.last_command = command
 
     def on_percept(self, msg: String) -> None:
-        percept = self.rejections.decode(Percept, msg, 'percept')
+        percept = self.rejections.own_percept(msg, self.side, self.unum)
         if percept is None:
-            return
-        if (percept.side, percept.unum) != (self.side, self.unum):
-            self.rejections.reject('percept', 'another_player', f'a percept for {percept.side} {percept.unum}')
             return
         self.wm.update(percept, self.last_command)
         if self.next_decision is None or percept.cycle >= self.next_decision:

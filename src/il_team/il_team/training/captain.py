@@ -495,7 +495,6 @@ def _play_captain(name: str, table, setting: dict, opponents: list[str], n: int,
     """n matches of our captain `name` against opponents[i % len], match i's seeds fixed by (seed, i)."""
     gd, adv, gf, ga, opp_of = [], [], [], [], []
     by_band = {str(k): {c: 0 for c in columns} for k in range(captain.PARTITIONS)}
-    rng = np.random.default_rng(seed)
     for r in range(math.ceil(n / batch)):
         ids = list(range(r * batch, min(n, (r + 1) * batch)))
         opp = [opponents[i % len(opponents)] for i in ids]
