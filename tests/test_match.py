@@ -104,3 +104,21 @@ def test_a_node_killed_mid_match_is_reported_and_the_match_finishes():
     assert proc.returncode == 0, out
     assert 'node /left/p2/individual exited with code -9' in out
     assert json.loads(out.strip().splitlines()[-1])['cycles'] == 240
+
+
+def test_a_killed_skill_node_restarted_plays_again_within_20_cycles():
+    proc = il('--players', '2', '--half-time', '400', '--restart-dead', '--json', env_domain=144)
+    read_until(proc, 'all ')
+    time.sleep(3.0)                                  # well into the match
+    victim = next(p for p in descendants(proc.pid)
+                  if b'il_skills.node' in Path(f'/proc/{p}/cmdline').read_bytes()
+                  and b'__ns:=/left/p2' in Path(f'/proc/{p}/cmdline').read_bytes())
+    os.kill(victim, signal.SIGKILL)
+    out, _ = proc.communicate(timeout=250)
+    assert proc.returncode == 0, out
+    assert 'restarted /left/p2/skills' in out
+    back = [line for line in out.splitlines() if line.startswith('player left/2 plays again')]
+    assert back, out
+    lost = int(back[0].split(': ')[1].split()[0])
+    print(f'\n{back[0]}')
+    assert lost <= 20

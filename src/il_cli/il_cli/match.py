@@ -54,6 +54,8 @@ def add_parser(sub) -> None:
                            help=f'override the {side} team\'s {layer} layer: {"|".join(IMPLEMENTATIONS[layer])}'
                                 + ('|fixed:<formation>' if layer == 'captain' else '') + '|cmd:<command>')
     p.add_argument('--log', type=Path, default=None, help='match log (JSON lines); default runs/<time>/match.jsonl')
+    p.add_argument('--restart-dead', action='store_true',
+                   help='restart a player node that dies (the simulator excepted) and report the cycles lost')
     p.add_argument('--render', type=Path, default=None,
                    help='after the match, write OUT.png (the field at six cycles) and OUT.gif (the replay)')
     p.add_argument('--json', action='store_true', help='print one JSON line with the result at the end')
@@ -190,6 +192,30 @@ def run(args) -> int:
                 node.get_logger().warning(f'bad {cls.__name__}: {e}')
         return callback
 
+    restarted: dict[str, int] = {}      # player key -> cycle its node was restarted at
+
+    def on_command(key, c):
+        decisions.setdefault(key, {}).update(command=c.body.to_dict() if c.body is not None else None)
+        if key in restarted and c.body is not None:
+            print(f'player {key} plays again at cycle {c.cycle}: {c.cycle - restarted.pop(key)} cycles lost',
+                  flush=True)
+
+    def report_dead():
+        for dead in group.newly_dead():
+            if dead is sim_process:
+                continue
+            print(f'node {dead.name} exited with code {dead.popen.returncode}; last lines:\n'
+                  + ''.join(dead.tail(5)), flush=True)
+            if args.restart_dead:
+                group.start(dead.name, dead.argv, append=True)
+                g = state['game']
+                parts = dead.name.strip('/').split('/')
+                if len(parts) == 3:           # /<side>/p<n>/<node>: a player's node
+                    restarted[f'{parts[0]}/{parts[1][1:]}'] = g.cycle if g else 0
+                print(f'restarted {dead.name}', flush=True)
+            else:
+                print('the match goes on without it', flush=True)
+
     def on_world(world):
         if world.cycle != state['last_cycle']:
             state['last_cycle'] = world.cycle
@@ -211,8 +237,7 @@ def run(args) -> int:
                 IndividualDecision, lambda d, k=key: decisions.setdefault(k, {}).update(
                     strategy=d.strategy, skill=d.skill, args=d.args)), topic_qos('decision'))
             node.create_subscription(String, contract.command_topic(side, unum), keep(
-                Command, lambda c, k=key: decisions.setdefault(k, {}).update(
-                    command=c.body.to_dict() if c.body is not None else None)), topic_qos('command'))
+                Command, lambda c, k=key: on_command(k, c)), topic_qos('command'))
     sim_process = None
     try:
         for name, argv in planned:
@@ -227,7 +252,7 @@ def run(args) -> int:
             up = {(ns.rstrip('/') + '/' + n) for n, ns in node.get_node_names_and_namespaces()}
             if expected <= up:
                 break
-            _report_dead(group, skip=sim_process)
+            report_dead()
             if sim_process.popen.poll() is not None:
                 raise CliError(f'the simulator exited with code {sim_process.popen.returncode} before all nodes '
                                f'were up; last lines:\n' + ''.join(sim_process.tail(10)))
@@ -241,7 +266,7 @@ def run(args) -> int:
         t0, c0, last_print = time.monotonic(), None, 0.0
         while sim_process.popen.poll() is None:
             rclpy.spin_once(node, timeout_sec=0.05)
-            _report_dead(group, skip=sim_process)
+            report_dead()
             g = state['game']
             now = time.monotonic()
             if g is not None and now - last_print >= 2.0:
@@ -277,10 +302,3 @@ def run(args) -> int:
         print(json.dumps({'score': [g.score_left, g.score_right], 'cycles': g.cycle, 'log': str(log.path)}))
     return 0
 
-
-def _report_dead(group: ProcessGroup, skip=None) -> None:
-    for dead in group.newly_dead():
-        if dead is skip:
-            continue
-        print(f'node {dead.name} exited with code {dead.popen.returncode}; the match goes on without it. '
-              f'Last lines:\n' + ''.join(dead.tail(5)), flush=True)

@@ -47,11 +47,12 @@ class ProcessGroup:
     log_dir: Path
     nodes: list[NodeProcess] = field(default_factory=list)
 
-    def start(self, name: str, argv: list[str], env: dict | None = None) -> NodeProcess:
+    def start(self, name: str, argv: list[str], env: dict | None = None, append: bool = False) -> NodeProcess:
+        """Start a node; append: a restart, whose log goes on after the dead one's (nothing recorded is lost)."""
         self.log_dir.mkdir(parents=True, exist_ok=True)
         log_path = self.log_dir / (name.strip('/').replace('/', '.') + '.log')
         node = NodeProcess(name=name, argv=argv, log_path=log_path)
-        with open(log_path, 'w') as log:
+        with open(log_path, 'a' if append else 'w') as log:
             node.popen = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                           env=env or os.environ.copy(), start_new_session=True)
         self.nodes.append(node)
