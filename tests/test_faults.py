@@ -75,3 +75,36 @@ def test_sim_killed_players_notice_and_a_new_sim_resumes(ros_graph, tmp_path):
     print(f'killed at cycle {killed_at}, resumed from the checkpoint at cycle {after_kill[0]}')
     assert killed_at - 20 <= after_kill[0] <= killed_at and after_kill[0] % 20 == 0
     g.spin_until(lambda: worlds['w'].cycle > killed_at + 30, timeout=60, what='play to go on after the resume')
+
+
+def test_captain_killed_players_keep_the_strategy_and_take_a_new_captains(ros_graph):
+    from il_msgs_py.messages import IndividualDecision
+    g = ros_graph
+    n = 2
+    g.start('/sim', python_node('il_sim.node', 'sim', '', {
+        'players_left': n, 'players_right': 0, 'seed': 1, 'command_timeout': 0.3, 'half_time': 100000,
+        'wait_for_players': n}))
+    for unum in range(1, n + 1):
+        ns = contract.player_namespace('left', unum)
+        base = {'side': 'left', 'unum': unum, 'use_sim_time': True}
+        g.start(f'{ns}/skills', python_node('il_skills.node', 'skills', ns, base))
+        g.start(f'{ns}/individual', python_node('il_individual.node', 'individual', ns,
+                                                {**base, 'policy': 'scripted', 'formation': 'half_half'}))
+    captain_params = {'side': 'left', 'captain': 1, 'decision_period': 20, 'use_sim_time': True}
+    cap = g.start('/left/captain', python_node('il_team.node', 'captain', '/left',
+                                               {**captain_params, 'policy': 'fixed:offensive'}))
+    seen = {}
+    for unum in range(1, n + 1):
+        g.node.create_subscription(String, contract.decision_topic('left', unum), lambda m: seen.__setitem__(
+            IndividualDecision.decode(m).unum, IndividualDecision.decode(m)), topic_qos('decision'))
+    g.spin_until(lambda: len(seen) == n and all(d.formation == 'offensive' for d in seen.values()), timeout=120,
+                 what='the captain\'s offensive formation')
+    cap.popen.send_signal(signal.SIGKILL)
+    cap.popen.wait()
+    at = max(d.cycle for d in seen.values())
+    g.spin_until(lambda: min(d.cycle for d in seen.values()) > at + 60, timeout=60, what='60 cycles without captain')
+    assert all(d.formation == 'offensive' for d in seen.values())      # the last strategy is kept
+    g.start('/left/captain', python_node('il_team.node', 'captain', '/left',
+                                         {**captain_params, 'policy': 'fixed:defensive'}))
+    g.spin_until(lambda: all(d.formation == 'defensive' for d in seen.values()), timeout=60,
+                 what='the new captain\'s first broadcast to be taken')
