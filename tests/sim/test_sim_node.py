@@ -14,7 +14,7 @@ pytestmark = [pytest.mark.node, pytest.mark.timeout(120)]
 
 def start_match(graph, players=1, extra=None):
     params = {'players_left': players, 'players_right': players, 'seed': 1, 'half_time': 100000,
-              'command_timeout': 0.2, **(extra or {})}
+              'command_timeout': 0.2, 'wait_for_players': 2 * players, **(extra or {})}
     graph.start('/sim', python_node('il_sim.node', 'sim', '', params))
     for side in contract.SIDES:
         for unum in range(1, players + 1):
@@ -84,7 +84,8 @@ def test_contracted_topics_percepts_commands_and_garbage(ros_graph):
     g.spin_until(rejected, what='rejections counted by reason')
     g.spin_until(lambda: worlds['world'].cycle > start_cycle + 30, what='the sim to keep stepping')
     assert g.processes.nodes[0].popen.poll() is None
-    assert stats['sim_stats'].commands_applied > 60
+    s = stats['sim_stats']
+    assert s.commands_applied > 1.5 * s.cycles            # both players answer nearly every cycle
 
 
 def test_commands_move_the_player(ros_graph):

@@ -192,13 +192,22 @@ def run(args) -> int:
                 node.get_logger().warning(f'bad {cls.__name__}: {e}')
         return callback
 
-    restarted: dict[str, int] = {}      # player key -> cycle its node was restarted at
+    restarted: dict[str, dict] = {}     # player key -> its restarted node's name, cycle it died, cycle it was up
 
     def on_command(key, c):
         decisions.setdefault(key, {}).update(command=c.body.to_dict() if c.body is not None else None)
-        if key in restarted and c.body is not None:
-            print(f'player {key} plays again at cycle {c.cycle}: {c.cycle - restarted.pop(key)} cycles lost',
-                  flush=True)
+        r = restarted.get(key)
+        if r is not None and r['up'] is not None and c.body is not None:
+            del restarted[key]
+            print(f'player {key} plays again at cycle {c.cycle}: {c.cycle - r["up"]} cycles after its node was '
+                  f'back up, {c.cycle - r["died"]} cycles lost in all', flush=True)
+
+    def note_restarted_up():
+        # a restarted node is up once it has logged its first line (every il node does at the end of its
+        # start-up); the ROS graph cannot tell, as it lists the dead node until its lease runs out
+        for r in restarted.values():
+            if r['up'] is None and state['game'] is not None and r['process'].log_path.stat().st_size > r['log_size']:
+                r['up'] = state['game'].cycle
 
     def report_dead():
         for dead in group.newly_dead():
@@ -207,11 +216,13 @@ def run(args) -> int:
             print(f'node {dead.name} exited with code {dead.popen.returncode}; last lines:\n'
                   + ''.join(dead.tail(5)), flush=True)
             if args.restart_dead:
-                group.start(dead.name, dead.argv, append=True)
+                log_size = dead.log_path.stat().st_size
+                process = group.start(dead.name, dead.argv, append=True)
                 g = state['game']
                 parts = dead.name.strip('/').split('/')
                 if len(parts) == 3:           # /<side>/p<n>/<node>: a player's node
-                    restarted[f'{parts[0]}/{parts[1][1:]}'] = g.cycle if g else 0
+                    restarted[f'{parts[0]}/{parts[1][1:]}'] = {'process': process, 'log_size': log_size,
+                                                               'died': g.cycle if g else 0, 'up': None}
                 print(f'restarted {dead.name}', flush=True)
             else:
                 print('the match goes on without it', flush=True)
@@ -267,6 +278,7 @@ def run(args) -> int:
         while sim_process.popen.poll() is None:
             rclpy.spin_once(node, timeout_sec=0.05)
             report_dead()
+            note_restarted_up()
             g = state['game']
             now = time.monotonic()
             if g is not None and now - last_print >= 2.0:
