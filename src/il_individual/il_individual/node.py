@@ -18,11 +18,11 @@ import sys
 import time
 from pathlib import Path
 
-from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import String
 
 from il_msgs_py import contract, node_main
+from il_msgs_py.node_main import STALE_S, WALL, SayOnce
 from il_msgs_py.messages import Command, IndividualDecision, SkillRequest, TeamStrategy
 from il_msgs_py.qos import topic_qos
 from il_msgs_py.rejections import Rejections
@@ -34,9 +34,6 @@ from . import formations
 from .strategy import Individual, RandomChoice, ScriptedChoice
 
 POLICIES = ('learned', 'scripted', 'random')
-# timers run on wall time: with use_sim_time the ROS clock stops whenever the simulator waits or is gone
-WALL = Clock(clock_type=ClockType.STEADY_TIME)
-STALE_S = 0.75           # no percept for this long (wall time): the world model is stale
 
 
 def say_message(formation: str) -> str:
@@ -91,7 +88,7 @@ class IndividualNode(Node):
         self.wm = WorldModel(self.side, self.unum)
         self.last_command: Command | None = None
         self.last_percept_wall = None
-        self.said: set[str] = set()
+        self.say_once = SayOnce(self.get_logger().warning)
         self.rejections = Rejections(self.get_logger().warning)
         s, u = self.side, self.unum
         self.skill_pub = self.create_publisher(String, contract.skill_topic(s, u), topic_qos('skill'))
@@ -101,11 +98,6 @@ class IndividualNode(Node):
         self.create_subscription(String, contract.strategy_topic(s), self.on_strategy, topic_qos('strategy'))
         self.create_timer(STALE_S / 4, self.check_stale, clock=WALL)
         self.get_logger().info(f'{s} {u}: {self.policy} individual strategy, formation {self.formation}')
-
-    def say_once(self, key: str, text: str) -> None:
-        if key not in self.said:
-            self.said.add(key)
-            self.get_logger().warning(text + ' (said once)')
 
     def set_formation(self, name: str, source: str) -> None:
         if name not in self.formations:
@@ -132,7 +124,7 @@ class IndividualNode(Node):
                           f'asking the skill node to hold')
             self.skill_pub.publish(SkillRequest(cycle=self.wm.cycle, skill='hold', args={}).encode())
         else:
-            self.said.discard('stale')
+            self.say_once.forget('stale')
 
     def on_percept(self, msg: String) -> None:
         percept = self.rejections.own_percept(msg, self.side, self.unum)

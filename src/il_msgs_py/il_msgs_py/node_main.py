@@ -4,6 +4,7 @@ from __future__ import annotations
 import sys
 
 import rclpy
+import rclpy.clock
 from rclpy.executors import ExternalShutdownException
 
 
@@ -31,3 +32,25 @@ def run(make_node, prog: str, fatal: tuple = (), args=None) -> int:
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+# Player nodes' timers run on wall time: with use_sim_time the ROS clock stops whenever the simulator waits or
+# is gone, and noticing that it is gone is what the staleness timer is for.
+WALL = rclpy.clock.Clock(clock_type=rclpy.clock.ClockType.STEADY_TIME)
+STALE_S = 0.75          # no percept for this long (wall time): the simulator is gone or the world model stale
+
+
+class SayOnce:
+    """Log a warning the first time a key comes up; `forget` lets it be said again (a condition that ended)."""
+
+    def __init__(self, log):
+        self.log = log
+        self.said: set[str] = set()
+
+    def __call__(self, key: str, text: str) -> None:
+        if key not in self.said:
+            self.said.add(key)
+            self.log(text + ' (said once)')
+
+    def forget(self, key: str) -> None:
+        self.said.discard(key)

@@ -11,11 +11,11 @@ import sys
 import time
 from pathlib import Path
 
-from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import String
 
 from il_msgs_py import auth, contract, node_main
+from il_msgs_py.node_main import STALE_S, WALL, SayOnce
 from il_msgs_py.messages import Command, SayRequest, SkillRequest, WorldModelSummary
 from il_msgs_py.qos import topic_qos
 from il_msgs_py.rejections import Rejections
@@ -25,9 +25,6 @@ from .skills import registry
 from .skills.base import SkillError, hold
 from .world_model import WorldModel
 
-# timers run on wall time: with use_sim_time the ROS clock stops whenever the simulator waits or is gone
-WALL = Clock(clock_type=ClockType.STEADY_TIME)
-STALE_S = 0.75          # no percept for this long (wall time): the simulator is gone
 REQUEST_WAIT_S = 0.05   # longest wait for this cycle's skill request before acting on the last one
 
 
@@ -48,7 +45,7 @@ class SkillNode(Node):
         self.wm = WorldModel(self.side, self.unum)
         self.request: SkillRequest | None = None
         self.last_command: Command | None = None
-        self.said: set[str] = set()
+        self.say_once = SayOnce(self.get_logger().warning)
         self.rejections = Rejections(self.get_logger().warning)
         s, u = self.side, self.unum
         self.command_pub = self.create_publisher(String, contract.command_topic(s, u), topic_qos('command'))
@@ -71,12 +68,7 @@ class SkillNode(Node):
         if self.last_percept_wall is not None and time.monotonic() - self.last_percept_wall > STALE_S:
             self.say_once('stale', f'no percept for over {STALE_S} s: is the simulator gone? holding still')
         else:
-            self.said.discard('stale')
-
-    def say_once(self, key: str, text: str) -> None:
-        if key not in self.said:
-            self.said.add(key)
-            self.get_logger().warning(text + ' (said once)')
+            self.say_once.forget('stale')
 
     def on_skill(self, msg: String) -> None:
         request = self.rejections.decode(SkillRequest, msg, 'skill')
