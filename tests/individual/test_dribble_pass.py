@@ -1,10 +1,10 @@
 """The learned dribble-or-pass choice: its features, labels played out on copied states (and their
 determinism), a tiny training run that beats the random choice, the net at play time, its weights file."""
 import math
-import time
 
 import numpy as np
 import pytest
+from timing import call_times
 from fake_world import FakeWorld, Me, Thing
 
 from il_individual import dribble_pass as dp
@@ -151,10 +151,7 @@ def test_choose_from_a_world_model_in_an_arena(training):
     skill, p = choice.choose(wm, 0.7)
     assert skill in ('pass', 'dribble') and 0.0 <= p <= 1.0 and (skill == 'pass') == (p >= 0.5)
     assert choice.name == 'learned'
-    t = time.perf_counter()
-    for _ in range(100):
-        choice.choose(wm, 0.7)
-    assert (time.perf_counter() - t) / 100 < 1e-3
+    assert call_times(lambda: choice.choose(wm, 0.7), 100).mean() < 1e-3
 
 
 def test_missing_or_corrupt_weights_raise_naming_the_file(tmp_path):

@@ -5,6 +5,7 @@ import time
 
 import numpy as np
 import pytest
+from timing import call_times
 
 from il_msgs_py.messages import Command, Dash, Turn
 from il_skills import nets, viewcone as V
@@ -149,12 +150,7 @@ def test_inference_time(trained):
     out, _, _ = trained
     antic = skill.load(out)
     _, wm = _world()
-    antic.act(wm, {})
-    n = 200
-    t0 = time.perf_counter()
-    for _ in range(n):
-        antic.act(wm, {})
-    per = (time.perf_counter() - t0) / n
+    per = call_times(lambda: antic.act(wm, {})).mean()
     assert per < 1e-3, per
 
 

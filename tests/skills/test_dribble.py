@@ -5,6 +5,7 @@ import time
 
 import numpy as np
 import pytest
+from timing import call_times
 
 from il_msgs_py.messages import Command, Dash, Kick, Turn
 from il_skills import nets
@@ -119,12 +120,7 @@ def test_inference_time(trained):
     out, _, _ = trained
     dribble = skill.load(out)
     _, wm = _game()
-    dribble.act(wm, {})
-    n = 200
-    t0 = time.perf_counter()
-    for _ in range(n):
-        dribble.act(wm, {})
-    per = (time.perf_counter() - t0) / n
+    per = call_times(lambda: dribble.act(wm, {})).mean()
     assert per < 1e-3, per
 
 

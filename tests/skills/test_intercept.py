@@ -3,10 +3,10 @@ a fixed small set, numpy-vs-torch parity, act() on world models from an Arena, t
 weights files, inference time, determinism and the import rule of play-time code."""
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
+from timing import call_times
 
 from il_msgs_py.messages import Command, Dash, Turn
 from il_msgs_py.server_params import ServerParams
@@ -99,12 +99,7 @@ def test_bad_weights_raise_weights_error(tmp_path):
 def test_inference_under_a_millisecond(trained, arena):
     player = skill.Intercept.load(trained[0])
     wm = arena.models[0][T.PLAYER]
-    samples = []
-    for _ in range(200):
-        t = time.perf_counter()
-        player.act(wm, {})
-        samples.append(time.perf_counter() - t)
-    assert float(np.median(samples)) < 1e-3
+    assert float(np.median(call_times(lambda: player.act(wm, {})))) < 1e-3
 
 
 def test_same_seed_same_data():

@@ -8,10 +8,10 @@ world model of a small arena, the max-min rule on a hand-made S, the dummy oppon
 weights files, and the inference time.
 """
 import math
-import time
 
 import numpy as np
 import pytest
+from timing import call_times
 
 from il_msgs_py.messages import Command, Kick
 from il_skills import nets
@@ -136,12 +136,7 @@ def test_inference_under_a_millisecond(trained):
     out, _ = trained
     p = skill.Pass.load(out)
     arena, wm = _scene()
-    p.act(wm, {})
-    n = 200
-    t = time.perf_counter()
-    for _ in range(n):
-        p.act(wm, {})
-    assert (time.perf_counter() - t) / n < 1e-3
+    assert call_times(lambda: p.act(wm, {})).mean() < 1e-3
 
 
 def test_bad_weights_raise(tmp_path, trained):

@@ -5,10 +5,10 @@ act() on a world model from an Arena, bad weights files, inference time and the 
 The goalie of the trials runs the shipped intercept weights (il_skills/weights/intercept.npz)."""
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
+from timing import call_times
 
 from il_msgs_py.messages import Command, Kick
 from il_sim.core.state import LEFT, RIGHT
@@ -117,12 +117,7 @@ def test_bad_weights_raise_weights_error(tmp_path):
 def test_inference_under_a_millisecond(trained):
     player = skill.Shoot.load(trained[0])
     wm = scene(goalie_y=3.0).models[0][0]
-    samples = []
-    for _ in range(200):
-        t = time.perf_counter()
-        player.act(wm, {})
-        samples.append(time.perf_counter() - t)
-    assert float(np.median(samples)) < 1e-3
+    assert float(np.median(call_times(lambda: player.act(wm, {})))) < 1e-3
 
 
 def test_play_time_code_imports_neither_torch_nor_the_simulator():
