@@ -15,10 +15,10 @@ TEMPLATES = {   # a well-formed message of each topic's type, to break in the wa
     'percept': {'type': 'Percept', 'cycle': 5, 'side': 'left', 'unum': 1, 'play_mode': 'play_on',
                 'body': {'stamina': 8000, 'effort': 1, 'recovery': 1, 'capacity': 1, 'speed': 0, 'speed_dir': 0,
                          'head_angle': 0, 'view_width': 'normal', 'counts': {}}, 'see': None, 'hear': []},
-    'skill': {'type': 'SkillRequest', 'cycle': 5, 'skill': 'go_to', 'args': {'x': 1.0, 'y': 2.0}},
-    'say': {'type': 'SayRequest', 'cycle': 5, 'message': 'Foffensive'},
+    'skill': {'type': 'SkillRequest', 'cycle': 5, 'skill': 'go_to', 'args': {'x': 1.0, 'y': 2.0}, 'say': 'Fdefensive'},
     'command': {'type': 'Command', 'cycle': 5, 'body': {'kind': 'dash', 'power': 100.0, 'direction': 0.0}},
-    'strategy': {'type': 'TeamStrategy', 'cycle': 5, 'side': 'left', 'formation': 'offensive', 'captain': 1},
+    'strategy': {'type': 'TeamStrategy', 'cycle': 5, 'side': 'left', 'formation': 'offensive', 'captain': 1,
+                 'decided': 5},
 }
 
 
@@ -51,9 +51,7 @@ def main():
     for item in topics:
         name, kind = item.split('=')
         pubs[name] = (kind, node.create_publisher(Clock if kind == 'clock' else String, name,
-                                                  topic_qos('clock' if kind == 'clock' else
-                                                            {'say': 'say', 'command': 'command',
-                                                             'strategy': 'strategy'}.get(kind, kind))))
+                                                  topic_qos(kind)))
     sent = {name: 0 for name in pubs}
     end = time.monotonic() + seconds
     while time.monotonic() < end:

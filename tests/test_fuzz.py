@@ -27,7 +27,7 @@ def test_fuzzing_every_subscribed_topic_during_a_match(tmp_path):
             break
     topics = ['/clock=clock']
     for side in ('left', 'right'):
-        topics += [f'/{side}/p1/percept=percept', f'/{side}/p1/skill=skill', f'/{side}/p1/say=say',
+        topics += [f'/{side}/p1/percept=percept', f'/{side}/p1/skill=skill',
                    f'/{side}/p1/command=command', f'/{side}/strategy=strategy']
     fuzz = subprocess.run([sys.executable, str(HERE / 'fuzzer.py'), '8', *topics], env=env, capture_output=True,
                           text=True, timeout=120)
@@ -60,6 +60,6 @@ def test_fuzzing_every_subscribed_topic_during_a_match(tmp_path):
     print('\nmessages sent by the fuzzer per topic:', json.dumps(sent))
     print('rejected by the nodes per topic kind:', json.dumps(rejected))
     print('accepted by the nodes per topic kind:', json.dumps(accepted))
-    for kind in ('percept', 'skill', 'say', 'strategy'):
+    for kind in ('percept', 'skill', 'strategy', 'command'):
         assert rejected.get(kind, 0) > 50, (kind, rejected)
     assert rejected['command(sim)'] > 50

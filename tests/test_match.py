@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
+from match_logs import first_difference, ground_truth
 
 pytestmark = [pytest.mark.node, pytest.mark.slow, pytest.mark.timeout(300)]
 HERE = Path(__file__).resolve().parent
@@ -80,6 +81,22 @@ def test_a_short_3v3_match_with_an_external_layer_keeps_the_rules(tmp_path):
     assert any(d.get('skill') for k, d in last.items() if k.startswith('left/'))
     assert all(d.get('command', 'absent') != 'absent' for k, d in last.items())
     assert 'all 15 nodes up' in out
+
+
+def test_the_same_seed_gives_the_same_match(tmp_path):
+    """Sync mode is reproducible: two matches with one seed, run at the same time (so scheduled differently),
+    have the same ground truth at every cycle, across a half-time and every layer's decisions."""
+    logs = [tmp_path / f'run{i}.jsonl' for i in (1, 2)]
+    procs = [il('--players', '3', '--half-time', '200', '--cycles', '400', '--seed', '4', '--log', str(log),
+                '--json', env_domain=143 + i) for i, log in enumerate(logs)]
+    for proc in procs:
+        out, _ = proc.communicate(timeout=240)
+        assert proc.returncode == 0, out[-3000:]
+    truths = [ground_truth(log) for log in logs]
+    assert len(truths[0]) == 401 and truths[0][-1]['cycle'] == 400
+    assert first_difference(*truths) is None, first_difference(*truths)
+    moved = {(p['x'], p['y']) for p in truths[0][-1]['players']} != {(p['x'], p['y']) for p in truths[0][0]['players']}
+    assert moved
 
 
 def test_ctrl_c_stops_every_process_it_started():

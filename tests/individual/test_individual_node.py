@@ -71,7 +71,7 @@ def test_a_new_strategy_switches_every_players_home_area(ros_graph):
                  what='every player in the defensive formation')
     strategy = g.node.create_publisher(String, contract.strategy_topic('left'), topic_qos('strategy'))
     at = max(c for c, _, _ in seen.values())
-    strategy.publish(TeamStrategy(cycle=at, side='left', formation='offensive', captain=1).encode())
+    strategy.publish(TeamStrategy(cycle=at, side='left', formation='offensive', captain=1, decided=at).encode())
     g.spin_until(lambda: all(f == 'offensive' for _, f, _ in seen.values()), timeout=30,
                  what='every player to switch to offensive')
     switched = max(c for c, _, _ in seen.values())

@@ -48,8 +48,8 @@ world_states = st.builds(m.WorldState, cycles, play_modes, counters, counters, s
 sim_stats = st.builds(m.SimStats, counters, counters, counters, counters,
                       st.dictionaries(names, counters, **small), counters)
 skill_requests = st.builds(m.SkillRequest, cycles, names,
-                           st.dictionaries(names, nums | st.integers() | names, **small))
-team_strategies = st.builds(m.TeamStrategy, cycles, sides, names, unums)
+                           st.dictionaries(names, nums | st.integers() | names, **small), st.none() | says)
+team_strategies = st.builds(m.TeamStrategy, cycles, sides, names, unums, cycles)
 
 world_model_summaries = st.builds(m.WorldModelSummary, cycles, sides, unums, names,
                                   st.sampled_from(('none', *m.BODY_COMMANDS)), nums, nums, nums, nums,
@@ -59,15 +59,13 @@ arg_maps = st.dictionaries(names, nums | st.integers() | names, **small)
 individual_decisions = st.builds(m.IndividualDecision, cycles, sides, unums, names, names, names, arg_maps,
                                  arg_maps, names)
 
-say_requests = st.builds(m.SayRequest, cycles, says)
 captain_decisions = st.builds(m.CaptainDecision, cycles, sides, unums, names, counters, arg_maps,
                               st.dictionaries(names, nums, **small), names, nums)
 
 MESSAGE_STRATEGIES = {m.Command: commands, m.Percept: percepts, m.GameState: game_states,
                       m.WorldState: world_states, m.SimStats: sim_stats, m.SkillRequest: skill_requests,
                       m.TeamStrategy: team_strategies, m.WorldModelSummary: world_model_summaries,
-                      m.IndividualDecision: individual_decisions,
-                      m.SayRequest: say_requests, m.CaptainDecision: captain_decisions}
+                      m.IndividualDecision: individual_decisions, m.CaptainDecision: captain_decisions}
 any_message = st.one_of(*MESSAGE_STRATEGIES.values())
 
 json_values = st.recursive(

@@ -47,6 +47,8 @@ def add_parser(sub) -> None:
     p.add_argument('--half-time', type=int, default=3000, help='cycles per half (default 3000)')
     p.add_argument('--mode', choices=('sync', 'realtime'), default='sync')
     p.add_argument('--seed', type=int, default=0)
+    p.add_argument('--command-timeout', type=float, default=1.0,
+                   help="sync mode: the simulator's longest wait for the players' commands, s (default 1)")
     for side, team in (('left', 'learned'), ('right', 'scripted')):
         p.add_argument(f'--{side}', choices=sorted(TEAMS), default=team, help=f'the {side} team (default {team})')
         for layer in LAYERS:
@@ -99,6 +101,8 @@ def _check(args) -> None:
         raise CliError(f'--players must be 1..{contract.MAX_PLAYERS}, got {args.players}')
     if args.cycles < 0 or args.half_time < 1:
         raise CliError('--cycles must be >= 0 and --half-time >= 1')
+    if not 0 < args.command_timeout <= 60:
+        raise CliError(f'--command-timeout must be in (0, 60] s, got {args.command_timeout}')
 
 
 def _external(command: str, **fill) -> list[str]:
@@ -110,11 +114,20 @@ def plan(args, keys_dir: Path) -> list[tuple[str, list[str]]]:
     keys_dir/<side>-p<n>.key: the simulator refuses commands not signed with it."""
     n = args.players
     captain = min(6, n)
+    # a player node's longest wait for a cycle's inputs: in sync mode, well inside the simulator's command
+    # timeout; in real time, well inside a cycle
+    input_timeout = min(0.5, args.command_timeout / 2) if args.mode == 'sync' else 0.04
+    teams = sides(args)
+    # the percept readers the simulator waits for before cycle 0: every built-in node reads its player's
+    # (an external node may not)
+    readers = sum(n * (int(not s.skills.startswith('cmd:')) + int(s.individual in ('learned', 'scripted', 'random')))
+                  + int(s.captain != 'none' and not s.captain.startswith('cmd:')) for s in teams)
     nodes = [('/sim', python_node('il_sim.node', 'sim', '', {
         'players_left': n, 'players_right': n, 'mode': args.mode, 'seed': args.seed,
         'half_time': args.half_time, 'max_cycles': args.cycles, 'wait_for_players': 2 * n,
-        'wait_for_observers': 1, 'keys_dir': str(keys_dir)}))]
-    for s in sides(args):
+        'wait_for_readers': readers, 'wait_for_observers': 1, 'start_delay': 0.5 if args.mode == 'sync' else 0.0,
+        'command_timeout': args.command_timeout, 'keys_dir': str(keys_dir)}))]
+    for s in teams:
         for unum in range(1, n + 1):
             ns = contract.player_namespace(s.name, unum)
             key_file = str(auth.key_path(keys_dir, s.name, unum))
@@ -125,19 +138,20 @@ def plan(args, keys_dir: Path) -> list[tuple[str, list[str]]]:
             elif s.skills == 'chase':
                 nodes.append((f'{ns}/chase', python_node('il_skills.chase', 'chase', ns, {**base, 'key_file': key_file})))
             else:
-                nodes.append((f'{ns}/skills', python_node('il_skills.node', 'skills', ns, {**base, 'key_file': key_file})))
+                nodes.append((f'{ns}/skills', python_node('il_skills.node', 'skills', ns, {
+                    **base, 'key_file': key_file, 'input_timeout': input_timeout})))
             if s.individual.startswith('cmd:'):
                 nodes.append((f'{ns}/individual', _external(s.individual, **fill)))
             elif s.individual != 'none':
                 nodes.append((f'{ns}/individual', python_node('il_individual.node', 'individual', ns, {
-                    **base, 'policy': s.individual, 'seed': args.seed})))
+                    **base, 'policy': s.individual, 'seed': args.seed, 'input_timeout': input_timeout})))
         fill = dict(side=s.name, unum=captain, ns=f'/{s.name}', captain=captain, key_file='')
         if s.captain.startswith('cmd:'):
             nodes.append((f'/{s.name}/captain', _external(s.captain, **fill)))
         elif s.captain != 'none':
             nodes.append((f'/{s.name}/captain', python_node('il_team.node', 'captain', f'/{s.name}', {
                 'side': s.name, 'captain': captain, 'policy': s.captain, 'seed': args.seed,
-                'use_sim_time': True})))
+                'input_timeout': input_timeout, 'use_sim_time': True})))
     return nodes
 
 

@@ -4,9 +4,13 @@ Every cycle it decides which basic skill its player runs and asks its skill node
 /<side>/p<n>/skill, and says what it compared on /<side>/p<n>/decision. It keeps its own world model from the
 player's percepts (not the skill node's summary: the choice needs every tracked player, which the summary
 leaves out), replaying the commands the skill node sends (it listens to /<side>/p<n>/command too). The home
-areas come from the team strategy: the captain's latched /<side>/strategy topic, or the captain's `say`
-heard in the percepts (so a player keeps the last strategy it heard when the topic is silent), else the
-`formation` parameter.
+areas come from the team strategy: the captain's /<side>/strategy topic (latched, and sent every cycle), or
+the captain's `say` heard in the percepts (so a player keeps the last strategy it heard when the topic is
+silent), else the `formation` parameter. The captain's own player is the one that says it: its request
+carries the announcement the first cycle it acts on a new decision.
+
+Each cycle it acts once the command and the strategy of the cycle before are in (il_msgs_py.node_main.
+CycleInputs), so that a sync-mode match is reproducible.
 
 Implementations behind the same topics, picked by the `policy` parameter: `learned` (the dribble-or-pass net),
 `scripted` (hand-written rules), `random` (a random choice at every branch).
@@ -22,7 +26,7 @@ from rclpy.node import Node
 from std_msgs.msg import String
 
 from il_msgs_py import contract, node_main
-from il_msgs_py.node_main import STALE_S, WALL, SayOnce
+from il_msgs_py.node_main import STALE_S, WALL, CycleInputs, SayOnce
 from il_msgs_py.messages import Command, IndividualDecision, SkillRequest, TeamStrategy
 from il_msgs_py.qos import topic_qos
 from il_msgs_py.rejections import Rejections
@@ -37,7 +41,7 @@ POLICIES = ('learned', 'scripted', 'random')
 
 
 def say_message(formation: str) -> str:
-    """What a captain says to announce a formation (the server's say carries at most 10 characters)."""
+    """What a captain's player says to announce a formation (the server's say carries at most 10 characters)."""
     return 'F' + formation[:9]
 
 
@@ -73,6 +77,7 @@ class IndividualNode(Node):
         self.declare_parameter('formations_dir', '')    # '' = the built-in formations
         self.declare_parameter('weights_dir', '')       # '' = the shipped weights
         self.declare_parameter('seed', 0)
+        self.declare_parameter('input_timeout', 0.5)    # longest wait for a cycle's inputs, wall seconds
         g = lambda name: self.get_parameter(name).value  # noqa: E731
         self.side, self.unum = g('side'), int(g('unum'))
         contract.player_namespace(self.side, self.unum)
@@ -86,7 +91,8 @@ class IndividualNode(Node):
         self.individual = Individual(make_choice(self.policy, weights, rng), registry(weights), rng,
                                      randomize=self.policy == 'random')
         self.wm = WorldModel(self.side, self.unum)
-        self.last_command: Command | None = None
+        self.taken = None           # (captain, decided) of the last strategy taken from the topic
+        self.announced = -1         # `decided` cycle of the last strategy this player announced as captain
         self.last_percept_wall = None
         self.say_once = SayOnce(self.get_logger().warning)
         self.rejections = Rejections(self.get_logger().warning)
@@ -94,8 +100,11 @@ class IndividualNode(Node):
         self.skill_pub = self.create_publisher(String, contract.skill_topic(s, u), topic_qos('skill'))
         self.decision_pub = self.create_publisher(String, contract.decision_topic(s, u), topic_qos('decision'))
         self.create_subscription(String, contract.percept_topic(s, u), self.on_percept, topic_qos('percept'))
-        self.create_subscription(String, contract.command_topic(s, u), self.on_command, topic_qos('command'))
-        self.create_subscription(String, contract.strategy_topic(s), self.on_strategy, topic_qos('strategy'))
+        self.inputs = CycleInputs(self, float(g('input_timeout')), self.decide)
+        self.inputs.add('command', self.create_subscription(
+            String, contract.command_topic(s, u), self.on_command, topic_qos('command')))
+        self.inputs.add('strategy', self.create_subscription(
+            String, contract.strategy_topic(s), self.on_strategy, topic_qos('strategy')))
         self.create_timer(STALE_S / 4, self.check_stale, clock=WALL)
         self.get_logger().info(f'{s} {u}: {self.policy} individual strategy, formation {self.formation}')
 
@@ -110,13 +119,17 @@ class IndividualNode(Node):
 
     def on_strategy(self, msg: String) -> None:
         strategy = self.rejections.decode(TeamStrategy, msg, 'strategy')
-        if strategy is not None and strategy.side == self.side:
-            self.set_formation(strategy.formation, f'captain {strategy.captain}')
+        if strategy is None:
+            return
+        if strategy.side != self.side:
+            self.rejections.reject('strategy', 'other_side', f'a strategy for side {strategy.side!r}')
+            return
+        self.inputs.put('strategy', strategy.cycle, strategy)
 
     def on_command(self, msg: String) -> None:
         command = self.rejections.decode(Command, msg, 'command')
         if command is not None:
-            self.last_command = command
+            self.inputs.put('command', command.cycle, command)
 
     def check_stale(self) -> None:
         if self.last_percept_wall is not None and time.monotonic() - self.last_percept_wall > STALE_S:
@@ -131,14 +144,26 @@ class IndividualNode(Node):
         if percept is None:
             return
         self.last_percept_wall = time.monotonic()
-        self.wm.update(percept, self.last_command)
+        self.inputs.wait(percept, {'command': percept.cycle - 1, 'strategy': percept.cycle - 1})
+
+    def decide(self, percept) -> None:
+        c = percept.cycle
+        self.wm.update(percept, self.inputs.latest('command', c - 1))
+        strategy = self.inputs.latest('strategy', c - 1)
+        say = None
+        if strategy is not None and (strategy.captain, strategy.decided) != self.taken:
+            # a new decision (the topic repeats it every cycle; a formation heard since then stays)
+            self.taken = (strategy.captain, strategy.decided)
+            self.set_formation(strategy.formation, f'captain {strategy.captain}')
+            if strategy.captain == self.unum and strategy.decided > self.announced:
+                say, self.announced = say_message(strategy.formation), strategy.decided
         heard = heard_formation(percept.hear, self.side, self.formations)
         if heard is not None:
             self.set_formation(heard, 'heard from the captain')
         d = self.individual.decide(self.wm, self.formations[self.formation])
-        self.skill_pub.publish(SkillRequest(cycle=percept.cycle, skill=d.skill, args=d.args).encode())
+        self.skill_pub.publish(SkillRequest(cycle=c, skill=d.skill, args=d.args, say=say).encode())
         self.decision_pub.publish(IndividualDecision(
-            cycle=percept.cycle, side=self.side, unum=self.unum, strategy=d.strategy, formation=self.formation,
+            cycle=c, side=self.side, unum=self.unum, strategy=d.strategy, formation=self.formation,
             skill=d.skill, args=d.args, scores=d.scores, reason=d.reason or '-').encode())
 
 

@@ -55,10 +55,6 @@ def decision_topic(side: str, unum: int) -> str:
     return player_namespace(side, unum) + '/decision'
 
 
-def say_topic(side: str, unum: int) -> str:
-    return player_namespace(side, unum) + '/say'
-
-
 def captain_decision_topic(side: str) -> str:
     return f'/{_check_side(side)}/captain/decision'
 
@@ -125,24 +121,23 @@ TOPICS = {
         ("that player's skill node", "that player's individual-strategy node"), 'Percept',
         'What one player senses this cycle: body, visual (every 1-3 cycles), aural.'),
     'command': TopicSpec(
-        '/{side}/p{unum}/command', _STRING, 'command', "that player's skill node", ('sim',), 'Command',
-        "One player's commands for one cycle."),
+        '/{side}/p{unum}/command', _STRING, 'command', "that player's skill node",
+        ('sim', "that player's individual-strategy node", "its side's captain node (for the captain)"), 'Command',
+        "One player's commands for one cycle (the player nodes replay it in their world models)."),
     'skill': TopicSpec(
         '/{side}/p{unum}/skill', _STRING, 'skill', "that player's individual-strategy node",
-        ("that player's skill node",), 'SkillRequest', 'Which skill the player runs, with arguments.'),
+        ("that player's skill node",), 'SkillRequest',
+        'Which skill the player runs this cycle, with arguments, and what it says (a captain announcing).'),
     'world_model': TopicSpec(
         '/{side}/p{unum}/world_model', _STRING, 'debug', "that player's skill node", ('people', 'loggers'),
         'WorldModelSummary', 'What the player believes (self, ball, players tracked) and the skill it runs.'),
     'decision': TopicSpec(
         '/{side}/p{unum}/decision', _STRING, 'debug', "that player's individual-strategy node", ('people', 'loggers'),
         'IndividualDecision', 'The individual strategy, the skill chosen, the scores compared, why.'),
-    'say': TopicSpec(
-        '/{side}/p{unum}/say', _STRING, 'skill', "that player's captain node (when it is the captain)",
-        ("that player's skill node",), 'SayRequest', 'A message to say with the next command.'),
     'captain_decision': TopicSpec(
         '/{side}/captain/decision', _STRING, 'debug', "the side's captain node", ('people', 'loggers'),
         'CaptainDecision', 'The state the captain saw, its Q-values and the formation it chose.'),
     'strategy': TopicSpec(
         '/{side}/strategy', _STRING, 'latched', "the side's captain", ('every player node of that side',),
-        'TeamStrategy', 'Team formation and who is captain.'),
+        'TeamStrategy', 'Team formation, who is captain and when it chose; sent every cycle.'),
 }

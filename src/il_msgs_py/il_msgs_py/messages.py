@@ -483,28 +483,35 @@ class SimStats(_Message):
 
 @dataclass(frozen=True)
 class SkillRequest(_Message):
+    """The skill a player's individual-strategy node asks its skill node to run this cycle, and what the
+    player says with this cycle's command (a captain's player announces its team's new formation)."""
     cycle: int
     skill: str
     args: dict[str, float | int | str]
+    say: str | None = None  # at most SAY_MAX_CHARS printable ASCII characters without " ( )
 
     @classmethod
     def from_dict(cls, d, path: str = ''):
         r = _Fields(d, path, cls)
-        return cls(cycle=r('cycle', _int), skill=r('skill', _str), args=r('args', _map, _arg))
+        return cls(cycle=r('cycle', _int), skill=r('skill', _str), args=r('args', _map, _arg),
+                   say=r('say', _str, opt=True, pattern=_SAY, max_len=SAY_MAX_CHARS))
 
 
 @dataclass(frozen=True)
 class TeamStrategy(_Message):
+    """A team's formation, broadcast by its captain every cycle (each player acts on the one of the cycle
+    before, see il_msgs_py.node_main.CycleInputs); `decided` is the cycle the captain chose it."""
     cycle: int
     side: str
     formation: str
     captain: int
+    decided: int
 
     @classmethod
     def from_dict(cls, d, path: str = ''):
         r = _Fields(d, path, cls)
         return cls(cycle=r('cycle', _int), side=r('side', _str, choices=SIDES),
-                   formation=r('formation', _str), captain=r('captain', _unum))
+                   formation=r('formation', _str), captain=r('captain', _unum), decided=r('decided', _int))
 
 
 @dataclass(frozen=True)
@@ -557,19 +564,6 @@ class IndividualDecision(_Message):
 
 
 @dataclass(frozen=True)
-class SayRequest(_Message):
-    """Something a player's upper layer (its captain node) wants said: the skill node, the only node that
-    commands the player, sends it with its next command."""
-    cycle: int
-    message: str  # at most SAY_MAX_CHARS printable ASCII characters without " ( )
-
-    @classmethod
-    def from_dict(cls, d, path: str = ''):
-        r = _Fields(d, path, cls)
-        return cls(cycle=r('cycle', _int), message=r('message', _str, pattern=_SAY, max_len=SAY_MAX_CHARS))
-
-
-@dataclass(frozen=True)
 class CaptainDecision(_Message):
     """A captain's decision (a debug topic): the discretised state it saw, its Q-values, its choice."""
     cycle: int
@@ -592,5 +586,4 @@ class CaptainDecision(_Message):
 
 
 MESSAGES = {c.__name__: c for c in (Command, Percept, GameState, WorldState, SimStats, SkillRequest,
-                                    TeamStrategy, WorldModelSummary, IndividualDecision, SayRequest,
-                                    CaptainDecision)}
+                                    TeamStrategy, WorldModelSummary, IndividualDecision, CaptainDecision)}

@@ -11,7 +11,8 @@ from rclpy.executors import ExternalShutdownException
 def run(make_node, prog: str, fatal: tuple = (), args=None) -> int:
     """Build the node with make_node() and spin it. A `fatal` error at start-up (a missing weights file, a
     broken formation file) is one line on stderr and exit code 1; a bad parameter (ValueError) exit code 2.
-    On the way out the node's count of refused messages (its `rejections`, if it has one) is logged."""
+    On the way out the node's count of refused messages (its `rejections`, if it has one) and of the waits
+    for its inputs that ran out (its `inputs`) are logged."""
     rclpy.init(args=args)
     node = None
     try:
@@ -29,6 +30,8 @@ def run(make_node, prog: str, fatal: tuple = (), args=None) -> int:
         if node is not None:
             if hasattr(node, 'rejections'):
                 node.get_logger().info(node.rejections.summary())
+            if hasattr(node, 'inputs'):
+                node.get_logger().info(f'waits for inputs that ran out: {node.inputs.timeouts}')
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
@@ -54,3 +57,77 @@ class SayOnce:
 
     def forget(self, key: str) -> None:
         self.said.discard(key)
+
+
+class CycleInputs:
+    """The cycle-stamped messages a node takes from other nodes, and the wait for the ones a percept needs.
+
+    In sync mode the simulator steps only when every command is in, so a match is reproducible as long as each
+    node acts on a percept only once every input that cycle depends on has arrived: the skill node on this
+    cycle's skill request, the individual and captain nodes on the command of the cycle before (to replay it
+    in their world models) and the individual node on the team strategy of the cycle before. `wait(percept,
+    needs)` calls `on_ready(percept)` as soon as each needed stream has a message of at least the cycle named,
+    or after `timeout_s` of wall time (or when the next percept comes first). A stream is only waited for while something publishes on it (a matched
+    publisher), and not again after a timeout until its next message: a dead node costs one timeout, not one
+    per cycle. In real-time mode the same wait keeps a node from acting on the last cycle's input."""
+
+    KEEP = 8            # messages kept per stream (a few cycles back)
+
+    def __init__(self, node, timeout_s: float, on_ready):
+        if not timeout_s > 0:
+            raise ValueError(f'input_timeout must be > 0 s, got {timeout_s}')
+        self.on_ready = on_ready
+        self.streams: dict[str, dict[int, object]] = {}
+        self.subscriptions = {}
+        self.live: dict[str, bool] = {}
+        self.timeouts: dict[str, int] = {}      # per stream: waits that ran out
+        self.waiting = None                     # the percept waiting for its inputs
+        self.needs: dict[str, int] = {}
+        self.timer = node.create_timer(timeout_s, self._timed_out, clock=WALL)
+        self.timer.cancel()
+
+    def add(self, name: str, subscription) -> None:
+        self.streams[name], self.subscriptions[name] = {}, subscription
+        self.live[name], self.timeouts[name] = True, 0
+
+    def put(self, name: str, cycle: int, message) -> None:
+        stream = self.streams[name]
+        stream[cycle] = message
+        if len(stream) > self.KEEP:
+            del stream[min(stream)]
+        self.live[name] = True
+        if self.waiting is not None and self._satisfied():
+            self._fire()
+
+    def latest(self, name: str, at_most: int):
+        """The message of the stream with the highest cycle not above `at_most`, or None."""
+        cycles = [c for c in self.streams[name] if c <= at_most]
+        return self.streams[name][max(cycles)] if cycles else None
+
+    def wait(self, percept, needs: dict[str, int]) -> None:
+        if self.waiting is not None:        # a newer percept overtook one still waiting: as a timeout
+            self._timed_out()
+        self.waiting = percept
+        self.needs = {name: c for name, c in needs.items()
+                      if self.live[name] and self.subscriptions[name].get_publisher_count() > 0}
+        if self._satisfied():
+            self._fire()
+        else:
+            self.timer.reset()
+
+    def _satisfied(self) -> bool:
+        return all(max(self.streams[name], default=-1) >= c for name, c in self.needs.items())
+
+    def _timed_out(self) -> None:
+        if self.waiting is None:
+            return
+        for name, c in self.needs.items():
+            if max(self.streams[name], default=-1) < c:
+                self.live[name] = False
+                self.timeouts[name] += 1
+        self._fire()
+
+    def _fire(self) -> None:
+        self.timer.cancel()
+        percept, self.waiting = self.waiting, None
+        self.on_ready(percept)

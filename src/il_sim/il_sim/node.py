@@ -48,7 +48,9 @@ class SimNode(Node):
         self.declare_parameter('kick_off_wait', 20)         # cycles before kick-off, for the players' moves
         self.declare_parameter('max_cycles', 0)             # stop after this many cycles; 0: at time_over
         self.declare_parameter('wait_for_players', 0)       # start once this many players are connected
+        self.declare_parameter('wait_for_readers', 0)       # ... and the percept topics this many readers in all
         self.declare_parameter('wait_for_observers', 0)     # ... and /world has this many subscribers (a logger)
+        self.declare_parameter('start_delay', 0.0)          # then this long (wall s) for the players' own links
         self.declare_parameter('world_period', 1)           # publish /world every this many cycles
         self.declare_parameter('markers_period', 5)         # publish /world_markers every this many cycles
         self.declare_parameter('keys_dir', '')              # players' command keys (il_msgs_py.auth); '' = off
@@ -67,7 +69,9 @@ class SimNode(Node):
         self.timeout = float(g('command_timeout'))
         self.max_cycles = int(g('max_cycles'))
         self.wait_for_players = int(g('wait_for_players'))
+        self.wait_for_readers = int(g('wait_for_readers'))
         self.wait_for_observers = int(g('wait_for_observers'))
+        self.start_delay = float(g('start_delay'))
         self.world_period, self.markers_period = max(1, int(g('world_period'))), max(1, int(g('markers_period')))
         self.params = ServerParams(half_time=int(g('half_time')), kick_off_wait=int(g('kick_off_wait')))
         noise = NoiseConfig(motion=g('noise_motion'), kick=g('noise_kick'), turn=g('noise_turn'),
@@ -160,7 +164,7 @@ class SimNode(Node):
             if before.body is not None and cmd.body is not None:
                 self.reject(who, 'second_body_command', f'at cycle {now}')
                 return
-            # a player's nodes may each send a part (the skill node its body command, the captain its say)
+            # an external node may send a player's commands in parts (say, a body command and a turn_neck)
             cmd = Command(cycle=max(before.cycle, cmd.cycle), body=before.body or cmd.body,
                           turn_neck=cmd.turn_neck if cmd.turn_neck is not None else before.turn_neck,
                           change_view=cmd.change_view or before.change_view, say=cmd.say or before.say)
@@ -209,10 +213,12 @@ class SimNode(Node):
         self.connected = [p for p, t in enumerate(self.command_topics) if self.count_publishers(t) > 0]
 
     def ready(self) -> bool:
-        """Enough players connected both ways (command publisher and percept subscriber) and observers."""
+        """Enough players connected both ways (command publisher and percept subscriber), percept readers
+        and observers."""
         self.refresh_connected()
-        both = [p for p in self.connected if self.percept_pubs[p].get_subscription_count() > 0]
-        return len(both) >= self.wait_for_players and \
+        readers = [pub.get_subscription_count() for pub in self.percept_pubs]
+        both = [p for p in self.connected if readers[p] > 0]
+        return len(both) >= self.wait_for_players and sum(readers) >= self.wait_for_readers and \
             self.world_pub.get_subscription_count() >= self.wait_for_observers
 
     def all_in(self) -> bool:
@@ -227,11 +233,16 @@ class SimNode(Node):
     def run(self, executor) -> None:
         """The main loop: publish, gather commands (sync: until all in or timeout; realtime: one period),
         step, until time is over."""
-        if self.wait_for_players or self.wait_for_observers:
-            self.get_logger().info(f'waiting for {self.wait_for_players} players and '
-                                   f'{self.wait_for_observers} observers to connect')
+        if self.wait_for_players or self.wait_for_readers or self.wait_for_observers:
+            self.get_logger().info(f'waiting for {self.wait_for_players} players, {self.wait_for_readers} '
+                                   f'percept readers and {self.wait_for_observers} observers to connect')
             while rclpy.ok() and not self.ready():
                 executor.spin_once(timeout_sec=0.05)
+        # the players' nodes also find each other (skill requests, commands replayed, the strategy): in sync
+        # mode a match is only reproducible if every link is up at cycle 0
+        end = time.monotonic() + self.start_delay
+        while rclpy.ok() and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
         self.refresh_connected()
         self.publish()
         started = time.monotonic()

@@ -1,9 +1,11 @@
 """The skill node (`ros2 run il_skills skills`, one per player): percepts in, one body command per cycle out.
 
 It keeps the player's world model from its own percepts, runs the skill the individual-strategy layer asks
-for on /<side>/p<n>/skill (with its arguments), and publishes the command to the simulator, plus what it
-believes on /<side>/p<n>/world_model. Without a valid request it holds its position facing the ball and says
-why, once. Only numpy at run time: the learned skills are exported weights, never torch.
+for on /<side>/p<n>/skill (with its arguments, and anything to say), and publishes the command to the
+simulator, plus what it believes on /<side>/p<n>/world_model. While an individual-strategy node drives it, it
+acts on a cycle once that cycle's request is in (or after `input_timeout`), so that it acts on this cycle's
+decision and a sync-mode match is reproducible. Without a valid request it holds its position facing the ball
+and says why, once. Only numpy at run time: the learned skills are exported weights, never torch.
 """
 from __future__ import annotations
 
@@ -15,8 +17,8 @@ from rclpy.node import Node
 from std_msgs.msg import String
 
 from il_msgs_py import auth, contract, node_main
-from il_msgs_py.node_main import STALE_S, WALL, SayOnce
-from il_msgs_py.messages import Command, SayRequest, SkillRequest, WorldModelSummary
+from il_msgs_py.node_main import STALE_S, WALL, CycleInputs, SayOnce
+from il_msgs_py.messages import Command, SkillRequest, WorldModelSummary
 from il_msgs_py.qos import topic_qos
 from il_msgs_py.rejections import Rejections
 
@@ -25,9 +27,6 @@ from .skills import registry
 from .skills.base import SkillError, hold
 from .world_model import WorldModel
 
-REQUEST_WAIT_S = 0.05   # longest wait for this cycle's skill request before acting on the last one
-
-
 class SkillNode(Node):
     def __init__(self):
         super().__init__('skills')
@@ -35,6 +34,7 @@ class SkillNode(Node):
         self.declare_parameter('unum', 1)
         self.declare_parameter('weights_dir', '')       # '' = the shipped weights
         self.declare_parameter('key_file', '')          # this player's command key (il_msgs_py.auth); '' = unsigned
+        self.declare_parameter('input_timeout', 0.5)    # longest wait for a cycle's skill request, wall seconds
         self.side = self.get_parameter('side').value
         self.unum = int(self.get_parameter('unum').value)
         contract.player_namespace(self.side, self.unum)  # validates both, with a clear error
@@ -43,21 +43,18 @@ class SkillNode(Node):
         self.key = auth.load_key(key_file) if key_file else None
         self.skills = registry(Path(weights) if weights else None)
         self.wm = WorldModel(self.side, self.unum)
-        self.request: SkillRequest | None = None
+        self.request: SkillRequest | None = None    # the request the last command served
         self.last_command: Command | None = None
+        self.said = -1                              # cycle of the last request whose `say` was sent
         self.say_once = SayOnce(self.get_logger().warning)
         self.rejections = Rejections(self.get_logger().warning)
         s, u = self.side, self.unum
         self.command_pub = self.create_publisher(String, contract.command_topic(s, u), topic_qos('command'))
         self.summary_pub = self.create_publisher(String, contract.world_model_topic(s, u), topic_qos('world_model'))
         self.create_subscription(String, contract.percept_topic(s, u), self.on_percept, topic_qos('percept'))
-        self.skill_topic = contract.skill_topic(s, u)
-        self.create_subscription(String, self.skill_topic, self.on_skill, topic_qos('skill'))
-        self.waiting = False        # a percept waits for this cycle's skill request
-        self.wait_timer = self.create_timer(REQUEST_WAIT_S, self.on_wait_timeout, clock=WALL)
-        self.wait_timer.cancel()
-        self.create_subscription(String, contract.say_topic(s, u), self.on_say, topic_qos('say'))
-        self.to_say: str | None = None
+        self.inputs = CycleInputs(self, float(self.get_parameter('input_timeout').value), self.act)
+        self.inputs.add('request', self.create_subscription(
+            String, contract.skill_topic(s, u), self.on_skill, topic_qos('skill')))
         self.last_percept_wall: float | None = None
         self.create_timer(STALE_S / 4, self.check_stale, clock=WALL)
         self.get_logger().info(f'{s} {u}: skills {sorted(self.skills)}')
@@ -78,44 +75,26 @@ class SkillNode(Node):
             self.rejections.reject('skill', 'unknown_skill', f'unknown skill {request.skill!r}, known: '
                                    f'{sorted(self.skills)}; keeping the last request')
             return
-        self.request = request
-        if self.waiting and request.cycle >= self.wm.cycle:
-            self.act()
-
-    def on_say(self, msg: String) -> None:
-        request = self.rejections.decode(SayRequest, msg, 'say')
-        if request is not None:
-            self.to_say = request.message
+        self.inputs.put('request', request.cycle, request)
 
     def on_percept(self, msg: String) -> None:
         percept = self.rejections.own_percept(msg, self.side, self.unum)
         if percept is None:
             return
         self.last_percept_wall = time.monotonic()
+        self.inputs.wait(percept, {'request': percept.cycle})
+
+    def act(self, percept) -> None:
+        """Run the latest request (this cycle's, once in) on the world model of this cycle and send the
+        command, with the request's `say` the first time it is served."""
         self.wm.update(percept, self.last_command)
-        # Top-down: when an individual-strategy node drives this player, wait (briefly) for its request for
-        # this very cycle, so that the skill acts on this cycle's decision, not the last one's.
-        fresh = self.request is not None and self.request.cycle >= percept.cycle
-        if fresh or self.count_publishers(self.skill_topic) == 0:
-            self.act()
-        else:
-            self.waiting = True
-            self.wait_timer.reset()
-
-    def on_wait_timeout(self) -> None:
-        self.wait_timer.cancel()
-        if self.waiting:
-            self.act()
-
-    def act(self) -> None:
-        """Run the requested skill on the world model of this cycle and send the command."""
-        self.waiting = False
-        self.wait_timer.cancel()
+        self.request = self.inputs.latest('request', percept.cycle) or self.request
         command, skill = self.decide()
-        if self.to_say is not None:
+        say = self.request.say if self.request is not None and self.request.cycle > self.said else None
+        if say is not None:
             command = Command(cycle=command.cycle, body=command.body, turn_neck=command.turn_neck,
-                              change_view=command.change_view, say=self.to_say)
-            self.to_say = None
+                              change_view=command.change_view, say=say)
+            self.said = self.request.cycle
         self.last_command = command
         if self.key is not None:
             command = auth.sign(self.key, self.side, self.unum, command)

@@ -2,10 +2,11 @@
 
 It rides along with one player of the team (the captain): from that player's own percepts it keeps a world
 model (players out of view carried forward with decaying confidence), and every `decision_period` cycles it
-discretises the game (il_team.captain), chooses a formation and broadcasts it: on /<side>/strategy (latched,
-so a player that starts late still gets it) and by the simulator's `say` (through its player's skill node on
-/<side>/p<n>/say), so that players also keep the last strategy they heard. /<side>/captain/decision shows
-the state, the Q-values and the choice.
+discretises the game (il_team.captain) and chooses a formation. It broadcasts the formation on
+/<side>/strategy every cycle (latched, so a player that starts late still gets it; every cycle, so that each
+player knows it has the strategy of the cycle before and a sync-mode match is reproducible); the captain's
+own player also announces each new decision by the simulator's `say`, so that players keep the last strategy
+they heard. /<side>/captain/decision shows the state, the Q-values and the choice.
 
 Implementations, by the `policy` parameter: `learned` (the Q-table at policy_path), `scripted` (by the
 ball's third), `fixed:<formation>`, `random`.
@@ -20,9 +21,9 @@ from rclpy.node import Node
 from std_msgs.msg import String
 
 from il_individual import formations
-from il_individual.node import say_message
 from il_msgs_py import contract, node_main
-from il_msgs_py.messages import CaptainDecision, Command, SayRequest, TeamStrategy
+from il_msgs_py.messages import CaptainDecision, Command, TeamStrategy
+from il_msgs_py.node_main import CycleInputs
 from il_msgs_py.qos import topic_qos
 from il_msgs_py.rejections import Rejections
 from il_skills import nets
@@ -60,6 +61,7 @@ class CaptainNode(Node):
         self.declare_parameter('decision_period', 100)     # cycles between decisions
         self.declare_parameter('formations_dir', '')       # '' = the built-in formations
         self.declare_parameter('seed', 0)
+        self.declare_parameter('input_timeout', 0.5)    # longest wait for the command replayed, wall seconds
         g = lambda name: self.get_parameter(name).value  # noqa: E731
         self.side, self.unum = g('side'), int(g('captain'))
         contract.player_namespace(self.side, self.unum)
@@ -71,32 +73,38 @@ class CaptainNode(Node):
         path = Path(g('policy_path')) if g('policy_path') else None
         self.policy = make_policy(g('policy'), path, sorted(self.formations), rng)
         self.wm = WorldModel(self.side, self.unum)
-        self.last_command: Command | None = None
         self.rejections = Rejections(self.get_logger().warning)
         self.next_decision: int | None = None
         self.ball_at_decision: float | None = None
+        self.formation: str | None = None
+        self.decided = -1
         s, u = self.side, self.unum
         self.strategy_pub = self.create_publisher(String, contract.strategy_topic(s), topic_qos('strategy'))
-        self.say_pub = self.create_publisher(String, contract.say_topic(s, u), topic_qos('say'))
         self.decision_pub = self.create_publisher(String, contract.captain_decision_topic(s),
                                                   topic_qos('captain_decision'))
         self.create_subscription(String, contract.percept_topic(s, u), self.on_percept, topic_qos('percept'))
-        self.create_subscription(String, contract.command_topic(s, u), self.on_command, topic_qos('command'))
+        self.inputs = CycleInputs(self, float(g('input_timeout')), self.on_ready)
+        self.inputs.add('command', self.create_subscription(
+            String, contract.command_topic(s, u), self.on_command, topic_qos('command')))
         self.get_logger().info(f'{s} captain {u}: {self.policy.name}, a decision every {self.period} cycles, '
                                f'formations {sorted(self.formations)}')
 
     def on_command(self, msg: String) -> None:
         command = self.rejections.decode(Command, msg, 'command')
         if command is not None:
-            self.last_command = command
+            self.inputs.put('command', command.cycle, command)
 
     def on_percept(self, msg: String) -> None:
         percept = self.rejections.own_percept(msg, self.side, self.unum)
-        if percept is None:
-            return
-        self.wm.update(percept, self.last_command)
+        if percept is not None:
+            self.inputs.wait(percept, {'command': percept.cycle - 1})
+
+    def on_ready(self, percept) -> None:
+        self.wm.update(percept, self.inputs.latest('command', percept.cycle - 1))
         if self.next_decision is None or percept.cycle >= self.next_decision:
             self.decide(percept.cycle)
+        self.strategy_pub.publish(TeamStrategy(cycle=percept.cycle, side=self.side, formation=self.formation,
+                                               captain=self.unum, decided=self.decided).encode())
 
     def decide(self, cycle: int) -> None:
         parts = captain.observe(self.wm)
@@ -105,9 +113,7 @@ class CaptainNode(Node):
         ball_x = self.wm.ball.x if self.wm.ball is not None else 0.0
         advance = 0.0 if self.ball_at_decision is None else ball_x - self.ball_at_decision
         self.ball_at_decision, self.next_decision = ball_x, cycle + self.period
-        self.strategy_pub.publish(TeamStrategy(cycle=cycle, side=self.side, formation=choice,
-                                               captain=self.unum).encode())
-        self.say_pub.publish(SayRequest(cycle=cycle, message=say_message(choice)).encode())
+        self.formation, self.decided = choice, cycle
         self.decision_pub.publish(CaptainDecision(
             cycle=cycle, side=self.side, captain=self.unum, policy=self.policy.name, state=state,
             state_parts=parts, q_values=self.policy.q_values(state), formation=choice,
