@@ -61,3 +61,21 @@ def ros_graph(tmp_path):
     graph = RosGraph(tmp_path)
     yield graph
     graph.close()
+
+
+@pytest.fixture
+def hosts():
+    """Three hosts made of network namespaces (tests/netns.py), deleted afterwards."""
+    from netns import Hosts, missing_tools
+    why = missing_tools()
+    if why is not None:
+        pytest.skip(f'multi-host test: {why}')
+    made = Hosts(prefix=f'il{os.getpid()}', net=os.getpid() % 250 + 1)
+    try:
+        made.up()
+    except BaseException:
+        made.down()
+        raise
+    yield made
+    left_behind = made.down()
+    assert not left_behind, f'processes left running in the namespaces: {left_behind}'

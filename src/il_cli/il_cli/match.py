@@ -51,6 +51,9 @@ def add_parser(sub) -> None:
                    help="sync mode: the simulator's longest wait for the players' commands, s (default 1)")
     for side, team in (('left', 'learned'), ('right', 'scripted')):
         p.add_argument(f'--{side}', choices=sorted(TEAMS), default=team, help=f'the {side} team (default {team})')
+        p.add_argument(f'--{side}-host', default='', metavar='PREFIX',
+                       help=f"start the {side} team's processes through this command prefix, on another host: "
+                            "'ip netns exec NS', or an ssh command (DDS must reach that host)")
         for layer in LAYERS:
             p.add_argument(f'--{side}-{layer}', default=None, metavar='IMPL',
                            help=f'override the {side} team\'s {layer} layer: {"|".join(IMPLEMENTATIONS[layer])}'
@@ -71,6 +74,7 @@ class Side:
     skills: str
     individual: str
     captain: str
+    host: list[str]     # command prefix that starts a process on the side's host ([] = here)
 
 
 def sides(args) -> list[Side]:
@@ -91,7 +95,7 @@ def sides(args) -> list[Side]:
                                + (', fixed:<formation>' if layer == 'captain' else '') + ')')
         if impl['skills'] == 'chase' and impl['individual'] != 'none':
             raise CliError(f'--{side}-individual: the chase player has no individual layer to drive')
-        out.append(Side(side, **impl))
+        out.append(Side(side, **impl, host=shlex.split(getattr(args, f'{side}_host'))))
     return out
 
 
@@ -128,6 +132,7 @@ def plan(args, keys_dir: Path) -> list[tuple[str, list[str]]]:
         'wait_for_readers': readers, 'wait_for_observers': 1, 'start_delay': 0.5 if args.mode == 'sync' else 0.0,
         'command_timeout': args.command_timeout, 'keys_dir': str(keys_dir)}))]
     for s in teams:
+        first = len(nodes)
         for unum in range(1, n + 1):
             ns = contract.player_namespace(s.name, unum)
             key_file = str(auth.key_path(keys_dir, s.name, unum))
@@ -152,6 +157,7 @@ def plan(args, keys_dir: Path) -> list[tuple[str, list[str]]]:
             nodes.append((f'/{s.name}/captain', python_node('il_team.node', 'captain', f'/{s.name}', {
                 'side': s.name, 'captain': captain, 'policy': s.captain, 'seed': args.seed,
                 'input_timeout': input_timeout, 'use_sim_time': True})))
+        nodes[first:] = [(name, s.host + argv) for name, argv in nodes[first:]]
     return nodes
 
 

@@ -1,0 +1,54 @@
+"""Soak: matches over lossy links between hosts (network namespaces, tests/netns.py) with nftables dropping
+10 % and 30 % of the UDP packets at random both ways on each team's link. Every match must finish; the
+figures printed are the learned team's results against the random team at each loss rate, and how many of
+the players' commands still reached the simulator (percepts are best effort and simply lost; the world
+models carry on from the last ones; commands and the strategy are reliable and resent)."""
+import json
+import re
+import subprocess
+import sys
+
+import pytest
+
+pytestmark = [pytest.mark.node, pytest.mark.slow, pytest.mark.timeout(900)]
+SEEDS = (11, 12, 13)
+PLAYERS, HALF = 3, 300
+
+
+def test_matches_over_lossy_links_finish_and_the_learned_team_still_plays(tmp_path, hosts):
+    for host in ('left', 'right'):
+        hosts.lose(host, 10)
+    table = {}
+    for loss in (10, 30):
+        if loss == 30:      # replace the rules: flush and set the higher rate
+            for host in ('left', 'right'):
+                subprocess.run([*hosts.exec(host), 'nft', 'delete', 'table', 'inet', 'loss'], check=True)
+                hosts.lose(host, 30)
+        procs = {}
+        for i, seed in enumerate(SEEDS):
+            log = tmp_path / f'loss{loss}-seed{seed}.jsonl'
+            procs[seed] = (log, subprocess.Popen(
+                [*hosts.exec('sim'), sys.executable, '-m', 'il_cli.main', 'match', '--players', str(PLAYERS),
+                 '--half-time', str(HALF), '--seed', str(seed), '--left', 'learned', '--right', 'random',
+                 '--command-timeout', '0.1', '--log', str(log), '--json',
+                 '--left-host', ' '.join(hosts.exec('left')), '--right-host', ' '.join(hosts.exec('right'))],
+                text=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=hosts.env(170 + loss + i)))
+        w = d = l = gf = ga = 0
+        reached = []
+        for seed, (log, proc) in procs.items():
+            out, _ = proc.communicate(timeout=400)
+            assert proc.returncode == 0, out[-3000:]
+            result = json.loads(out.strip().splitlines()[-1])
+            assert result['cycles'] == 2 * HALF, result            # the match finished
+            left, right = result['score']
+            w, d, l = w + (left > right), d + (left == right), l + (left < right)
+            gf, ga = gf + left, ga + right
+            sim_log = (log.parent / (log.stem + '.run') / 'logs' / 'sim.log').read_text()
+            commands = int(re.search(r'; (\d+) commands, (\d+) late', sim_log).group(1))
+            reached.append(commands / (2 * HALF * 2 * PLAYERS))
+        table[f'{loss}%'] = {'matches': len(SEEDS), 'learned_wins': w, 'draws': d, 'losses': l, 'goals_for': gf,
+                             'goals_against': ga, 'win_rate': round(w / len(SEEDS), 2),
+                             'commands_reaching_the_sim': round(sum(reached) / len(reached), 3)}
+    print('\nlearned vs random, 3 v 3, 2 x 300 cycles, over lossy links:', json.dumps(table))
+    # the players keep acting on what reaches them: most of their commands still arrive
+    assert table['10%']['commands_reaching_the_sim'] > 0.75 and table['30%']['commands_reaching_the_sim'] > 0.5

@@ -1,0 +1,45 @@
+"""Multi-host play: the simulator on one host, each team on another (network namespaces joined by veth
+links, tests/netns.py), DDS discovery widened only there. The match runs to the end and equals, cycle for
+cycle, the single-host match with the same seed."""
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+from match_logs import first_difference, ground_truth
+
+pytestmark = [pytest.mark.node, pytest.mark.slow, pytest.mark.timeout(400)]
+MATCH = ['--players', '3', '--half-time', '150', '--seed', '5', '--right', 'random', '--json']   # 1:0 on this seed
+
+
+def link_bytes(hosts, host: str) -> int:
+    """Bytes received and sent on a team host's link so far."""
+    out = subprocess.run([*hosts.exec(host), 'cat', '/sys/class/net/net0/statistics/rx_bytes',
+                          '/sys/class/net/net0/statistics/tx_bytes'], capture_output=True, text=True, check=True)
+    return sum(int(x) for x in out.stdout.split())
+
+
+def result(proc) -> dict:
+    out, _ = proc.communicate(timeout=300)
+    assert proc.returncode == 0, out[-3000:]
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def test_a_match_across_hosts_equals_the_single_host_match(tmp_path, hosts):
+    il = [sys.executable, '-m', 'il_cli.main', 'match', *MATCH]
+    single = subprocess.Popen([*il, '--log', str(tmp_path / 'single.jsonl')], text=True, stdout=subprocess.PIPE,
+                              stderr=subprocess.STDOUT, env=dict(os.environ, ROS_DOMAIN_ID='161',
+                                                                  ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST'))
+    multi = subprocess.Popen([*hosts.exec('sim'), *il, '--log', str(tmp_path / 'multi.jsonl'),
+                              '--left-host', ' '.join(hosts.exec('left')),
+                              '--right-host', ' '.join(hosts.exec('right'))],
+                             text=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=hosts.env(162))
+    results = {'single host': result(single), 'three hosts': result(multi)}
+    crossed = {host: link_bytes(hosts, host) for host in ('left', 'right')}
+    print(f'\n{json.dumps(results)}\nbytes over the links: {crossed}')
+    assert results['single host']['cycles'] == 300 and sum(results['single host']['score']) > 0
+    assert results['three hosts']['score'] == results['single host']['score']
+    assert first_difference(ground_truth(tmp_path / 'single.jsonl'), ground_truth(tmp_path / 'multi.jsonl')) is None
+    # every team process talked to the simulator over its link (3 players x 300 percepts at least)
+    assert all(b > 3 * 300 * 500 for b in crossed.values()), crossed
