@@ -33,6 +33,7 @@ TEAMS = {
     'chase': {'skills': 'chase', 'individual': 'none', 'captain': 'none'},
 }
 LAYERS = ('skills', 'individual', 'captain')
+MAX_RESTARTS = 3        # per node: one that keeps dying (a broken weights file) is not restarted for ever
 IMPLEMENTATIONS = {
     'skills': ('learned', 'chase'),
     'individual': ('learned', 'scripted', 'random', 'none'),
@@ -60,7 +61,8 @@ def add_parser(sub) -> None:
                                 + ('|fixed:<formation>' if layer == 'captain' else '') + '|cmd:<command>')
     p.add_argument('--log', type=Path, default=None, help='match log (JSON lines); default runs/<time>/match.jsonl')
     p.add_argument('--restart-dead', action='store_true',
-                   help='restart a player node that dies (the simulator excepted) and report the cycles lost')
+                   help=f'restart a player node that dies (the simulator excepted; at most {MAX_RESTARTS} times '
+                        'each) and report the cycles lost')
     p.add_argument('--render', type=Path, default=None,
                    help='after the match, write OUT.png (the field at six cycles) and OUT.gif (the replay)')
     p.add_argument('--json', action='store_true', help='print one JSON line with the result at the end')
@@ -213,6 +215,7 @@ def run(args) -> int:
         return callback
 
     restarted: dict[str, dict] = {}     # player key -> its restarted node's name, cycle it died, cycle it was up
+    restarts: dict[str, int] = {}       # node name -> times it died
 
     def on_command(key, c):
         decisions.setdefault(key, {}).update(command=c.body.to_dict() if c.body is not None else None)
@@ -235,7 +238,11 @@ def run(args) -> int:
                 continue
             print(f'node {dead.name} exited with code {dead.popen.returncode}; last lines:\n'
                   + ''.join(dead.tail(5)), flush=True)
-            if args.restart_dead:
+            restarts[dead.name] = restarts.get(dead.name, 0) + 1
+            if args.restart_dead and restarts[dead.name] > MAX_RESTARTS:
+                print(f'{dead.name} died {restarts[dead.name]} times: not restarting it again; '
+                      f'the match goes on without it', flush=True)
+            elif args.restart_dead:
                 log_size = dead.log_path.stat().st_size
                 process = group.start(dead.name, dead.argv, append=True)
                 g = state['game']
