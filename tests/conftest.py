@@ -6,11 +6,14 @@ its own, so tests never see each other's nodes, nor anything else on the machine
 import itertools
 import os
 import time
+from pathlib import Path
 
 import pytest
 
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(Path(__file__).resolve().parents[1] / 'src' / 'il_msgs_py'
+                                                            / 'il_msgs_py' / 'fastdds_profile.xml'))
 
 # Domains 101..232 are valid for Fast DDS on Linux; ./run picks 1..100 for the session itself. Spread
 # parallel test sessions by PID, then count up per test.

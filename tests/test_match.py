@@ -124,9 +124,13 @@ def test_a_node_killed_mid_match_is_reported_and_the_match_finishes():
 
 
 def test_a_killed_skill_node_is_restarted_and_plays_again():
-    proc = il('--players', '2', '--half-time', '400', '--restart-dead', '--json', env_domain=144)
+    """In real time (the server's own mode: 10 cycles a second) a SIGKILLed skill node, restarted by
+    --restart-dead, plays again within 20 cycles of its new process being up. (In sync mode cycles are not
+    time: the simulator runs as fast as the live players let it while DDS discovers the new node.)"""
+    proc = il('--players', '2', '--half-time', '150', '--mode', 'realtime', '--restart-dead', '--json',
+              env_domain=144)
     read_until(proc, 'all ')
-    time.sleep(3.0)                                  # well into the match
+    time.sleep(6.0)                                  # well into the match
     victim = next(p for p in descendants(proc.pid)
                   if b'il_skills.node' in Path(f'/proc/{p}/cmdline').read_bytes()
                   and b'__ns:=/left/p2' in Path(f'/proc/{p}/cmdline').read_bytes())
@@ -136,7 +140,6 @@ def test_a_killed_skill_node_is_restarted_and_plays_again():
     assert 'restarted /left/p2/skills' in out
     back = [line for line in out.splitlines() if line.startswith('player left/2 plays again')]
     assert back, out
-    # the cycles lost are printed (issue 7's target is 20 from the restart); they depend on how fast the
-    # simulator runs on while DDS discovers the new node (about a second), so they are reported, not bounded
     print(f'\n{back[0]}')
-    assert int(back[0].split(': ')[1].split()[0]) >= 0
+    after_up = int(back[0].split(': ')[1].split()[0])
+    assert 0 <= after_up <= 20

@@ -9,6 +9,8 @@ import argparse
 import os
 import sys
 
+from il_msgs_py import contract
+
 DISCOVERY_RANGES = ('LOCALHOST', 'SUBNET', 'OFF', 'SYSTEM_DEFAULT')
 
 
@@ -25,6 +27,7 @@ def ros_environment(discovery_range: str | None) -> None:
     # 1..100 from the PID: concurrent runs on one machine rarely share a domain (0 is everyone's default)
     os.environ.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 100 + 1))
     os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+    os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(contract.FASTDDS_PROFILE))
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -3,6 +3,7 @@
 No ROS imports here (the simulator core uses this); il_msgs_py.qos turns QOS into rclpy profiles.
 """
 from dataclasses import dataclass
+from pathlib import Path
 
 SCHEMA_VERSION = 1
 SIDES = ('left', 'right')
@@ -19,6 +20,10 @@ GAME_TOPIC = '/game'
 WORLD_TOPIC = '/world'
 WORLD_MARKERS_TOPIC = '/world_markers'
 SIM_STATS_TOPIC = '/sim/stats'
+
+# Fast DDS discovery timing for every il process (see the file): the launcher sets
+# FASTRTPS_DEFAULT_PROFILES_FILE to it unless the user set their own.
+FASTDDS_PROFILE = Path(__file__).with_name('fastdds_profile.xml')
 
 
 def _check_side(side) -> str:

@@ -120,6 +120,7 @@ class SimNode(Node):
         self.rejected = Counter()
         self.logged = set()                         # (player, reason) already logged once
         self.connected: list[int] = []
+        self.missing: set[int] = set()              # sync mode: players not waited for until they send again
         self.get_logger().info(
             f'{n_left} v {n_right}, {self.mode} mode, seed {g("seed")}, half_time {self.params.half_time}')
 
@@ -173,6 +174,7 @@ class SimNode(Node):
             cmd = Command(cycle=cmd.cycle, body=cmd.body, turn_neck=cmd.turn_neck, change_view=cmd.change_view)
         self.pending[p] = cmd
         self.last_accepted[p] = max(self.last_accepted[p], cmd.cycle)
+        self.missing.discard(p)
 
     def actions(self) -> tuple[physics.Actions, dict]:
         """This cycle's pending commands as the core's arrays."""
@@ -210,7 +212,14 @@ class SimNode(Node):
             late=s['late'], rejected=dict(self.rejected), waited_timeouts=s['timeouts']).encode())
 
     def refresh_connected(self) -> None:
-        self.connected = [p for p, t in enumerate(self.command_topics) if self.count_publishers(t) > 0]
+        """The players whose command topic has a publisher; a change is logged (a node gone or back)."""
+        connected = [p for p, t in enumerate(self.command_topics) if self.count_publishers(t) > 0]
+        cycle = int(self.sim.world.cycle[0])
+        if self.stats['cycles']:
+            for p in sorted(set(connected) ^ set(self.connected)):
+                how = 'connected' if p in connected else 'gone (no command publisher)'
+                self.get_logger().info(f'{"%s %d" % self.players[p]}: {how} at cycle {cycle}')
+        self.connected = connected
 
     def ready(self) -> bool:
         """Enough players connected both ways (command publisher and percept subscriber), percept readers
@@ -221,9 +230,16 @@ class SimNode(Node):
         return len(both) >= self.wait_for_players and sum(readers) >= self.wait_for_readers and \
             self.world_pub.get_subscription_count() >= self.wait_for_observers
 
-    def all_in(self) -> bool:
+    def waited_for(self) -> list[int]:
+        """Sync mode: the connected players whose command for this cycle is not in yet. A player that
+        missed the timeout once is not waited for again until it sends: a dead node (which the ROS graph
+        lists until its lease runs out) costs one timeout, not one per cycle."""
         cycle = int(self.sim.world.cycle[0])
-        return all(p in self.pending and self.pending[p].cycle == cycle for p in self.connected)
+        return [p for p in self.connected if p not in self.missing
+                and not (p in self.pending and self.pending[p].cycle == cycle)]
+
+    def all_in(self) -> bool:
+        return not self.waited_for()
 
     def finished(self) -> bool:
         w = self.sim.world
@@ -252,8 +268,17 @@ class SimNode(Node):
                 deadline = time.monotonic() + self.timeout
                 while not self.all_in() and time.monotonic() < deadline:
                     executor.spin_once(timeout_sec=min(0.01, max(0.0, deadline - time.monotonic())))
-                if not self.all_in():
+                late = self.waited_for()
+                if late:
                     self.stats['timeouts'] += 1
+                    for p in late:
+                        who = '%s %d' % self.players[p]
+                        if (who, 'timeout') not in self.logged:
+                            self.logged.add((who, 'timeout'))
+                            self.get_logger().warning(
+                                f'{who}: no command within {self.timeout} s at cycle {int(self.sim.world.cycle[0])}; '
+                                f'not waiting for it until it sends again (further ones are counted, not logged)')
+                    self.missing.update(late)
             else:
                 while time.monotonic() < next_tick:
                     executor.spin_once(timeout_sec=max(0.0, next_tick - time.monotonic()))
