@@ -88,6 +88,9 @@ QOS = {
     'percept': QosSpec('best_effort', 'volatile', 5),
     'command': QosSpec('reliable', 'volatile', 10),
     'skill': QosSpec('reliable', 'volatile', 5),
+    # sent every cycle and acted on the cycle after: with depth 1 a reliable writer overwrites a sample a slow
+    # reader has not taken yet, and that player would switch a cycle late; late joiners still get the latest
+    'strategy': QosSpec('reliable', 'transient_local', 10),
     # for people and loggers: losing one is harmless
     'debug': QosSpec('best_effort', 'volatile', 5),
 }
@@ -143,6 +146,6 @@ TOPICS = {
         '/{side}/captain/decision', _STRING, 'debug', "the side's captain node", ('people', 'loggers'),
         'CaptainDecision', 'The state the captain saw, its Q-values and the formation it chose.'),
     'strategy': TopicSpec(
-        '/{side}/strategy', _STRING, 'latched', "the side's captain", ('every player node of that side',),
+        '/{side}/strategy', _STRING, 'strategy', "the side's captain", ('every player node of that side',),
         'TeamStrategy', 'Team formation, who is captain and when it chose; sent every cycle.'),
 }

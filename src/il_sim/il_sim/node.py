@@ -266,6 +266,10 @@ class SimNode(Node):
         while rclpy.ok() and not self.finished():
             if self.mode == 'sync':
                 deadline = time.monotonic() + self.timeout
+                # take in what has arrived even when nobody is waited for (a missing player's commands say
+                # it is back)
+                for _ in range(len(self.connected) + 1):
+                    executor.spin_once(timeout_sec=0.0)
                 while not self.all_in() and time.monotonic() < deadline:
                     executor.spin_once(timeout_sec=min(0.01, max(0.0, deadline - time.monotonic())))
                 late = self.waited_for()
