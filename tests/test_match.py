@@ -15,10 +15,31 @@ pytestmark = [pytest.mark.node, pytest.mark.slow, pytest.mark.timeout(300)]
 HERE = Path(__file__).resolve().parent
 
 
+STARTED: list[subprocess.Popen] = []
+
+
 def il(*args, env_domain, **kw):
+    """`il match ARGS` on a domain of this test's own (each test here has different ones)."""
     env = dict(os.environ, ROS_DOMAIN_ID=str(env_domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    return subprocess.Popen([sys.executable, '-m', 'il_cli.main', 'match', *args], env=env, text=True,
+    proc = subprocess.Popen([sys.executable, '-m', 'il_cli.main', 'match', *args], env=env, text=True,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True, **kw)
+    STARTED.append(proc)
+    return proc
+
+
+@pytest.fixture(autouse=True)
+def no_match_left_running():
+    """A failed test must not leave its match running (its nodes would join the next test's domain)."""
+    yield
+    while STARTED:
+        proc = STARTED.pop()
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)          # the match stops every node it started
+            try:
+                proc.communicate(timeout=30)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.communicate()
 
 
 def descendants(pid: int) -> set[int]:
@@ -111,7 +132,7 @@ def test_ctrl_c_stops_every_process_it_started():
 
 
 def test_a_node_killed_mid_match_is_reported_and_the_match_finishes():
-    proc = il('--players', '2', '--half-time', '120', '--json', env_domain=143)
+    proc = il('--players', '2', '--half-time', '120', '--json', env_domain=145)
     read_until(proc, 'all ')
     victim = next(p for p in descendants(proc.pid)
                   if b'il_individual.node' in Path(f'/proc/{p}/cmdline').read_bytes()
@@ -128,7 +149,7 @@ def test_a_killed_skill_node_is_restarted_and_plays_again():
     --restart-dead, plays again within 20 cycles of its new process being up. (In sync mode cycles are not
     time: the simulator runs as fast as the live players let it while DDS discovers the new node.)"""
     proc = il('--players', '2', '--half-time', '150', '--mode', 'realtime', '--restart-dead', '--json',
-              env_domain=144)
+              env_domain=146)
     read_until(proc, 'all ')
     time.sleep(6.0)                                  # well into the match
     victim = next(p for p in descendants(proc.pid)

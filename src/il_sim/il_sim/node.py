@@ -30,6 +30,9 @@ from .core.params import NoiseConfig, ServerParams
 from .core.sim import Simulator
 from .core.state import LEFT, RIGHT, SIDE_NAMES
 
+READERS_WAIT_S = 10.0       # longest wait for the percept readers named by wait_for_readers, wall seconds
+
+
 class SimNode(Node):
     def __init__(self):
         super().__init__('sim')
@@ -48,7 +51,7 @@ class SimNode(Node):
         self.declare_parameter('kick_off_wait', 20)         # cycles before kick-off, for the players' moves
         self.declare_parameter('max_cycles', 0)             # stop after this many cycles; 0: at time_over
         self.declare_parameter('wait_for_players', 0)       # start once this many players are connected
-        self.declare_parameter('wait_for_readers', 0)       # ... and the percept topics this many readers in all
+        self.declare_parameter('wait_for_readers', 0)       # ... then the percepts this many readers (<= 10 s)
         self.declare_parameter('wait_for_observers', 0)     # ... and /world has this many subscribers (a logger)
         self.declare_parameter('start_delay', 0.0)          # then this long (wall s) for the players' own links
         self.declare_parameter('world_period', 1)           # publish /world every this many cycles
@@ -222,13 +225,14 @@ class SimNode(Node):
         self.connected = connected
 
     def ready(self) -> bool:
-        """Enough players connected both ways (command publisher and percept subscriber), percept readers
-        and observers."""
+        """Enough players connected both ways (command publisher and percept subscriber) and observers."""
         self.refresh_connected()
-        readers = [pub.get_subscription_count() for pub in self.percept_pubs]
-        both = [p for p in self.connected if readers[p] > 0]
-        return len(both) >= self.wait_for_players and sum(readers) >= self.wait_for_readers and \
+        both = [p for p in self.connected if self.percept_pubs[p].get_subscription_count() > 0]
+        return len(both) >= self.wait_for_players and \
             self.world_pub.get_subscription_count() >= self.wait_for_observers
+
+    def percept_readers(self) -> int:
+        return sum(pub.get_subscription_count() for pub in self.percept_pubs)
 
     def waited_for(self) -> list[int]:
         """Sync mode: the connected players whose command for this cycle is not in yet. A player that
@@ -249,11 +253,19 @@ class SimNode(Node):
     def run(self, executor) -> None:
         """The main loop: publish, gather commands (sync: until all in or timeout; realtime: one period),
         step, until time is over."""
-        if self.wait_for_players or self.wait_for_readers or self.wait_for_observers:
-            self.get_logger().info(f'waiting for {self.wait_for_players} players, {self.wait_for_readers} '
-                                   f'percept readers and {self.wait_for_observers} observers to connect')
+        if self.wait_for_players or self.wait_for_observers:
+            self.get_logger().info(f'waiting for {self.wait_for_players} players and '
+                                   f'{self.wait_for_observers} observers to connect')
             while rclpy.ok() and not self.ready():
                 executor.spin_once(timeout_sec=0.05)
+        # every percept reader (the players' other nodes), for at most READERS_WAIT_S: one that died before
+        # it was matched must not hold the match for ever
+        end = time.monotonic() + READERS_WAIT_S
+        while rclpy.ok() and self.percept_readers() < self.wait_for_readers and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        if self.percept_readers() < self.wait_for_readers:
+            self.get_logger().warning(f'starting with {self.percept_readers()} of {self.wait_for_readers} '
+                                      f'percept readers after {READERS_WAIT_S:.0f} s')
         # the players' nodes also find each other (skill requests, commands replayed, the strategy): in sync
         # mode a match is only reproducible if every link is up at cycle 0
         end = time.monotonic() + self.start_delay
