@@ -46,14 +46,19 @@ def run_sim(args) -> int:
 REAL_TIME = 10.0      # cycles per second of the real soccer server (100 ms a cycle)
 
 
-def _rss_mb(pid: int) -> float:
+def _memory_mb(pid: int) -> tuple[float, float]:
+    """(resident, proportional) set size of a process, MB. RSS counts every shared library page the process
+    touches in full; PSS divides each shared page among the processes that map it, so PSS summed over a
+    match's processes is the memory the match really takes."""
+    found = {}
     try:
-        for line in open(f'/proc/{pid}/status'):
-            if line.startswith('VmRSS:'):
-                return int(line.split()[1]) / 1024.0
+        for line in open(f'/proc/{pid}/smaps_rollup'):
+            key = line.split(':')[0]
+            if key in ('Rss', 'Pss'):
+                found[key] = int(line.split()[1]) / 1024.0
     except OSError:
         pass
-    return 0.0
+    return found.get('Rss', 0.0), found.get('Pss', 0.0)
 
 
 def _children(pid: int) -> set[int]:
@@ -99,29 +104,32 @@ def measure_match(players: int, cycles: int, mode: str = 'sync') -> dict:
     argv = [sys.executable, '-m', 'il_cli.main', 'match', '--players', str(players), '--cycles', str(cycles),
             '--mode', mode, '--log', str(out_dir / 'match.jsonl')]
     proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    peak: dict[int, tuple[str, float]] = {}
+    peak: dict[int, tuple[str, float, float]] = {}       # pid -> kind, peak RSS, peak PSS
     while proc.poll() is None:
         for pid in _children(proc.pid):
             kind = _node_kind(pid)
             if kind in ('sim', 'skills', 'individual', 'captain'):
-                rss = _rss_mb(pid)
-                if rss > peak.get(pid, ('', 0.0))[1]:
-                    peak[pid] = (kind, rss)
+                rss, pss = _memory_mb(pid)
+                _, top_rss, top_pss = peak.get(pid, ('', 0.0, 0.0))
+                peak[pid] = (kind, max(rss, top_rss), max(pss, top_pss))
         time.sleep(0.5)
     sim_log = (out_dir / 'match.run' / 'logs' / 'sim.log').read_text()
     m = re.search(r'ran (\d+) cycles in ([\d.]+) s: ([\d.]+) cycles/s; percept-to-command latency median '
                   r'([\d.na]+) ms, p99 ([\d.na]+) ms', sim_log)
     late = re.search(r'(\d+) commands, (\d+) late', sim_log)
-    by_kind: dict[str, list[float]] = {}
-    for kind, rss in peak.values():
-        by_kind.setdefault(kind, []).append(rss)
+    by_kind: dict[str, list[tuple[float, float]]] = {}
+    for kind, rss, pss in peak.values():
+        by_kind.setdefault(kind, []).append((rss, pss))
     rate = float(m.group(3)) if m else 0.0
     row = {'players_per_side': players, 'mode': mode, 'processes': len(peak),
            'cycles_per_s': rate, 'realtime_ratio': round(rate / REAL_TIME, 2),
            'latency_median_ms': float(m.group(4)) if m else None, 'latency_p99_ms': float(m.group(5)) if m else None,
            'late_fraction': round(int(late.group(2)) / max(int(late.group(1)), 1), 4) if late else None,
-           'rss_mb_max': {k: round(max(v), 1) for k, v in by_kind.items()}}
-    row['player_two_processes_mb'] = round(row['rss_mb_max'].get('skills', 0) + row['rss_mb_max'].get('individual', 0), 1)
+           'rss_mb_max': {k: round(max(r for r, _ in v), 1) for k, v in by_kind.items()},
+           'pss_mb_max': {k: round(max(p for _, p in v), 1) for k, v in by_kind.items()}}
+    for size in ('rss', 'pss'):
+        top = row[f'{size}_mb_max']
+        row[f'player_two_processes_{size}_mb'] = round(top.get('skills', 0) + top.get('individual', 0), 1)
     return row
 
 
@@ -134,7 +142,8 @@ def run_match(args) -> int:
         print(f"{n:2d} v {n:<2d} {mode:8s} {row['processes']:2d} processes  {row['cycles_per_s']:7.1f} cycles/s = "
               f"x{row['realtime_ratio']:<5} real time  latency median {row['latency_median_ms']} ms "
               f"p99 {row['latency_p99_ms']} ms  late {row['late_fraction']}  player's two processes "
-              f"{row['player_two_processes_mb']} MB  peak RSS {row['rss_mb_max']}",
+              f"RSS {row['player_two_processes_rss_mb']} MB (PSS {row['player_two_processes_pss_mb']} MB)  "
+              f"peak RSS {row['rss_mb_max']}",
               file=sys.stderr if args.json else sys.stdout, flush=True)
     if args.json:
         print(json.dumps({'results': results}))
