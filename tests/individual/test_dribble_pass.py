@@ -1,5 +1,6 @@
 """The learned dribble-or-pass choice: its features, labels played out on copied states (and their
-determinism), a tiny training run that beats the random choice, the net at play time, its weights file."""
+determinism), the statistical tie rule, a tiny training run that learns (beats the random choice and the
+majority label), the net at play time, its weights file."""
 import math
 
 import numpy as np
@@ -29,7 +30,7 @@ def training():
 
     from il_individual.training import dribble_pass as tr
     out = Path(tempfile.mkdtemp(prefix='dribble_pass_'))
-    cfg = tr.Config(seed=3, out=out, configurations=120, batch=60, horizon=25, repeats=1, tie_margin=0.5,
+    cfg = tr.Config(seed=3, out=out, configurations=120, batch=60, horizon=25, repeats=2, tie_z=1.0,
                     epochs=80, hidden=8, eval_episodes=0)
     metrics = tr.train(cfg)
     return tr, cfg, metrics
@@ -63,6 +64,27 @@ def test_features_are_the_learners_own_viewcone_and_the_goal_direction():
     assert x[6] == pytest.approx(1.0) and x[7] == pytest.approx(0.0, abs=1e-6)
 
 
+def test_added_features_come_from_the_learners_own_model():
+    wm = FakeWorld(me=Me(x=0.0, y=0.0, body=0.0), ball=Thing(0.5, 0.0),
+                   teammates=[Thing(10.0, 3.0, unum=7)],
+                   opponents=[Thing(4.0, 4.0, unum=4), Thing(13.0, 3.0, unum=5), Thing(-3.0, 0.0, unum=6, conf=0.1)])
+    f = dict(zip(dp.FEATURES, dp.features(wm, 0.8, wm.teammates[0])))
+    assert len(dp.FEATURES) == 17 and dp.FEATURES[:8] == dp.PAPER_FEATURES
+    assert f['pass_success'] == pytest.approx(0.8)
+    assert f['rec_adv'] == pytest.approx(10.0) and f['rec_side'] == pytest.approx(3.0)
+    assert f['rec_opp'] == pytest.approx(3.0)                      # the opponent 3 m behind the receiver
+    # the closest known opponent: 45 degrees left of the goal direction (the unsure one behind doesn't count)
+    assert f['opp_dist'] == pytest.approx(math.hypot(4, 4), rel=1e-5)
+    assert f['opp_sin'] == pytest.approx(math.sqrt(0.5), rel=1e-4) and f['opp_cos'] == pytest.approx(math.sqrt(0.5), rel=1e-4)
+    assert f['ahead_dist'] == pytest.approx(math.hypot(4, 4), rel=1e-5)
+    assert f['goal_dist'] == dp.FAR                                # 52.5 m away: capped
+    wm.me = Me(x=30.0, y=0.0, body=0.0)
+    assert dict(zip(dp.FEATURES, dp.features(wm)))['goal_dist'] == pytest.approx(22.5)
+    # no receiver (no pass possible) and nobody known: the defaults
+    empty = dict(zip(dp.FEATURES, dp.features(FakeWorld(me=Me(), ball=Thing(0.5, 0.0)))))
+    assert empty['rec_adv'] == 0.0 and empty['rec_opp'] == dp.FAR and empty['opp_dist'] == dp.FAR
+
+
 def test_a_situation_and_its_mirror_image_have_the_same_features():
     rng = np.random.default_rng(4)
     for _ in range(20):
@@ -73,7 +95,8 @@ def test_a_situation_and_its_mirror_image_have_the_same_features():
         flip = lambda t: Thing(t.x, -t.y, unum=t.unum)  # noqa: E731
         mirrored = FakeWorld(me=Me(x=me.x, y=-me.y, body=-me.body), ball=flip(wm.ball),
                              teammates=[flip(t) for t in mates], opponents=[flip(t) for t in opps])
-        np.testing.assert_allclose(dp.features(wm), dp.features(mirrored), atol=1e-5)
+        np.testing.assert_allclose(dp.features(wm, 0.6, mates[0]), dp.features(mirrored, 0.6, flip(mates[0])),
+                                   atol=1e-4)
         assert dp.features(wm)[6] >= 0.0
 
 
@@ -120,16 +143,39 @@ def test_the_two_decisions_really_differ_and_rewards_follow_the_formula():
     assert (data['cycles'] >= 1).all() and (data['cycles'] <= cfg.horizon).all()
 
 
+def test_statistical_tie_rule_drops_only_configurations_within_their_standard_errors():
+    from il_individual.training import dribble_pass as tr
+    # 3 configurations x 4 repeats; reward = gain (no cycles): pass - dribble = 5 (clear), 0.5 (within the SEs),
+    # -4 (clear, dribble better)
+    drib = np.array([[10, 11, 9, 10], [10, 12, 8, 10], [10, 10, 10, 10]], float)
+    pas = np.array([[15, 16, 14, 15], [9, 13, 11, 9], [6, 7, 5, 6]], float)
+    data = {'gain': np.stack([drib, pas], axis=-1), 'cycles': np.zeros((3, 4, 2), int)}
+    L = tr.label_stats(data, 0.01, tie_z=1.0)
+    se = L['se']
+    np.testing.assert_allclose(se[1], [np.std([10, 12, 8, 10], ddof=1) / 2, np.std([9, 13, 11, 9], ddof=1) / 2])
+    assert list(L['keep']) == [True, False, True] and list(L['y'][L['keep']]) == [1.0, 0.0]
+    assert list(tr.label_stats(data, 0.01, tie_z=0.0)['keep']) == [True, True, True]
+    assert list(tr.label_stats(data, 0.01, tie_margin=4.5)['keep']) == [True, False, False]
+    agree = tr.split_half_agreement(L['reward_each'], L['keep'])
+    assert agree == 1.0
+
+
 # -- a tiny training run -------------------------------------------------------------------------------
 
-def test_tiny_training_beats_random(training):
+def test_tiny_training_learns_and_beats_random(training):
     tr, cfg, metrics = training
     for suffix in ('npz', 'metrics.json', 'png'):
         assert (cfg.out / f'dribble_pass.{suffix}').is_file()
-    assert metrics['dataset']['used'] > 50
+    d = metrics['dataset']
+    assert d['used'] > 50 and d['used'] + d['ties_dropped'] == d['labelled']
+    assert d['used_fraction'] == pytest.approx(d['used'] / d['labelled'], abs=1e-4)
+    assert metrics['features']['inputs'] == list(dp.FEATURES)
+    # learning happened: the held-out error is below what the majority label would give
+    assert metrics['holdout_error'] < metrics['majority_error']
     result = tr.evaluate(seed=8, episodes=60, weights_dir=cfg.out)
     assert result['learned']['reward']['mean'] > result['random']['reward']['mean']
-    assert result['eval_error'] < 0.4
+    assert result['eval_error'] < 0.3
+    assert 0.0 < result['eval_used_fraction'] <= 1.0
     again = tr.evaluate(seed=8, episodes=60, weights_dir=cfg.out)
     assert again['learned'] == result['learned']          # same seed, same result
 
@@ -163,5 +209,5 @@ def test_missing_or_corrupt_weights_raise_naming_the_file(tmp_path):
     wrong = nets.MLP([np.zeros((3, 1), np.float32)], [np.zeros(1, np.float32)], np.zeros(3, np.float32),
                      np.ones(3, np.float32), 'tanh', 'sigmoid', {})
     wrong.save(tmp_path / 'dribble_pass.npz')
-    with pytest.raises(nets.WeightsError, match='8 and 1 sigmoid'):
+    with pytest.raises(nets.WeightsError, match='17 and 1 sigmoid'):
         dp.load(tmp_path)

@@ -9,20 +9,36 @@ itself does not count (it is the passer). Players come from the learner's own wo
 teammates with conf >= CONF_MIN; opponents with conf >= CONF_MIN, and, to be safe, tracked players whose team
 it could not tell (as the anticipate skill counts them).
 
-The net's inputs (FEATURES, 8): the six arc weights and the direction of the opponents' goal centre relative
-to the body as (sin, cos), in the mirror form: a situation and its left-right mirror image (y -> -y: the field
-and the goal are symmetric about the x axis) are the same problem, so when the goal lies to the right of the
-body (direction < 0) the arcs are read in reverse order (arc k <-> arc 5 - k) and the direction negated; the
-net always sees goal_sin >= 0 and never has to learn the symmetry.
+The net's inputs (FEATURES, 17), all from the learner's own world model, in the mirror form: a situation and its
+left-right mirror image (y -> -y: the field and the goal are symmetric about the x axis) are the same problem,
+so when the goal lies to the right of the body (direction < 0) the arcs are read in reverse order (arc k <->
+arc 5 - k), the direction negated and every signed sideways quantity below negated; the net always sees
+goal_sin >= 0 and never has to learn the symmetry.
+
+- the paper's inputs (8): the six arc weights and the direction of the opponents' goal centre relative to the
+  body as (sin, cos);
+- added (9), because the paper's inputs cannot carry the decision in this simulator: the viewcone tells in
+  which 15-degree arc the closest player is and of which team, but not how far away it is, and the play-outs
+  are decided by distances (how far up the field the receiver stands, how near the closest opponent is). With
+  the arcs and the goal direction alone the held-out error stays near 20% however clean the labels are (see
+  the training module's docstring); these features, each from the learner's own model, bring it down:
+  pass_success (the pass skill's max-min P(success) of the best pass: what il_individual.strategy passes to
+  `choose`), the max-min receiver's advance towards the goal (rec_adv: the receiver's x minus the learner's,
+  team frame), its sideways offset (rec_side, mirror-signed) and the distance from it to the opponent nearest
+  to it (rec_opp); the closest opponent's distance (opp_dist) and direction relative to the goal direction
+  (opp_sin mirror-signed, opp_cos: the dribble skill's own state variables), the distance of the closest
+  opponent within 45 degrees of the goal direction (ahead_dist) and the distance to the goal centre
+  (goal_dist). Distances in m, capped at FAR (40 m: farther, the goal line does not limit a play-out of the
+  training's horizon, and an opponent that far does not take part).
+
+The max-min receiver is the pass skill's (il_skills.skills.passing, the same rule il_individual.strategy
+uses among the known teammates more than 2 m away); `LearnedChoice` holds a pass skill to find it.
 
 Its output (sigmoid): P(pass is better), the probability that passing to the pass skill's max-min receiver
 gains more reward than dribbling, where reward = distance gained - 0.01 x time consumed (the labels:
 il_individual.training.dribble_pass). `LearnedChoice.choose` passes when it is at least 0.5.
 
-The pass skill's own estimate (`pass_success`, the max-min receiver's P(success)) is not an input: the paper
-feeds the net the viewcone and the goal direction only.
-
-Runtime code: numpy, il_skills (viewcone, nets) only; no torch.
+Runtime code: numpy, il_skills (viewcone, nets, the pass skill) only; no torch.
 """
 from __future__ import annotations
 
@@ -36,9 +52,15 @@ from il_skills import nets, viewcone
 NAME = 'dribble-pass'                    # the policy's name (il train / il eval dribble-pass)
 FILE = 'dribble_pass'                    # weights/<FILE>.npz
 WEIGHTS_DIR = Path(__file__).resolve().parent / 'weights'
-FEATURES = tuple(f'arc{k}' for k in range(viewcone.N_ARCS)) + ('goal_sin', 'goal_cos')
+PAPER_FEATURES = tuple(f'arc{k}' for k in range(viewcone.N_ARCS)) + ('goal_sin', 'goal_cos')
+ADDED_FEATURES = ('pass_success', 'rec_adv', 'rec_side', 'rec_opp', 'opp_dist', 'opp_sin', 'opp_cos', 'ahead_dist',
+                  'goal_dist')
+FEATURES = PAPER_FEATURES + ADDED_FEATURES
 CONF_MIN = 0.3
 THRESHOLD = 0.5
+FAR = 40.0                               # m: distances are capped here (also: nobody known)
+AHEAD = 45.0                             # degrees either side of the goal direction for ahead_dist
+RECEIVER_MIN_DIST = 2.0                  # m: teammates nearer than this are not passed to (as the strategy)
 
 META = {
     'features': list(FEATURES),
@@ -46,7 +68,13 @@ META = {
             "direction): six 15-degree arcs, arc 0 the rightmost; weight of the closest player: 0 empty, "
             "1 teammate, 2 opponent",
     'goal': 'direction of the opponents\' goal centre relative to the body, as sin and cos',
-    'mirror': 'goal direction < 0: arcs reversed and the direction negated (goal_sin >= 0 always)',
+    'mirror': 'goal direction < 0: arcs reversed, the direction and the sideways quantities negated '
+              '(goal_sin >= 0 always)',
+    'added': 'pass_success (max-min P(success) of the best pass), rec_adv / rec_side (the max-min receiver\'s '
+             'offset towards the goal / sideways, m), rec_opp (receiver to its nearest opponent, m), opp_dist / '
+             'opp_sin / opp_cos (the closest opponent, direction relative to the goal direction), ahead_dist '
+             '(closest opponent within 45 deg of the goal direction, m), goal_dist (m); distances capped at 40; '
+             'all from the learner\'s own world model',
     'output': 'sigmoid: P(passing to the max-min receiver gives a higher reward than dribbling)',
 }
 
@@ -71,14 +99,60 @@ def goal_direction(wm) -> float:
     return wm.relative(gx, gy)[1]
 
 
-def features(wm) -> np.ndarray:
-    """The net's 8 inputs: arc weights 0..5 and (sin, cos) of the goal direction relative to the body, in the
-    mirror form (see the module docstring)."""
+def _opponents(wm) -> list:
+    """The opponents the learner knows, as the viewcone counts them (conf >= CONF_MIN, and tracked players
+    whose team it could not tell)."""
+    return _known(wm.opponents) + [t for t in _known(getattr(wm, 'players', ())) if getattr(t, 'side', 'us') is None]
+
+
+def _wrap(a: float) -> float:
+    return (a + 180.0) % 360.0 - 180.0
+
+
+def features(wm, pass_success: float = 0.0, receiver=None) -> np.ndarray:
+    """The net's 17 inputs (FEATURES; see the module docstring): arc weights 0..5, (sin, cos) of the goal
+    direction relative to the body, then the added ones; receiver: the pass skill's max-min receiver (a
+    tracked teammate, or None: no pass possible), all in the mirror form."""
     arcs, g = list(cone(wm).arcs), goal_direction(wm)
+    side = 1.0
     if g < 0.0:
-        arcs, g = arcs[::-1], -g
+        arcs, g, side = arcs[::-1], -g, -1.0
     a = math.radians(g)
-    return np.array([*arcs, math.sin(a), math.cos(a)], np.float32)
+    mx, my = wm.me.x, wm.me.y
+    gx, gy = wm.opponent_goal
+    goal_abs = math.degrees(math.atan2(gy - my, gx - mx))        # team-frame direction to the goal
+    opps = [(t.x, t.y) for t in _opponents(wm)]
+    if receiver is not None:
+        rec_adv, rec_side = receiver.x - mx, side * (receiver.y - my)
+        rec_opp = min((math.hypot(ox - receiver.x, oy - receiver.y) for ox, oy in opps), default=FAR)
+    else:
+        rec_adv, rec_side, rec_opp = 0.0, 0.0, FAR
+    opp_dist, opp_dir, ahead = FAR, 0.0, FAR
+    for ox, oy in opps:
+        d = math.hypot(ox - mx, oy - my)
+        rel = _wrap(math.degrees(math.atan2(oy - my, ox - mx)) - goal_abs)
+        if d < opp_dist:
+            opp_dist, opp_dir = d, rel
+        if abs(rel) <= AHEAD:
+            ahead = min(ahead, d)
+    o = math.radians(side * opp_dir)
+    cap = lambda v: min(float(v), FAR)  # noqa: E731
+    return np.array([*arcs, math.sin(a), math.cos(a),
+                     float(pass_success), rec_adv, rec_side, cap(rec_opp),
+                     cap(opp_dist), math.sin(o), math.cos(o), cap(ahead), cap(math.hypot(gx - mx, gy - my))],
+                    np.float32)
+
+
+def receiver_of(wm, pass_skill):
+    """(the pass skill's max-min receiver among the known teammates more than RECEIVER_MIN_DIST m away, its
+    max-min P(success)), or (None, 0.0) when there is none."""
+    from il_skills.skills import passing
+    mates = [t for t in passing.known(wm.teammates)
+             if math.hypot(t.x - wm.me.x, t.y - wm.me.y) > RECEIVER_MIN_DIST]
+    if not mates:
+        return None, 0.0
+    receiver, S = pass_skill.choose_receiver(wm, mates, passing.known(wm.opponents))
+    return receiver, float(S.min(axis=1).max())
 
 
 class LearnedChoice:
@@ -86,24 +160,37 @@ class LearnedChoice:
 
     name = 'learned'
 
-    def __init__(self, net: nets.MLP):
+    def __init__(self, net: nets.MLP, pass_skill=None):
         if net.n_inputs != len(FEATURES) or net.weights[-1].shape[1] != 1 or net.output != 'sigmoid':
             raise nets.WeightsError(f'dribble-pass net takes {net.n_inputs} inputs with {net.weights[-1].shape[1]} '
                                     f'{net.output} outputs, expected {len(FEATURES)} and 1 sigmoid; '
                                     f'{nets.recreate_hint(NAME)}')
         self.net = net
+        self._pass = pass_skill
+
+    @property
+    def pass_skill(self):
+        """The pass skill that finds the max-min receiver (il_skills' shipped weights unless given)."""
+        if self._pass is None:
+            from il_skills.skills import passing
+            self._pass = passing.load()
+        return self._pass
 
     def p_pass_better(self, x: np.ndarray) -> np.ndarray:
         """P(pass is better) for rows of features."""
         return self.net(np.asarray(x, np.float32).reshape(-1, len(FEATURES)))[:, 0]
 
     def choose(self, wm, pass_success: float = 0.0) -> tuple[str, float]:
-        p = float(self.p_pass_better(features(wm))[0])
+        """('pass' or 'dribble', P(pass is better)); pass_success: the max-min P(success) of the best pass
+        (as il_individual.strategy computes it; the receiver is found again by the pass skill)."""
+        receiver, _ = receiver_of(wm, self.pass_skill)
+        p = float(self.p_pass_better(features(wm, pass_success, receiver))[0])
         return ('pass' if p >= THRESHOLD else 'dribble'), p
 
 
-def load(weights_dir: Path | None = None) -> LearnedChoice:
+def load(weights_dir: Path | None = None, pass_skill=None) -> LearnedChoice:
     """The learned choice from <weights_dir or il_individual/weights>/dribble_pass.npz (WeightsError naming the
-    file and `il train dribble-pass` when it is missing or corrupt)."""
+    file and `il train dribble-pass` when it is missing or corrupt); pass_skill: the one that finds the
+    receiver (default: il_skills' shipped pass skill, loaded on first use)."""
     d = WEIGHTS_DIR if weights_dir is None else Path(weights_dir)
-    return LearnedChoice(nets.MLP.load(d / f'{FILE}.npz', NAME))
+    return LearnedChoice(nets.MLP.load(d / f'{FILE}.npz', NAME), pass_skill)

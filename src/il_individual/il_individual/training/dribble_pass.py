@@ -10,7 +10,8 @@ that what decides the play-outs is what the learner's viewcone can show), the re
 players nearer than SEPARATION m, everyone inside the field facing the ball. Every player watches for
 `warmup` cycles (the learner keeps still) so that the world models have settled; then the learner's world
 model gives the net's inputs (il_individual.dribble_pass.features: its own viewcone arcs and the goal
-direction, from its own visual data) and the pass skill's max-min receiver among the teammates it knows. A
+direction, from its own visual data, and the added features: the pass skill's max-min receiver among the
+teammates it knows and its P(success), the closest opponents; il_individual.dribble_pass.FEATURES). A
 configuration where the learner's model does not have the ball kickable or knows no teammate to pass to (the
 individual layer never asks this choice there) is skipped.
 
@@ -36,17 +37,39 @@ distance gained = the ball's advance in x towards the opponents' goal from the d
 truth, team frame), time consumed = the play-out's cycles. The play-outs are noisy (every noise source is
 on: the same decision on the same configuration may be intercepted in one play-out and not in the next), so
 each decision is played `repeats` times, each copy with noise of its own, and its reward is the mean. The
-better decision is the target (1: pass). Configurations whose two mean rewards differ by less than
-`tie_margin` m are near-ties, where the label is decided by the noise of the play-outs more than by the
-situation: they are dropped from the data set (the metrics say how many). The net (il_skills.training.
-common.train_mlp: back-propagation, Adam, binary cross-entropy) is trained on the rest, `holdout` of it held
-out to measure the error; the learning curve is drawn against minibatch iterations (the paper's unit).
+better decision is the target (1: pass). A configuration is a statistical tie, dropped, when its two mean
+rewards are within their standard errors: |mean_pass - mean_dribble| < tie_z x (SE_pass + SE_dribble), SE =
+the sample standard deviation of that decision's `repeats` rewards / sqrt(repeats) (and, optionally, when
+they differ by less than `tie_margin` m); there the label is decided by the noise of the play-outs more than
+by the situation. The metrics say how many were dropped and what fraction of the labelled configurations is
+used; the held-out error is measured on the same kind of labels (held-out configurations that passed the same
+rule), and so is the evaluation's error. The net (il_skills.training.common.train_mlp: back-propagation, Adam,
+binary cross-entropy) is trained on the rest, `holdout` of it held out to measure the error; the learning
+curve is drawn against minibatch iterations (the paper's unit).
 
-Evaluation (`il eval dribble-pass`): fresh configurations (another seed), both decisions played out on
+What limits the error (measured for issue 4 on 600 configurations x 12 play-outs of each decision):
+
+- label noise: one play-out's reward has a standard deviation of about 3.8 m (dribble) and 5.9 m (pass)
+  within a configuration, so with 3 play-outs and a fixed 3 m tie margin a replayed configuration gave the
+  other label about 1 time in 5 (replay agreement 0.78 between single play-outs). More play-outs and the
+  standard-error tie rule make the labels reproducible (the metrics' split_half_agreement: how often the
+  labels from two disjoint halves of the play-outs of a kept configuration agree). Common random numbers do
+  not help with this simulator: it draws one random stream for the whole batch, consumed by whichever
+  players kick or turn, so the two branches of a configuration lose step after the first different kick
+  (their rewards correlated by 0.01 across repeats): the play-outs are independent draws, and more of them is
+  what lowers the noise.
+- the inputs: with clean labels (12 play-outs, |margin| >= 2 standard errors) the paper's inputs alone
+  (arcs + goal direction) still gave about 17% cross-validated error (25% on all configurations): the
+  viewcone says in which arc the closest player is and of which team, not how far away, while how far up the
+  field the receiver stands decides most passes and how near the closest opponent is most dribbles. The
+  added features (il_individual.dribble_pass) carry that.
+
+Evaluation (`il eval dribble-pass`): fresh configurations (a random stream no training run uses, whatever
+the seed), both decisions played out on
 copies of each as above; the learned choice, always-dribble, always-pass, a random choice and the oracle
 (the better one in hindsight) read off the same play-outs: the distance gained per possession and the
 possession length (cycles until the opponents have the ball, or the limit) with 95% intervals over the
-configurations, the reward, and the net's error on these situations (near-ties dropped as in training)
+configurations, the reward, and the net's error on these situations (ties dropped as in training)
 beside its held-out error from training.
 """
 from __future__ import annotations
@@ -81,6 +104,7 @@ BALL_AHEAD = 0.55               # m in front of the learner's body
 SEPARATION = 2.5                # m between any two players at the start
 WATCH_RADIUS = 10.0             # m: a teammate without the ball starts watching once the ball comes this near
 PASS_LOCKOUT = 3                # cycles after its kick in which the passer cannot take the ball back
+EVAL_STREAM = 0xE7A1             # evaluation placements: default_rng([seed, EVAL_STREAM]), never a training run's
 
 
 @dataclass
@@ -90,13 +114,15 @@ class Config:
     seed: int = hp(0, 'random seed (placements, simulator, training)')
     out: Path = hp(runtime.WEIGHTS_DIR, 'where dribble_pass.npz / .metrics.json / .png are written')
     skills_dir: str = hp('', "the basic skills' weights ('' = il_skills' shipped weights)")
-    configurations: int = hp(1500, 'budget: configurations placed and played out both ways')
+    configurations: int = hp(3000, 'budget: configurations placed and played out both ways')
     batch: int = hp(100, 'configurations simulated at once (each forked into a dribble and a pass copy)')
     warmup: int = hp(4, 'cycles every player watches before the decision (world models settle)')
     horizon: int = hp(40, 'cycle limit of a play-out')
     time_cost: float = hp(0.01, 'reward = distance gained - time_cost x cycles (the paper: 0.01)')
-    repeats: int = hp(3, 'play-outs of each decision per configuration (its reward: their mean)')
-    tie_margin: float = hp(3.0, 'm: configurations whose two rewards differ by less are dropped (near-ties)')
+    repeats: int = hp(5, 'play-outs of each decision per configuration (its reward: their mean)')
+    tie_z: float = hp(1.0, 'a configuration is a tie (dropped) when |mean pass - mean dribble| < tie_z x '
+                           '(SE pass + SE dribble); 0: never')
+    tie_margin: float = hp(0.0, 'm: configurations whose two mean rewards differ by less are dropped too')
     support: str = hp('hold', "teammates without the ball: 'hold' or 'anticipate'")
     x_min: float = hp(-40.0, 'learner x range, m (team frame)')
     x_max: float = hp(25.0, 'learner x range, m')
@@ -111,12 +137,19 @@ class Config:
     opp_max: float = hp(25.0, 'opponents at most this far, m')
     hidden: int = hp(16, 'units per hidden layer')
     layers: int = hp(1, 'hidden layers')
-    epochs: int = hp(150, 'training epochs (full passes over the training set)')
+    epochs: int = hp(40, 'training epochs (full passes over the training set)')
     lr: float = hp(3e-3, 'Adam learning rate')
     batch_size: int = hp(64, 'minibatch size')
     weight_decay: float = hp(1e-3, 'Adam weight decay')
     holdout: float = hp(0.2, 'share of the labelled configurations held out to measure the error')
     eval_episodes: int = hp(300, 'configurations evaluated after training (0: none): il eval --seed <seed + 1>')
+    data: str = hp('', "play-outs file: '' = play out and keep nothing; a path: reuse it when it holds this "
+                       "scenario's play-outs (same seed and scenario settings), else play out and save there")
+
+
+SCENARIO = ('seed', 'skills_dir', 'configurations', 'batch', 'warmup', 'horizon', 'repeats', 'support', 'x_min',
+            'x_max', 'y_max', 'body_spread', 'view_spread', 'mates_in_view', 'opps_in_view', 'mate_min',
+            'mate_max', 'opp_min', 'opp_max')      # the settings the play-outs depend on (the rest: the labels, the net)
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -220,18 +253,19 @@ def warm_up(arena: Arena, cycles: int) -> None:
 
 
 def receiver_of(wm, skills):
-    """The pass skill's max-min receiver among the teammates the learner knows (TrackedPlayer), or None."""
+    """(the pass skill's max-min receiver among the teammates the learner knows (TrackedPlayer), its max-min
+    P(success)), or (None, 0.0)."""
     from il_skills.skills import passing
     mates = [t for t in passing.known(wm.teammates)
-             if math.hypot(t.x - wm.me.x, t.y - wm.me.y) > 2.0 and t.unum is not None]
+             if math.hypot(t.x - wm.me.x, t.y - wm.me.y) > runtime.RECEIVER_MIN_DIST and t.unum is not None]
     if not mates or wm.ball is None or not wm.kickable():
-        return None
-    receiver, _ = skills['pass'].choose_receiver(wm, mates, passing.known(wm.opponents))
-    return receiver
+        return None, 0.0
+    receiver, S = skills['pass'].choose_receiver(wm, mates, passing.known(wm.opponents))
+    return receiver, float(S.min(axis=1).max())
 
 
 def prepare(cfg, rng, B: int, skills):
-    """B configurations placed and warmed up: (arena, situations, features (B, 8), receivers (B,) player
+    """B configurations placed and warmed up: (arena, situations, features (B, 17), receivers (B,) player
     index or -1 where the configuration is skipped)."""
     arena = Arena(B, 1 + N_MATES, N_OPPS, seed=int(rng.integers(2 ** 31)), noise=NoiseConfig())
     sits = [sample_situation(rng, arena.params, cfg) for _ in range(B)]
@@ -241,11 +275,11 @@ def prepare(cfg, rng, B: int, skills):
     receivers = np.full(B, -1)
     for b in range(B):
         wm = arena.models[b][LEARNER]
-        r = receiver_of(wm, skills)
+        r, success = receiver_of(wm, skills)
         if r is None:
             continue
         receivers[b] = arena.unums.index(r.unum)      # left unums come first: the player index
-        feats[b] = runtime.features(wm)
+        feats[b] = runtime.features(wm, success, r)
     return arena, sits, feats, receivers
 
 
@@ -373,7 +407,7 @@ def label_batch(cfg, rng, B: int, skills, repeats: int | None = None) -> dict:
     which every configuration takes that decision: the noise a world gets depends on what the other worlds of
     its simulator do (kick and turn noise are drawn for the players that kick or turn), so this is what makes
     a decision's scores exactly those of re-running the batch from scratch with that decision.
-    Returns, for the n configurations not skipped: x (n, 8), gain / cycles / end (n, repeats, 2) with
+    Returns, for the n configurations not skipped: x (n, 17), gain / cycles / end (n, repeats, 2) with
     [.., 0] dribble and [.., 1] pass; and the count skipped."""
     K = cfg.repeats if repeats is None else int(repeats)
     arena, _, feats, receivers = prepare(cfg, rng, B, skills)
@@ -390,6 +424,27 @@ def label_batch(cfg, rng, B: int, skills, repeats: int | None = None) -> dict:
             cycles[..., d] = c.reshape(B, K)[keep]
             end[..., d] = e.reshape(B, K)[keep]
     return {'x': feats[keep], 'gain': gain, 'cycles': cycles, 'end': end, 'skipped': B - n}
+
+
+def play_outs(cfg, rng, skills) -> dict:
+    """generate() for the training set, through the cfg.data file when one is named (see Config.data)."""
+    import json
+    key = json.dumps({'features': list(runtime.FEATURES), **{k: str(getattr(cfg, k)) for k in SCENARIO}},
+                     sort_keys=True)
+    path = Path(cfg.data) if cfg.data else None
+    if path is not None and path.is_file():
+        with np.load(path, allow_pickle=False) as f:
+            if str(f['key']) == key:
+                print(f'dribble-pass: reusing the play-outs in {path}', flush=True)
+                return {'x': f['x'], 'gain': f['gain'], 'cycles': f['cycles'], 'end': f['end'].astype(object),
+                        'skipped': int(f['skipped']), 'reused': str(path)}
+        print(f'dribble-pass: {path} holds other play-outs: playing out again', flush=True)
+    data = generate(cfg, rng, skills, cfg.configurations)
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(path, key=key, x=data['x'], gain=data['gain'], cycles=data['cycles'],
+                            end=data['end'].astype(str), skipped=data['skipped'])
+    return data
 
 
 def rewards(gain: np.ndarray, cycles: np.ndarray, time_cost: float) -> np.ndarray:
@@ -415,14 +470,19 @@ def generate(cfg, rng, skills, configurations: int, desc: str = 'dribble-pass pl
 # training
 
 
-def label_stats(data: dict, time_cost: float, tie_margin: float) -> dict:
-    """Per configuration: the mean reward of each decision over its repeats (n, 2), the margin pass - dribble,
-    the target (1: pass better) and the mask of the configurations kept (not a near-tie)."""
+def label_stats(data: dict, time_cost: float, tie_margin: float = 0.0, tie_z: float = 0.0) -> dict:
+    """Per configuration: the mean reward of each decision over its repeats (n, 2), their standard errors
+    (n, 2; 0 with one repeat), the margin pass - dribble, the target (1: pass better) and the mask of the
+    configurations kept: not a statistical tie (|margin| >= tie_z x (SE pass + SE dribble)) and not a
+    near-tie (|margin| >= tie_margin)."""
     r_each = rewards(data['gain'], data['cycles'], time_cost)                # (n, K, 2)
+    K = r_each.shape[1]
     r = r_each.mean(axis=1)
+    se = r_each.std(axis=1, ddof=1) / math.sqrt(K) if K > 1 else np.zeros_like(r)
     margin = r[:, PASS] - r[:, DRIBBLE]
-    return {'reward': r, 'reward_each': r_each, 'margin': margin, 'y': (margin > 0).astype(np.float32),
-            'keep': np.abs(margin) >= tie_margin}
+    keep = (np.abs(margin) >= tie_margin) & (np.abs(margin) >= tie_z * se.sum(axis=1)) & (margin != 0)
+    return {'reward': r, 'reward_each': r_each, 'se': se, 'margin': margin, 'y': (margin > 0).astype(np.float32),
+            'keep': keep}
 
 
 def replay_agreement(r_each: np.ndarray) -> float | None:
@@ -434,6 +494,17 @@ def replay_agreement(r_each: np.ndarray) -> float | None:
     return float(np.mean([(sign[:, i] == sign[:, j]).mean() for i in range(K) for j in range(i + 1, K)]))
 
 
+def split_half_agreement(r_each: np.ndarray, keep: np.ndarray) -> float | None:
+    """Among the kept configurations: how often the label from the first half of the repeats agrees with the
+    label from the second half (two independent labellings of half the play-outs each)."""
+    K = r_each.shape[1]
+    if K < 2 or not keep.any():
+        return None
+    d = r_each[keep, :, PASS] - r_each[keep, :, DRIBBLE]
+    h = K // 2
+    return float(((d[:, :h].mean(axis=1) > 0) == (d[:, h:2 * h].mean(axis=1) > 0)).mean())
+
+
 def train(cfg: Config) -> dict:
     import torch
     from il_skills.training.common import plot_curves, train_mlp
@@ -441,13 +512,14 @@ def train(cfg: Config) -> dict:
     rng = seed_everything(cfg.seed)
     skills = load_skills(cfg.skills_dir)
     t0 = time.time()
-    data = generate(cfg, rng, skills, cfg.configurations)
+    data = play_outs(cfg, rng, skills)
     t_data = time.time() - t0
-    L = label_stats(data, cfg.time_cost, cfg.tie_margin)
+    L = label_stats(data, cfg.time_cost, cfg.tie_margin, cfg.tie_z)
     keep = L['keep']
     x, y = data['x'][keep], L['y'][keep]
     meta = dict(runtime.META, name=NAME, config=config_json(cfg), skills=describe_skills(cfg.skills_dir),
-                recreate='il train dribble-pass', time_cost=cfg.time_cost, tie_margin=cfg.tie_margin)
+                recreate='il train dribble-pass', time_cost=cfg.time_cost, tie_margin=cfg.tie_margin,
+                tie_z=cfg.tie_z)
     t1 = time.time()
     net, curve = train_mlp(x, y[:, None], hidden=(cfg.hidden,) * cfg.layers, output='sigmoid',
                            epochs=cfg.epochs, lr=cfg.lr, batch_size=cfg.batch_size, seed=cfg.seed,
@@ -467,10 +539,16 @@ def train(cfg: Config) -> dict:
         'name': NAME, 'config': config_json(cfg), 'skills': describe_skills(cfg.skills_dir),
         'dataset': {
             'configurations': int(cfg.configurations), 'labelled': int(len(r)), 'skipped': int(data['skipped']),
-            'near_ties_dropped': int((~keep).sum()), 'used': int(len(x)), 'holdout': n_hold,
+            'ties_dropped': int((~keep).sum()), 'used': int(len(x)),
+            'used_fraction': round(float(keep.mean()), 4) if len(keep) else None, 'holdout': n_hold,
+            'tie_rule': f'dropped when |mean pass - mean dribble| < {cfg.tie_z} x (SE pass + SE dribble)'
+                        + (f' or < {cfg.tie_margin} m' if cfg.tie_margin else ''),
+            'mean_se': {'dribble': float(L['se'][:, DRIBBLE].mean()), 'pass': float(L['se'][:, PASS].mean())},
             'play_outs': int(data['gain'].size), 'repeats': int(data['gain'].shape[1]),
+            'reused_from': data.get('reused'),
             'pass_better_rate': float(y.mean()) if len(y) else None,
             'replay_agreement': replay_agreement(L['reward_each']),
+            'split_half_agreement': split_half_agreement(L['reward_each'], keep),
             'mean_reward': {'dribble': float(r[:, DRIBBLE].mean()), 'pass': float(r[:, PASS].mean())},
             'ends': {DECISIONS[k]: {e: int((data['end'][..., k] == e).sum()) for e in ('lost', 'out', 'limit')}
                      for k in (DRIBBLE, PASS)},
@@ -483,7 +561,9 @@ def train(cfg: Config) -> dict:
         'iterations': iterations[-1], 'paper': dict(PAPER),
         'data_seconds': round(t_data, 1), 'train_seconds': round(t_train, 1),
     }
-    plot_curves(cfg.out / f'{FILE}.png', 'dribble vs pass BPNN: viewcone arcs + goal direction',
+    metrics['features'] = {'inputs': list(runtime.FEATURES), 'paper': list(runtime.PAPER_FEATURES),
+                           'added': list(runtime.ADDED_FEATURES), 'added_why': runtime.META['added']}
+    plot_curves(cfg.out / f'{FILE}.png', 'dribble vs pass BPNN: viewcone arcs + goal direction + added features',
                 {'train loss': (iterations, curve['train_loss']),
                  'held-out loss': (iterations, curve['holdout_loss']),
                  'train error': (iterations, curve['train_error']),
@@ -540,12 +620,14 @@ def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = 
         skills_dir = weights_dir if weights_dir is not None and any(
             (Path(weights_dir) / f'{f}.npz').is_file() for f in ('intercept', 'dribble')) else cfg.skills_dir
     skills = load_skills(skills_dir)
-    rng = np.random.default_rng(seed)
+    # a stream of its own: a training run seeded `seed` draws its placements from default_rng(seed), which
+    # would make `il eval --seed S` replay the first configurations of the run trained with seed S
+    rng = np.random.default_rng([seed, EVAL_STREAM])
     pick_rng = np.random.default_rng(seed + 7919)
     data = generate(cfg, rng, skills, episodes, desc='eval dribble-pass')
     x = data['x']
     n = len(x)
-    L = label_stats(data, cfg.time_cost, cfg.tie_margin)
+    L = label_stats(data, cfg.time_cost, cfg.tie_margin, cfg.tie_z)
     gain, cyc = data['gain'].mean(axis=1), data['cycles'].mean(axis=1)     # (n, 2) per configuration
     learned = (choice.p_pass_better(x) >= runtime.THRESHOLD).astype(int) if n else np.zeros(0, int)
     picks = {'learned': learned, 'dribble': np.zeros(n, int), 'pass': np.ones(n, int),
@@ -564,8 +646,9 @@ def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = 
     out.update({
         'holdout_error': choice.net.meta.get('holdout_error'),
         'eval_error': round(err, 4), 'eval_error_with_ties': round(float((learned != picks['oracle']).mean()), 4),
-        'eval_labelled': int(keep.sum()), 'replay_agreement': replay_agreement(L['reward_each']),
+        'eval_labelled': int(keep.sum()), 'eval_used_fraction': round(float(keep.mean()), 4) if n else None,
+        'replay_agreement': replay_agreement(L['reward_each']),
         'paper': dict(PAPER), 'episodes': int(n), 'skipped': int(data['skipped']), 'seed': seed,
-        'repeats': cfg.repeats, 'tie_margin': cfg.tie_margin,
+        'repeats': cfg.repeats, 'tie_z': cfg.tie_z, 'tie_margin': cfg.tie_margin,
     })
     return out
