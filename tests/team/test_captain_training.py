@@ -122,6 +122,33 @@ def test_q_values_move_towards_the_obvious_best_formation(tmp_path):
     assert (tmp_path / 'captain.png').is_file() and (tmp_path / 'captain.metrics.json').is_file()
 
 
+class OneBestEnv(ObviousEnv):
+    """half_half is the best formation everywhere (+0.05 m a cycle: +5 m a window), the others 0, under a
+    window noise of 25 m (about the real one): the band tables alone chase noise, the overall back-off
+    keeps the captain on half_half."""
+
+    def act(self):
+        d = np.array([0.05 if f == 'half_half' else 0.0 for f in self.formation]) \
+            + self.rng.normal(0, 2.5, self.batch)
+        self.t += 1
+        if self.t % self.period == 0:
+            self.band = np.clip(self.band + self.rng.integers(-1, 2, self.batch), 0, 5)
+        return d
+
+
+def test_overall_backoff_keeps_the_best_formation_under_noise(tmp_path):
+    h = COLUMNS.index('half_half')
+    picks = {}
+    for name, kw in (('plain', dict(alpha=0.1, prior_visits=0.0, band_prior_visits=0.0)), ('backoff', {})):
+        out = tmp_path / name
+        T.train(T.Config(seed=3, out=out, matches=80, batch=4, choice='scripted', **kw),
+                env_factory=lambda setting, opp, seed: OneBestEnv(len(opp), seed))
+        table = nets.QTable.load(out / 'captain.npz', 'captain')
+        picks[name] = float((np.argmax(table.q, 1) == h).mean())
+    assert picks['backoff'] > 0.95, picks
+    assert picks['backoff'] > picks['plain'] + 0.1, picks
+
+
 def test_td_step_and_backoff():
     L = T.Learner(3, alpha=0.5, gamma=0.9, prior_visits=4.0)
     s, s2 = 7, 13
@@ -132,6 +159,20 @@ def test_td_step_and_backoff():
     assert L.q[s2, 0] == pytest.approx(9.0)
     unseen = 6 * 100 + s % 6                        # same ball band, never visited: the band's values
     np.testing.assert_allclose(L.values(unseen), L.qc[s % 6])
+
+
+def test_three_level_backoff():
+    L = T.Learner(3, alpha=0.01, gamma=0.0, prior_visits=2.0, band_prior_visits=3.0)
+    for _ in range(3):
+        L.update(1, 1, 6.0, None)                 # band 1, half_half: 6 (3 visits)
+    L.update(2, 1, 0.0, None)                     # band 2, half_half: 0 (1 visit)
+    assert L.qg[0, 1] == pytest.approx(4.5)       # overall: the mean of the four
+    assert L.band_values(1)[1] == pytest.approx((3 * 6.0 + 3 * 4.5) / 6)
+    assert L.band_values(2)[1] == pytest.approx((1 * 0.0 + 3 * 4.5) / 4)
+    assert L.band_values(5)[1] == pytest.approx(4.5)            # an unseen band: the overall value
+    assert L.values(1)[1] == pytest.approx((3 * 6.0 + 2 * L.band_values(1)[1]) / 5)
+    assert L.values(6 * 7 + 5)[1] == pytest.approx(4.5)          # unseen state of an unseen band
+    assert L.values(6 * 7 + 5)[0] == 0.0                          # an untried formation: 0
 
 
 # -- real matches ------------------------------------------------------------------------------------------
@@ -150,6 +191,10 @@ def test_tiny_training_run_on_real_matches(tiny, tmp_path):
     assert table.meta['formations'] == COLUMNS and table.meta['states'] == 1944
     assert table.meta['players'] == 2 and table.meta['half_time'] == 100 and table.meta['decision_period'] == 100
     assert m['decisions'] == 2 * 2 and int(table.visits.sum()) == 4          # 200 cycles, a decision every 100
+    ev = m['window_reward_by_ball_band']
+    assert sum(c['n'] for c in ev['all'].values()) == 4
+    assert sum(c['n'] for b in range(6) for c in ev.get(str(b), {}).values()) == 4
+    assert sum(m['global_visits'].values()) == 4
     assert len(m['curve']['goal_difference']) == 2
     assert np.isfinite(table.q).all()
     again = T.train(T.Config(seed=4, out=tmp_path, **TINY))

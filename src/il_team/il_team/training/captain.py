@@ -10,9 +10,10 @@ one-step Q-TD on each decision:
     Q(s, a) += step * (r + gamma * max_a' Q(s', a') - Q(s, a)),   step = max(alpha, 1 / n(s, a))
 
 (the first visits of a state-action average their targets; the last window of a match is terminal: target r).
-A short run meets most of the 1944 states once or never, so the values acted on, bootstrapped from and shipped
-back off to a second Q-TD table over the ball's band alone, weighted by how often the state was tried
-(`Learner`, `prior_visits`).
+A run meets most of the 1944 states once or never, and one window's reward is noisy (spread ~25 m) next to
+what the formations differ by, so the values acted on, bootstrapped from and shipped back off to a Q-TD table
+over the ball's band alone, and that one to a Q-TD table of each formation overall, each level weighted by how
+often it was tried (`Learner`, `prior_visits`, `band_prior_visits`).
 
 Ball advance across a reset: the referee puts the ball back on the centre spot when a goal is scored and at
 half time; those jumps are not play and are not counted (`ball_advance`): a goal we score counts as the
@@ -55,7 +56,7 @@ from .. import captain
 NAME = 'captain'
 DEFAULT_OUT = Path(__file__).resolve().parents[1] / 'weights'
 DEFAULT_OPPONENTS = 'scripted,random,fixed:half_half,fixed:offensive,fixed:defensive'
-DEFAULT_EVAL_MATCHES = 12
+DEFAULT_EVAL_MATCHES = 50
 # the referee teleports the ball to the centre spot when it switches to these modes (kick-off, half time)
 RESET_MODES = np.array([PLAY_MODES.index(m) for m in ('before_kick_off', 'kick_off_l', 'kick_off_r')])
 HALF_LENGTH = FIELD.pitch_length / 2
@@ -69,18 +70,24 @@ class Config:
     out: Path = hp(DEFAULT_OUT, 'where captain.npz, captain.metrics.json and captain.png are written')
     players: int = hp(5, 'players a side (the paper: 11; 5 keeps a match affordable on a shared 2-core machine)')
     half_time: int = hp(500, 'cycles per half (the paper: 3000); a match is two halves')
-    matches: int = hp(80, 'training matches')
-    batch: int = hp(4, 'matches played at once (worlds of one simulator batch)')
+    matches: int = hp(200, 'training matches')
+    batch: int = hp(5, 'matches played at once (worlds of one simulator batch); 5 = one against each default '
+                    'opponent per round')
     decision_period: int = hp(100, "cycles between the captain's decisions = the reward window")
     captain: int = hp(2, "the captain's uniform number, on both sides (must be <= players)")
-    alpha: float = hp(0.1, 'least Q-TD step size; a state-action averages its first 1/alpha targets')
+    alpha: float = hp(0.01, 'least Q-TD step size; a state-action averages its first 1/alpha targets (one '
+                      "window's reward spreads ~25 m: a constant step of 0.1 leaves a standard error of ~6 m, "
+                      'more than the formations differ by)')
     gamma: float = hp(0.5, 'discount per decision (per 100 cycles): a formation is judged mostly by the next '
                        'few windows; a long horizon adds the noise of many windows')
-    prior_visits: float = hp(8.0, "weight, in visits, of the ball band's Q-values in a state's (the back-off of "
+    prior_visits: float = hp(30.0, "weight, in visits, of the ball band's Q-values in a state's (the back-off of "
                              'rarely seen states; 0: the plain table)')
+    band_prior_visits: float = hp(60.0, "weight, in visits, of a formation's overall Q-value in a ball band's "
+                                  '(0: each band on its own)')
     epsilon_start: float = hp(1.0, 'exploration rate of the first match')
-    epsilon_end: float = hp(0.3, 'exploration rate once the decay is over')
-    epsilon_decay: float = hp(0.75, 'share of the training matches over which epsilon falls linearly')
+    epsilon_end: float = hp(0.5, 'exploration rate once the decay is over (off-policy Q-TD: what is learned '
+                            'is the greedy policy; exploring keeps every formation tried in every band)')
+    epsilon_decay: float = hp(0.5, 'share of the training matches over which epsilon falls linearly')
     opponents: str = hp(DEFAULT_OPPONENTS, "the right team's captains (comma separated), one per match in turn: "
                         'scripted, random, fixed:<formation>')
     choice: str = hp('auto', "both teams' dribble-or-pass choice: learned, scripted, or auto (learned when "
@@ -256,39 +263,60 @@ def play_round(env, columns: list[str], choose, period: int, on_transition=None)
 
 # -- Q-TD ------------------------------------------------------------------------------------------------------
 class Learner:
-    """Q-TD over the captain's 1944 states, with a back-off for states seen too rarely to trust.
+    """Q-TD over the captain's 1944 states, backed off through two coarser Q-TD tables.
 
     `q` / `visits` are the Q-table over (state, formation), updated by one-step Q-TD. A match of 1000 cycles
-    has only 10 decisions and they scatter over hundreds of states, so most states are met once or never. A
-    second Q-TD table `qc` over the ball's band alone (6 states, same transitions) backs them off: the values
-    acted on, bootstrapped from and shipped are
+    has only 10 decisions and they scatter over hundreds of states, so most states are met once or never, and
+    one window's reward is very noisy (its spread is about 25 m, a goal alone is a run of up to 52.5 m, while
+    the formations' mean values differ by a few metres). Two coarser Q-TD tables learn from the same
+    transitions: `qc` over the ball's band alone (6 states) and `qg` over no state at all (the value of each
+    formation whatever the game: what the best fixed formation is judged by). The values acted on,
+    bootstrapped from and shipped shrink each level towards the next coarser one, weighted by how often it
+    was tried:
 
-        Q'(s, a) = (n(s, a) Q(s, a) + k Qc(band(s), a)) / (n(s, a) + k),     k = prior_visits
+        Qb(b, a) = (nc(b, a) Qc(b, a) + kb Qg(a)) / (nc(b, a) + kb),             kb = band_prior_visits
+        Q'(s, a) = (n(s, a) Q(s, a)  + k  Qb(band(s), a)) / (n(s, a) + k),       k  = prior_visits
 
-    so a state tried often follows its own estimate, an unseen one what was learned of its ball band
-    (k = 0: the plain table, with unseen state-actions taking the band's value)."""
+    so a state (a band) tried often follows its own estimate, a rarely seen one what was learned of its
+    ball band (of the formation overall): a formation is switched to only where the evidence for it
+    outweighs that of the best formation overall (k = kb = 0: the plain tables, each unseen state-action
+    taking the coarser value)."""
 
-    def __init__(self, n_actions: int, alpha: float, gamma: float, prior_visits: float):
+    def __init__(self, n_actions: int, alpha: float, gamma: float, prior_visits: float,
+                 band_prior_visits: float = 0.0):
         self.q = np.zeros((captain.N_STATES, n_actions))
         self.visits = np.zeros((captain.N_STATES, n_actions), np.int64)
         self.qc = np.zeros((captain.PARTITIONS, n_actions))
         self.visits_c = np.zeros((captain.PARTITIONS, n_actions), np.int64)
-        self.alpha, self.gamma, self.k = alpha, gamma, prior_visits
+        self.qg = np.zeros((1, n_actions))
+        self.visits_g = np.zeros((1, n_actions), np.int64)
+        self.alpha, self.gamma, self.k, self.kb = alpha, gamma, prior_visits, band_prior_visits
+
+    @staticmethod
+    def _shrink(q, n, k, prior):
+        n = n.astype(np.float64)
+        w = np.divide(n, n + k, out=np.zeros_like(n), where=(n + k) > 0)
+        return w * q + (1.0 - w) * prior
+
+    def band_values(self, band: int) -> np.ndarray:
+        """Qb: the ball band's values shrunk towards the formations' overall values."""
+        return self._shrink(self.qc[band], self.visits_c[band], self.kb, self.qg[0])
 
     def values(self, s: int) -> np.ndarray:
-        n = self.visits[s].astype(np.float64)
-        w = np.divide(n, n + self.k, out=np.zeros_like(n), where=(n + self.k) > 0)
-        return w * self.q[s] + (1.0 - w) * self.qc[s % captain.PARTITIONS]
+        return self._shrink(self.q[s], self.visits[s], self.k, self.band_values(s % captain.PARTITIONS))
 
     def table(self) -> np.ndarray:
         return np.stack([self.values(s) for s in range(captain.N_STATES)]).astype(np.float32)
 
     def update(self, s: int, a: int, r: float, s_next: int | None) -> float:
-        """One Q-TD step on (s, a) (and on its band); returns the TD error of the table."""
-        boot = 0.0 if s_next is None else self.gamma * float(self.values(s_next).max())
-        boot_c = 0.0 if s_next is None else self.gamma * float(self.qc[s_next % captain.PARTITIONS].max())
+        """One Q-TD step on (s, a) (and on its band, and overall); returns the TD error of the table."""
+        end = s_next is None
+        boot = 0.0 if end else self.gamma * float(self.values(s_next).max())
+        boot_c = 0.0 if end else self.gamma * float(self.band_values(s_next % captain.PARTITIONS).max())
+        boot_g = 0.0 if end else self.gamma * float(self.qg[0].max())
         err = td_step(self.q, self.visits, s, a, r + boot, self.alpha)
         td_step(self.qc, self.visits_c, s % captain.PARTITIONS, a, r + boot_c, self.alpha)
+        td_step(self.qg, self.visits_g, 0, a, r + boot_g, self.alpha)
         return err
 
 
@@ -329,10 +357,11 @@ def train(cfg: Config, env_factory=None) -> dict:
     choice = resolve_choice(cfg.choice) if env_factory is None else cfg.choice
     setting = _setting(cfg, choice)
     make_env = env_factory or real_env
-    learner = Learner(len(columns), cfg.alpha, cfg.gamma, cfg.prior_visits)
+    learner = Learner(len(columns), cfg.alpha, cfg.gamma, cfg.prior_visits, cfg.band_prior_visits)
     q, visits = learner.q, learner.visits
     curve = {'match': [], 'reward_per_window': [], 'goal_difference': [], 'epsilon': [], 'opponent': []}
     td_errors = []
+    transitions = []
     rounds = math.ceil(cfg.matches / cfg.batch)
     bar = progress(cfg.matches, 'captain Q-TD (matches)')
     done = 0
@@ -349,6 +378,7 @@ def train(cfg: Config, env_factory=None) -> dict:
 
         def learn(b, s, a, rew, s_next):
             td_errors.append(abs(learner.update(s, a, rew, s_next)))
+            transitions.append((s, a, rew))
 
         out = play_round(env, columns, choose, cfg.decision_period, learn)
         for b in range(n):
@@ -373,11 +403,13 @@ def train(cfg: Config, env_factory=None) -> dict:
                  "from the captain's own world model",
         'reward': 'ball advance towards the opponents\' goal (team frame x, truth) over the decision period; '
                   'kick-off resets not counted',
-        'algorithm': 'one-step Q-TD, step max(alpha, 1/n(s,a)), epsilon-greedy exploration; q = (n Q + k Qc) / '
-                     '(n + k), Qc the Q-TD table over the ball band alone, k = prior_visits '
+        'algorithm': 'one-step Q-TD, step max(alpha, 1/n(s,a)), epsilon-greedy exploration; q = (n Q + k Qb) / '
+                     '(n + k), Qb = (nc Qc + kb Qg) / (nc + kb), Qc the Q-TD table over the ball band alone, Qg '
+                     'over no state (a formation overall), k = prior_visits, kb = band_prior_visits '
                      '(il_team.training.captain.Learner); visits holds the true counts',
-        'prior_visits': cfg.prior_visits,
+        'prior_visits': cfg.prior_visits, 'band_prior_visits': cfg.band_prior_visits,
         'band_q': [[round(float(v), 3) for v in row] for row in learner.qc],
+        'global_q': [round(float(v), 3) for v in learner.qg[0]],
         'opponents': opponents, 'matches': cfg.matches, 'seed': cfg.seed, 'alpha': cfg.alpha, 'gamma': cfg.gamma,
         'batch': cfg.batch, **setting,
         'recreate': 'il train captain',
@@ -415,6 +447,11 @@ def train(cfg: Config, env_factory=None) -> dict:
                    for b in range(captain.PARTITIONS)},
         'band_visits': {str(b): {c: int(learner.visits_c[b, i]) for i, c in enumerate(columns)}
                         for b in range(captain.PARTITIONS)},
+        'band_q_shrunk': {str(b): {c: round(float(v), 2) for c, v in zip(columns, learner.band_values(b))}
+                          for b in range(captain.PARTITIONS)},
+        'global_q': {c: round(float(learner.qg[0, i]), 2) for i, c in enumerate(columns)},
+        'global_visits': {c: int(learner.visits_g[0, i]) for i, c in enumerate(columns)},
+        'window_reward_by_ball_band': reward_evidence(transitions, columns),
         'mean_abs_td_error_first_half': round(float(np.mean(td_errors[:len(td_errors) // 2] or [0])), 3),
         'mean_abs_td_error_second_half': round(float(np.mean(td_errors[len(td_errors) // 2:] or [0])), 3),
         'training': {
@@ -430,6 +467,25 @@ def train(cfg: Config, env_factory=None) -> dict:
     write_metrics(cfg.out / f'{NAME}.metrics.json', metrics)
     plot(cfg.out / f'{NAME}.png', curve, metrics.get('evaluation'))
     return metrics
+
+
+def reward_evidence(transitions, columns: list[str]) -> dict:
+    """The evidence under the Q-values: per ball band at the decision (and 'all'), per formation, the mean
+    reward of the window that followed (ball advance, m) with its 95% interval and count, over every training
+    decision (mostly exploratory)."""
+    s = np.array([t[0] for t in transitions], np.int64)
+    a = np.array([t[1] for t in transitions], np.int64)
+    r = np.array([t[2] for t in transitions], np.float64)
+    out = {}
+    for key in [str(b) for b in range(captain.PARTITIONS)] + ['all']:
+        rows = np.ones(len(s), bool) if key == 'all' else (s % captain.PARTITIONS == int(key))
+        out[key] = {}
+        for i, c in enumerate(columns):
+            v = r[rows & (a == i)]
+            if len(v):
+                m, ci = mean_interval(v)
+                out[key][c] = {'mean': round(m, 2), 'ci': [round(x, 2) for x in ci], 'n': int(len(v))}
+    return out
 
 
 def _moving(ys, k):
