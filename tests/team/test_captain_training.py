@@ -97,7 +97,7 @@ class ObviousEnv:
 
 
 def test_q_values_move_towards_the_obvious_best_formation(tmp_path):
-    cfg = T.Config(seed=1, out=tmp_path, matches=60, batch=4, epsilon_start=1.0, epsilon_end=0.3,
+    cfg = T.Config(seed=1, out=tmp_path, matches=120, batch=4, epsilon_start=1.0, epsilon_end=0.3,
                    choice='scripted')
     m = T.train(cfg, env_factory=lambda setting, opp, seed: ObviousEnv(len(opp), seed))
     table = nets.QTable.load(tmp_path / 'captain.npz', 'captain')
@@ -212,6 +212,8 @@ def test_evaluation_against_the_fixed_formations_and_random(tiny):
         assert len(res['per_match_ball_advance']) == 2
     assert sum(sum(v.values()) for v in r['captains']['learned']['choices_by_ball_band'].values()) == 2 * 2
     assert r['best_fixed'].startswith('fixed:') and isinstance(r['target_met'], bool)
+    assert set(r['learned_minus']) == set(r['captains']) - {'learned'}
+    assert r['learned_minus'][r['best_fixed']]['goal_difference'] == r['learned_minus_best_fixed']['goal_difference']
     json.dumps(r)
 
 

@@ -70,7 +70,7 @@ class Config:
     out: Path = hp(DEFAULT_OUT, 'where captain.npz, captain.metrics.json and captain.png are written')
     players: int = hp(5, 'players a side (the paper: 11; 5 keeps a match affordable on a shared 2-core machine)')
     half_time: int = hp(500, 'cycles per half (the paper: 3000); a match is two halves')
-    matches: int = hp(200, 'training matches')
+    matches: int = hp(240, 'training matches')
     batch: int = hp(5, 'matches played at once (worlds of one simulator batch); 5 = one against each default '
                     'opponent per round')
     decision_period: int = hp(100, "cycles between the captain's decisions = the reward window")
@@ -80,9 +80,9 @@ class Config:
                       'more than the formations differ by)')
     gamma: float = hp(0.5, 'discount per decision (per 100 cycles): a formation is judged mostly by the next '
                        'few windows; a long horizon adds the noise of many windows')
-    prior_visits: float = hp(30.0, "weight, in visits, of the ball band's Q-values in a state's (the back-off of "
+    prior_visits: float = hp(50.0, "weight, in visits, of the ball band's Q-values in a state's (the back-off of "
                              'rarely seen states; 0: the plain table)')
-    band_prior_visits: float = hp(60.0, "weight, in visits, of a formation's overall Q-value in a ball band's "
+    band_prior_visits: float = hp(100.0, "weight, in visits, of a formation's overall Q-value in a ball band's "
                                   '(0: each band on its own)')
     epsilon_start: float = hp(1.0, 'exploration rate of the first match')
     epsilon_end: float = hp(0.5, 'exploration rate once the decay is over (off-policy Q-TD: what is learned '
@@ -546,6 +546,15 @@ def mean_interval(values) -> tuple[float, list[float]]:
     return m, [m - h, m + h]
 
 
+def paired_difference(a: dict, b: dict) -> dict:
+    """a's goal difference and ball advance minus b's, match by match (same opponent and seed): mean, 95% CI."""
+    out = {}
+    for key in ('goal_difference', 'ball_advance'):
+        m, ci = mean_interval(np.array(a[f'per_match_{key}']) - np.array(b[f'per_match_{key}']))
+        out[key], out[f'{key}_ci'] = round(m, 3), [round(x, 3) for x in ci]
+    return out
+
+
 def _play_captain(name: str, table, setting: dict, opponents: list[str], n: int, batch: int, seed: int,
                   columns: list[str], bar) -> dict:
     """n matches of our captain `name` against opponents[i % len], match i's seeds fixed by (seed, i)."""
@@ -614,6 +623,7 @@ def evaluate(seed: int = 0, episodes: int | None = None, weights_dir: Path | Non
         'captains': results,
         'best_fixed': best,
         'learned_minus_best_fixed': {'goal_difference': round(dm, 3), 'ci': [round(x, 3) for x in dci]},
+        'learned_minus': {k: paired_difference(results['learned'], results[k]) for k in names if k != 'learned'},
         'target_met': bool(dci[0] > 0),
         'target': 'learned goal difference above the best fixed formation\'s, paired by opponent and seed, '
                   'with the 95% interval of the difference above 0',
