@@ -28,8 +28,15 @@ ball's third), `random` (a random formation at each decision) and `fixed:<format
 
 Cost (the reason for the defaults): every player's decisions are Python, about 0.5 ms per player and cycle
 on this machine, so the paper's 11 v 11 matches of 6000 cycles would take minutes each. The default trains
-on 5 v 5 matches of 2 x 500 cycles (about 7 s a match); `--players 11 --half-time 3000` gives the full game
-at about 100 times the cost.
+on 5 v 5 matches of 2 x 500 cycles (about 3.6 s a match on an idle core, 5.6 s on this shared machine; the
+cost is per player-cycle, so more worlds in the batch or shorter matches give no more decisions per second);
+`--players 11 --half-time 3000` gives the full game at about 100 times the cost.
+
+Why the captain needs the back-off and many matches: one window's reward spreads about 25 m (a goal is a
+run of up to 52.5 m), while the formations' mean rewards differ by a few metres and a match's goal
+difference spreads about 1 goal; so a formation is switched to only where the evidence for it outweighs
+the best formation overall, and an evaluation needs tens of matches per captain for its intervals to mean
+anything. `window_reward_by_ball_band` in the metrics is that evidence, from every training decision.
 
 `evaluate` plays the learned captain, each fixed formation and the random captain against the same
 opponents with the same seeds, in the settings the Q-table was trained in (its meta).
@@ -56,7 +63,7 @@ from .. import captain
 NAME = 'captain'
 DEFAULT_OUT = Path(__file__).resolve().parents[1] / 'weights'
 DEFAULT_OPPONENTS = 'scripted,random,fixed:half_half,fixed:offensive,fixed:defensive'
-DEFAULT_EVAL_MATCHES = 50
+DEFAULT_EVAL_MATCHES = 30
 # the referee teleports the ball to the centre spot when it switches to these modes (kick-off, half time)
 RESET_MODES = np.array([PLAY_MODES.index(m) for m in ('before_kick_off', 'kick_off_l', 'kick_off_r')])
 HALF_LENGTH = FIELD.pitch_length / 2
@@ -70,7 +77,7 @@ class Config:
     out: Path = hp(DEFAULT_OUT, 'where captain.npz, captain.metrics.json and captain.png are written')
     players: int = hp(5, 'players a side (the paper: 11; 5 keeps a match affordable on a shared 2-core machine)')
     half_time: int = hp(500, 'cycles per half (the paper: 3000); a match is two halves')
-    matches: int = hp(240, 'training matches')
+    matches: int = hp(120, 'training matches')
     batch: int = hp(5, 'matches played at once (worlds of one simulator batch); 5 = one against each default '
                     'opponent per round')
     decision_period: int = hp(100, "cycles between the captain's decisions = the reward window")
@@ -462,10 +469,12 @@ def train(cfg: Config, env_factory=None) -> dict:
         },
         'curve': curve,
     }
+    write_metrics(cfg.out / f'{NAME}.metrics.json', metrics)     # the training's outputs stand on their own
+    plot(cfg.out / f'{NAME}.png', curve)
     if cfg.eval_matches > 0 and env_factory is None:
         metrics['evaluation'] = evaluate(cfg.seed + 1, cfg.eval_matches, cfg.out)
-    write_metrics(cfg.out / f'{NAME}.metrics.json', metrics)
-    plot(cfg.out / f'{NAME}.png', curve, metrics.get('evaluation'))
+        write_metrics(cfg.out / f'{NAME}.metrics.json', metrics)
+        plot(cfg.out / f'{NAME}.png', curve, metrics['evaluation'])
     return metrics
 
 
