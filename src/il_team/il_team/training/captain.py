@@ -63,7 +63,7 @@ from .. import captain
 NAME = 'captain'
 DEFAULT_OUT = Path(__file__).resolve().parents[1] / 'weights'
 DEFAULT_OPPONENTS = 'scripted,random,fixed:half_half,fixed:offensive,fixed:defensive'
-DEFAULT_EVAL_MATCHES = 30
+DEFAULT_EVAL_MATCHES = 60
 # the referee teleports the ball to the centre spot when it switches to these modes (kick-off, half time)
 RESET_MODES = np.array([PLAY_MODES.index(m) for m in ('before_kick_off', 'kick_off_l', 'kick_off_r')])
 HALF_LENGTH = FIELD.pitch_length / 2
