@@ -104,9 +104,13 @@ class CycleInputs:
         cycles = [c for c in self.streams[name] if c <= at_most]
         return self.streams[name][max(cycles)] if cycles else None
 
-    def wait(self, percept, needs: dict[str, int]) -> None:
-        if self.waiting is not None:        # a newer percept overtook one still waiting: as a timeout
+    def flush(self) -> None:
+        """Act now on a percept still waiting, as on a timeout (a newer percept has come)."""
+        if self.waiting is not None:
             self._timed_out()
+
+    def wait(self, percept, needs: dict[str, int]) -> None:
+        self.flush()
         self.waiting = percept
         self.needs = {name: c for name, c in needs.items()
                       if self.live[name] and self.subscriptions[name].get_publisher_count() > 0}

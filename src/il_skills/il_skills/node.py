@@ -82,12 +82,15 @@ class SkillNode(Node):
         if percept is None:
             return
         self.last_percept_wall = time.monotonic()
+        # the world model is brought up to date while the individual-strategy node decides (it needs only
+        # this node's own last command), so that only the skill itself waits for the request
+        self.inputs.flush()
+        self.wm.update(percept, self.last_command)
         self.inputs.wait(percept, {'request': percept.cycle})
 
     def act(self, percept) -> None:
         """Run the latest request (this cycle's, once in) on the world model of this cycle and send the
         command, with the request's `say` the first time it is served."""
-        self.wm.update(percept, self.last_command)
         self.request = self.inputs.latest('request', percept.cycle) or self.request
         command, skill = self.decide()
         say = self.request.say if self.request is not None and self.request.cycle > self.said else None
