@@ -21,6 +21,9 @@ def il(*args, timeout=60):
     (['match', '--left-individual', 'psychic'], "unknown implementation 'psychic'"),
     (['match', '--no-such-flag'], 'unrecognized arguments'),
     (['match', '--mode', 'fast'], "invalid choice: 'fast'"),
+    (['match', '--command-timeout', '0'], '--command-timeout must be in (0, 60]'),
+    (['match', '--left-host', "'unclosed"], '--left-host: cannot read'),
+    (['match', '--right-individual', 'cmd:my_node {bogus}'], '--right-individual: bad placeholder'),
     (['tournament', '--pairings', 'learned-random'], 'is not LEFT:RIGHT'),
     (['eval', 'pass', '--weights-dir', '/nonexistent/weights'], 'pass.npz not found'),
     (['replay', '/nonexistent/match.jsonl'], 'no match log'),
@@ -32,6 +35,17 @@ def test_cli_refuses_with_one_clear_line(args, says):
     assert out.returncode != 0
     assert says in out.stderr, out.stderr
     assert 'Traceback' not in out.stderr + out.stdout
+
+
+def test_a_program_that_is_not_there_is_named_and_nothing_is_left_running(tmp_path):
+    out = il('match', '--players', '1', '--left-host', 'no-such-host-command', '--log', str(tmp_path / 'm.jsonl'))
+    assert out.returncode == 2, out.stderr
+    assert 'cannot start /left/p1/skills (no-such-host-command)' in out.stderr
+    assert 'Traceback' not in out.stderr + out.stdout
+    sim_log = tmp_path / 'm.run' / 'logs' / 'sim.log'
+    assert sim_log.is_file()                   # the simulator had started, and was stopped with the match
+    leftover = subprocess.run(['pgrep', '-f', f'keys_dir:={tmp_path}'], capture_output=True, text=True)
+    assert leftover.stdout.strip() == ''
 
 
 def test_corrupt_weights_are_named(tmp_path):

@@ -101,7 +101,7 @@ def sides(args) -> list[Side]:
                                + (', fixed:<formation>' if layer == 'captain' else '') + ')')
         if impl['skills'] == 'chase' and impl['individual'] != 'none':
             raise CliError(f'--{side}-individual: the chase player has no individual layer to drive')
-        out.append(Side(side, **impl, host=shlex.split(getattr(args, f'{side}_host'))))
+        out.append(Side(side, **impl, host=_split(f'--{side}-host', getattr(args, f'{side}_host'))))
     return out
 
 
@@ -115,8 +115,23 @@ def _check(args) -> None:
         raise CliError(f'--command-timeout must be in (0, 60] s, got {args.command_timeout}')
 
 
-def _external(command: str, **fill) -> list[str]:
-    return shlex.split(command[len('cmd:'):].format(**fill))
+def _split(option: str, text: str) -> list[str]:
+    """A command line given on the command line, as argv; a broken one is a clear CLI error."""
+    from .main import CliError
+    try:
+        return shlex.split(text)
+    except ValueError as e:
+        raise CliError(f'{option}: cannot read {text!r} as a command line: {e}') from None
+
+
+def _external(command: str, option: str, **fill) -> list[str]:
+    from .main import CliError
+    try:
+        text = command[len('cmd:'):].format(**fill)
+    except (KeyError, IndexError, ValueError) as e:
+        raise CliError(f'{option}: bad placeholder in {command!r} ({e}); known: {{side}} {{unum}} {{ns}} '
+                       f'{{captain}} {{key_file}}') from None
+    return _split(option, text)
 
 
 def plan(args, keys_dir: Path) -> list[tuple[str, list[str]]]:
@@ -145,20 +160,20 @@ def plan(args, keys_dir: Path) -> list[tuple[str, list[str]]]:
             fill = dict(side=s.name, unum=unum, ns=ns, captain=captain, key_file=key_file)
             base = {'side': s.name, 'unum': unum, 'use_sim_time': True}
             if s.skills.startswith('cmd:'):
-                nodes.append((f'{ns}/skills', _external(s.skills, **fill)))
+                nodes.append((f'{ns}/skills', _external(s.skills, f'--{s.name}-skills', **fill)))
             elif s.skills == 'chase':
                 nodes.append((f'{ns}/chase', python_node('il_skills.chase', 'chase', ns, {**base, 'key_file': key_file})))
             else:
                 nodes.append((f'{ns}/skills', python_node('il_skills.node', 'skills', ns, {
                     **base, 'key_file': key_file, 'input_timeout': input_timeout})))
             if s.individual.startswith('cmd:'):
-                nodes.append((f'{ns}/individual', _external(s.individual, **fill)))
+                nodes.append((f'{ns}/individual', _external(s.individual, f'--{s.name}-individual', **fill)))
             elif s.individual != 'none':
                 nodes.append((f'{ns}/individual', python_node('il_individual.node', 'individual', ns, {
                     **base, 'policy': s.individual, 'seed': args.seed, 'input_timeout': input_timeout})))
         fill = dict(side=s.name, unum=captain, ns=f'/{s.name}', captain=captain, key_file='')
         if s.captain.startswith('cmd:'):
-            nodes.append((f'/{s.name}/captain', _external(s.captain, **fill)))
+            nodes.append((f'/{s.name}/captain', _external(s.captain, f'--{s.name}-captain', **fill)))
         elif s.captain != 'none':
             nodes.append((f'/{s.name}/captain', python_node('il_team.node', 'captain', f'/{s.name}', {
                 'side': s.name, 'captain': captain, 'policy': s.captain, 'seed': args.seed,
@@ -283,7 +298,10 @@ def run(args) -> int:
     sim_process = None
     try:
         for name, argv in planned:
-            p = group.start(name, argv)
+            try:
+                p = group.start(name, argv)
+            except OSError as e:          # a missing program in cmd:... or --<side>-host
+                raise CliError(f'cannot start {name} ({argv[0]}): {e.strerror}') from None
             sim_process = sim_process or p
         print(f'started {len(planned)} processes (ROS_DOMAIN_ID={os.environ.get("ROS_DOMAIN_ID", "0")}), '
               f'logs in {group.log_dir}', flush=True)
