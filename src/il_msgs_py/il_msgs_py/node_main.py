@@ -67,9 +67,10 @@ class CycleInputs:
     cycle's skill request, the individual and captain nodes on the command of the cycle before (to replay it
     in their world models) and the individual node on the team strategy of the cycle before. `wait(percept,
     needs)` calls `on_ready(percept)` as soon as each needed stream has a message of at least the cycle named,
-    or after `timeout_s` of wall time (or when the next percept comes first). A stream is only waited for while something publishes on it (a matched
-    publisher), and not again after a timeout until its next message: a dead node costs one timeout, not one
-    per cycle. In real-time mode the same wait keeps a node from acting on the last cycle's input."""
+    or after `timeout_s` of wall time, or when the next percept comes first. A stream is only waited for while
+    something publishes on it (a matched publisher), and not again after a timeout until its next message: a
+    dead node costs one timeout, not one per cycle. In real-time mode the same wait keeps a node from acting
+    on the last cycle's input."""
 
     KEEP = 8            # messages kept per stream (a few cycles back)
 
