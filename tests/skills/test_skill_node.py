@@ -40,8 +40,10 @@ def test_each_requested_skill_drives_the_player(ros_graph):
     g.start('/sim', python_node('il_sim.node', 'sim', '', {
         'players_left': 2, 'players_right': 1, 'seed': 2, 'command_timeout': 0.3, 'kick_off_wait': 100000,
         'wait_for_players': 1, 'half_time': 100000}))
+    # the requests below are stamped with cycle 0, so the skill node's wait for each cycle's request runs out:
+    # its timeout is kept under the simulator's command timeout, as `il match` does
     g.start('/left/p1/skills', python_node('il_skills.node', 'skills', '/left/p1',
-                                           {'side': 'left', 'unum': 1, 'use_sim_time': True}))
+                                           {'side': 'left', 'unum': 1, 'use_sim_time': True, 'input_timeout': 0.1}))
     g.spin_until(lambda: {'/sim', '/left/p1/skills'} <= g.node_names(), timeout=60, what='nodes up')
     box = {'commands': []}
     g.node.create_subscription(String, contract.command_topic('left', 1),
