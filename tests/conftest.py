@@ -40,6 +40,17 @@ class RosGraph:
     def start(self, name, argv):
         return self.processes.start(name, argv, env=self.env)
 
+    def start_players(self, side: str, n: int, **individual) -> None:
+        """Players 1..n of a side: for each a skill node and an individual-strategy node with these
+        parameters (besides side, unum and sim time)."""
+        from il_cli.processes import python_node
+        from il_msgs_py import contract
+        for unum in range(1, n + 1):
+            ns = contract.player_namespace(side, unum)
+            base = {'side': side, 'unum': unum, 'use_sim_time': True}
+            self.start(f'{ns}/skills', python_node('il_skills.node', 'skills', ns, base))
+            self.start(f'{ns}/individual', python_node('il_individual.node', 'individual', ns, {**base, **individual}))
+
     def spin_until(self, condition, timeout=20.0, what='condition'):
         end = time.monotonic() + timeout
         while time.monotonic() < end:

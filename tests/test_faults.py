@@ -84,12 +84,7 @@ def test_captain_killed_players_keep_the_strategy_and_take_a_new_captains(ros_gr
     g.start('/sim', python_node('il_sim.node', 'sim', '', {
         'players_left': n, 'players_right': 0, 'seed': 1, 'command_timeout': 0.3, 'half_time': 100000,
         'wait_for_players': n}))
-    for unum in range(1, n + 1):
-        ns = contract.player_namespace('left', unum)
-        base = {'side': 'left', 'unum': unum, 'use_sim_time': True}
-        g.start(f'{ns}/skills', python_node('il_skills.node', 'skills', ns, base))
-        g.start(f'{ns}/individual', python_node('il_individual.node', 'individual', ns,
-                                                {**base, 'policy': 'scripted', 'formation': 'half_half'}))
+    g.start_players('left', n, policy='scripted', formation='half_half')
     captain_params = {'side': 'left', 'captain': 1, 'decision_period': 20, 'use_sim_time': True}
     cap = g.start('/left/captain', python_node('il_team.node', 'captain', '/left',
                                                {**captain_params, 'policy': 'fixed:offensive'}))

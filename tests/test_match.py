@@ -59,6 +59,14 @@ def descendants(pid: int) -> set[int]:
     return out
 
 
+def node_pid(proc, module: str, namespace: str) -> int:
+    """The PID of the match's node process running `module` in `namespace`."""
+    def cmdline(p):
+        return Path(f'/proc/{p}/cmdline').read_bytes()
+    return next(p for p in descendants(proc.pid)
+                if module.encode() in cmdline(p) and f'__ns:={namespace}'.encode() in cmdline(p))
+
+
 def alive(pids) -> set[int]:
     return {p for p in pids if Path(f'/proc/{p}').exists() and 'Z' not in Path(f'/proc/{p}/stat').read_text().split()[2]}
 
@@ -134,10 +142,7 @@ def test_ctrl_c_stops_every_process_it_started():
 def test_a_node_killed_mid_match_is_reported_and_the_match_finishes():
     proc = il('--players', '2', '--half-time', '120', '--json', env_domain=145)
     read_until(proc, 'all ')
-    victim = next(p for p in descendants(proc.pid)
-                  if b'il_individual.node' in Path(f'/proc/{p}/cmdline').read_bytes()
-                  and b'__ns:=/left/p2' in Path(f'/proc/{p}/cmdline').read_bytes())
-    os.kill(victim, signal.SIGKILL)
+    os.kill(node_pid(proc, 'il_individual.node', '/left/p2'), signal.SIGKILL)
     out, _ = proc.communicate(timeout=200)
     assert proc.returncode == 0, out
     assert 'node /left/p2/individual exited with code -9' in out
@@ -152,10 +157,7 @@ def test_a_killed_skill_node_is_restarted_and_plays_again():
               env_domain=146)
     read_until(proc, 'all ')
     time.sleep(6.0)                                  # well into the match
-    victim = next(p for p in descendants(proc.pid)
-                  if b'il_skills.node' in Path(f'/proc/{p}/cmdline').read_bytes()
-                  and b'__ns:=/left/p2' in Path(f'/proc/{p}/cmdline').read_bytes())
-    os.kill(victim, signal.SIGKILL)
+    os.kill(node_pid(proc, 'il_skills.node', '/left/p2'), signal.SIGKILL)
     out, _ = proc.communicate(timeout=250)
     assert proc.returncode == 0, out
     assert 'restarted /left/p2/skills' in out

@@ -54,12 +54,7 @@ def test_a_new_strategy_switches_every_players_home_area(ros_graph):
     g.start('/sim', python_node('il_sim.node', 'sim', '', {
         'players_left': n, 'players_right': 0, 'seed': 1, 'command_timeout': 0.3, 'half_time': 100000,
         'wait_for_players': n, 'kick_off_wait': 100000}))
-    for unum in range(1, n + 1):
-        ns = contract.player_namespace('left', unum)
-        base = {'side': 'left', 'unum': unum, 'use_sim_time': True}
-        g.start(f'{ns}/skills', python_node('il_skills.node', 'skills', ns, base))
-        g.start(f'{ns}/individual', python_node('il_individual.node', 'individual', ns,
-                                                {**base, 'policy': 'scripted', 'formation': 'defensive'}))
+    g.start_players('left', n, policy='scripted', formation='defensive')
     seen = {}
 
     def on_decision(msg):
