@@ -47,7 +47,7 @@ class RosGraph:
         from il_msgs_py import contract
         for unum in range(1, n + 1):
             ns = contract.player_namespace(side, unum)
-            base = {'side': side, 'unum': unum, 'use_sim_time': True}
+            base = {'side': side, 'unum': unum}
             self.start(f'{ns}/skills', python_node('il_skills.node', 'skills', ns, base))
             self.start(f'{ns}/individual', python_node('il_individual.node', 'individual', ns, {**base, **individual}))
 

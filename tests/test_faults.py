@@ -36,7 +36,7 @@ def test_sim_killed_players_notice_and_a_new_sim_resumes(ros_graph, tmp_path):
     players = []
     for side in contract.SIDES:
         ns = contract.player_namespace(side, 1)
-        base = {'side': side, 'unum': 1, 'use_sim_time': True}
+        base = {'side': side, 'unum': 1}
         players.append(g.start(f'{ns}/skills', python_node('il_skills.node', 'skills', ns, base)))
         players.append(g.start(f'{ns}/individual', python_node('il_individual.node', 'individual', ns,
                                                                {**base, 'policy': 'scripted'})))
@@ -85,7 +85,7 @@ def test_captain_killed_players_keep_the_strategy_and_take_a_new_captains(ros_gr
         'players_left': n, 'players_right': 0, 'seed': 1, 'command_timeout': 0.3, 'half_time': 100000,
         'wait_for_players': n}))
     g.start_players('left', n, policy='scripted', formation='half_half')
-    captain_params = {'side': 'left', 'captain': 1, 'decision_period': 20, 'use_sim_time': True}
+    captain_params = {'side': 'left', 'captain': 1, 'decision_period': 20}
     cap = g.start('/left/captain', python_node('il_team.node', 'captain', '/left',
                                                {**captain_params, 'policy': 'fixed:offensive'}))
     seen = {}

@@ -20,7 +20,7 @@ def start_match(graph, players=1, extra=None):
         for unum in range(1, players + 1):
             ns = contract.player_namespace(side, unum)
             graph.start(f'{ns}/chase', python_node('il_skills.chase', 'chase', ns,
-                                                   {'side': side, 'unum': unum, 'use_sim_time': True}))
+                                                   {'side': side, 'unum': unum}))
 
 
 def latest(graph, topic, cls, key):

@@ -43,7 +43,7 @@ def test_each_requested_skill_drives_the_player(ros_graph):
     # the requests below are stamped with cycle 0, so the skill node's wait for each cycle's request runs out:
     # its timeout is kept under the simulator's command timeout, as `il match` does
     g.start('/left/p1/skills', python_node('il_skills.node', 'skills', '/left/p1',
-                                           {'side': 'left', 'unum': 1, 'use_sim_time': True, 'input_timeout': 0.1}))
+                                           {'side': 'left', 'unum': 1, 'input_timeout': 0.1}))
     g.spin_until(lambda: {'/sim', '/left/p1/skills'} <= g.node_names(), timeout=60, what='nodes up')
     box = {'commands': []}
     g.node.create_subscription(String, contract.command_topic('left', 1),

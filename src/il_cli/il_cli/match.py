@@ -158,7 +158,9 @@ def plan(args, keys_dir: Path) -> list[tuple[str, list[str]]]:
             ns = contract.player_namespace(s.name, unum)
             key_file = str(auth.key_path(keys_dir, s.name, unum))
             fill = dict(side=s.name, unum=unum, ns=ns, captain=captain, key_file=key_file)
-            base = {'side': s.name, 'unum': unum, 'use_sim_time': True}
+            # no use_sim_time: the nodes never read the ROS clock (the cycle is in every message, timers run on
+            # wall time), and 47 reliable /clock readers cost a quarter of an 11 v 11 match's speed
+            base = {'side': s.name, 'unum': unum}
             if s.skills.startswith('cmd:'):
                 nodes.append((f'{ns}/skills', _external(s.skills, f'--{s.name}-skills', **fill)))
             elif s.skills == 'chase':
@@ -177,7 +179,7 @@ def plan(args, keys_dir: Path) -> list[tuple[str, list[str]]]:
         elif s.captain != 'none':
             nodes.append((f'/{s.name}/captain', python_node('il_team.node', 'captain', f'/{s.name}', {
                 'side': s.name, 'captain': captain, 'policy': s.captain, 'seed': args.seed,
-                'input_timeout': input_timeout, 'use_sim_time': True})))
+                'input_timeout': input_timeout})))
         nodes[first:] = [(name, s.host + argv) for name, argv in nodes[first:]]
     return nodes
 
@@ -204,6 +206,7 @@ def run(args) -> int:
     from rclpy.node import Node
     from std_msgs.msg import String
 
+    from il_msgs_py import node_main
     from il_msgs_py.messages import (CaptainDecision, Command, ContractError, GameState, IndividualDecision,
                                      TeamStrategy, WorldState)
     from il_msgs_py.qos import topic_qos
@@ -219,7 +222,13 @@ def run(args) -> int:
     auth.write_keys(keys_dir, [(side, u) for side in contract.SIDES for u in range(1, args.players + 1)])
     planned = plan(args, keys_dir)
     group = ProcessGroup(log_dir=own / 'logs')
-    rclpy.init()
+    stop = node_main.init()
+
+    def interrupted():
+        # Ctrl-C sets `stop` (node_main.init): it is turned into KeyboardInterrupt here, between spins
+        if stop.is_set():
+            raise KeyboardInterrupt
+
     node = Node('match')
     state = {'game': None, 'last_cycle': -1}
     decisions: dict[str, dict] = {}     # 'left/3' -> {'individual': ..., 'command': ...}
@@ -295,6 +304,7 @@ def run(args) -> int:
                     strategy=d.strategy, skill=d.skill, args=d.args)), topic_qos('decision'))
             node.create_subscription(String, contract.command_topic(side, unum), keep(
                 Command, lambda c, k=key: on_command(k, c)), topic_qos('command'))
+    executor = node_main.executor(node)
     sim_process = None
     try:
         for name, argv in planned:
@@ -321,15 +331,23 @@ def run(args) -> int:
             if time.monotonic() - last_report > 5.0:
                 print(f'waiting for nodes: {len(expected & up)}/{len(expected)} up', flush=True)
                 last_report = time.monotonic()
-            rclpy.spin_once(node, timeout_sec=0.1)
+            executor.spin_once(timeout_sec=0.1)
+            interrupted()
         print(f'all {len(expected)} nodes up', flush=True)
-        t0, c0, last_print = time.monotonic(), None, 0.0
-        while sim_process.popen.poll() is None:
-            rclpy.spin_once(node, timeout_sec=0.05)
+        t0, c0, last_print, last_check = time.monotonic(), None, 0.0, 0.0
+        while True:
+            executor.spin_once(timeout_sec=0.05)
+            interrupted()
+            now = time.monotonic()
+            # a cycle brings ~50 messages, each its own spin_once: look at the processes ten times a second
+            if now - last_check < 0.1:
+                continue
+            last_check = now
+            if sim_process.popen.poll() is not None:
+                break
             report_dead()
             note_restarted_up()
             g = state['game']
-            now = time.monotonic()
             if g is not None and now - last_print >= 2.0:
                 if c0 is None:
                     t0, c0 = now, g.cycle
@@ -339,7 +357,8 @@ def run(args) -> int:
                 last_print = now
         end = time.monotonic() + 0.5          # drain what the simulator published last
         while time.monotonic() < end:
-            rclpy.spin_once(node, timeout_sec=0.05)
+            executor.spin_once(timeout_sec=0.05)
+            interrupted()
         if sim_process.popen.returncode != 0:
             print(f'the simulator exited with code {sim_process.popen.returncode}; last lines:\n'
                   + ''.join(sim_process.tail(10)), flush=True)

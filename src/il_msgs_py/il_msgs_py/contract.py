@@ -110,7 +110,7 @@ class TopicSpec:
 _STRING = 'std_msgs/msg/String'
 TOPICS = {
     'clock': TopicSpec(
-        CLOCK_TOPIC, 'rosgraph_msgs/msg/Clock', 'clock', 'sim', ('every node (use_sim_time)',), None,
+        CLOCK_TOPIC, 'rosgraph_msgs/msg/Clock', 'clock', 'sim', ('tools, nodes run with use_sim_time',), None,
         'Simulated time: cycle * cycle period (100 ms).'),
     'game': TopicSpec(
         GAME_TOPIC, _STRING, 'latched', 'sim', ('every player node',), 'GameState',

@@ -1,11 +1,15 @@
 """The main() every il player-side node shares: init, spin until Ctrl-C, clean exit, clear start-up errors."""
 from __future__ import annotations
 
+import signal
 import sys
+import threading
 
 import rclpy
 import rclpy.clock
 from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
+from rclpy.signals import SignalHandlerOptions
 
 
 def run(make_node, prog: str, fatal: tuple = (), args=None) -> int:
@@ -13,11 +17,11 @@ def run(make_node, prog: str, fatal: tuple = (), args=None) -> int:
     broken formation file) is one line on stderr and exit code 1; a bad parameter (ValueError) exit code 2.
     On the way out the node's count of refused messages (its `rejections`, if it has one) and of the waits
     for its inputs that ran out (its `inputs`) are logged."""
-    rclpy.init(args=args)
+    stop = init(args)
     node = None
     try:
         node = make_node()
-        rclpy.spin(node)
+        spin(node, stop)
     except fatal as e:
         print(f'{prog}: {e}', file=sys.stderr)
         return 1
@@ -35,6 +39,35 @@ def run(make_node, prog: str, fatal: tuple = (), args=None) -> int:
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def init(args=None) -> threading.Event:
+    """rclpy.init, with Ctrl-C (SIGINT) and SIGTERM setting the returned event instead of raising
+    KeyboardInterrupt: under the EventsExecutor a callback runs inside C++, where a KeyboardInterrupt raised
+    in it would be logged as the callback's fatal error instead of reaching main(). Spin loops look at the
+    event between spins (at most 0.1 s apart)."""
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    return stop
+
+
+def executor(node) -> EventsExecutor:
+    """The executor every il node spins: rclpy's EventsExecutor (C++), which takes each message as its event
+    comes instead of rebuilding a wait set over every entity at each spin. A player's nodes spend ~40% less
+    CPU per cycle with it (bench/README.md), which is what a 47-process match on two cores is bound by."""
+    ex = EventsExecutor()
+    ex.add_node(node)
+    return ex
+
+
+def spin(node, stop: threading.Event) -> None:
+    """Spin until shutdown or `stop`, in spin_once steps: the Jazzy wheels' EventsExecutor.spin() busy-loops
+    here without running a callback or letting another thread run (seen on this machine; spin_once works)."""
+    ex = executor(node)
+    while rclpy.ok() and not stop.is_set():
+        ex.spin_once(timeout_sec=0.1)
 
 
 # Player nodes' timers run on wall time: with use_sim_time the ROS clock stops whenever the simulator waits or

@@ -19,7 +19,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
-from il_msgs_py import auth, contract
+from il_msgs_py import auth, contract, node_main
 from il_msgs_py.markers import clock_message, world_markers
 from il_msgs_py.messages import Command, ContractError, SimStats
 from il_msgs_py.qos import topic_qos
@@ -250,18 +250,19 @@ class SimNode(Node):
         return (self.max_cycles and int(w.cycle[0]) >= self.max_cycles) or \
             contract.PLAY_MODES[w.play_mode[0]] == 'time_over'
 
-    def run(self, executor) -> None:
+    def run(self, executor, stop) -> None:
         """The main loop: publish, gather commands (sync: until all in or timeout; realtime: one period),
-        step, until time is over."""
+        step, until time is over or `stop` (Ctrl-C) is set."""
+        live = lambda: rclpy.ok() and not stop.is_set()  # noqa: E731
         if self.wait_for_players or self.wait_for_observers:
             self.get_logger().info(f'waiting for {self.wait_for_players} players and '
                                    f'{self.wait_for_observers} observers to connect')
-            while rclpy.ok() and not self.ready():
+            while live() and not self.ready():
                 executor.spin_once(timeout_sec=0.05)
         # every percept reader (the players' other nodes), for at most READERS_WAIT_S: one that died before
         # it was matched must not hold the match for ever
         end = time.monotonic() + READERS_WAIT_S
-        while rclpy.ok() and self.percept_readers() < self.wait_for_readers and time.monotonic() < end:
+        while live() and self.percept_readers() < self.wait_for_readers and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
         if self.percept_readers() < self.wait_for_readers:
             self.get_logger().warning(f'starting with {self.percept_readers()} of {self.wait_for_readers} '
@@ -269,13 +270,13 @@ class SimNode(Node):
         # the players' nodes also find each other (skill requests, commands replayed, the strategy): in sync
         # mode a match is only reproducible if every link is up at cycle 0
         end = time.monotonic() + self.start_delay
-        while rclpy.ok() and time.monotonic() < end:
+        while live() and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
         self.refresh_connected()
         self.publish()
         started = time.monotonic()
         next_tick = started + self.period
-        while rclpy.ok() and not self.finished():
+        while live() and not self.finished():
             if self.mode == 'sync':
                 deadline = time.monotonic() + self.timeout
                 # take in what has arrived even when nobody is waited for (a missing player's commands say
@@ -329,18 +330,17 @@ class SimNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
+    stop = node_main.init(args)
     node = None
     try:
         node = SimNode()
-        executor = rclpy.executors.SingleThreadedExecutor()
-        executor.add_node(node)
-        node.run(executor)
+        executor = node_main.executor(node)
+        node.run(executor, stop)
         # let the last messages (final /game, stats) reach late subscribers before the process ends
         end = time.monotonic() + 0.5
-        while time.monotonic() < end:
+        while time.monotonic() < end and not stop.is_set():
             executor.spin_once(timeout_sec=0.05)
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
     finally:
         if node is not None:

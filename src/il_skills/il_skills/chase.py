@@ -7,12 +7,12 @@ writing their own player node.
 """
 from __future__ import annotations
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
+import sys
+
 from rclpy.node import Node
 from std_msgs.msg import String
 
-from il_msgs_py import auth, contract
+from il_msgs_py import auth, contract, node_main
 from il_msgs_py.messages import Command, ContractError, Dash, Kick, Move, Percept, Turn
 from il_msgs_py.qos import topic_qos
 
@@ -82,19 +82,8 @@ class ChasePlayer(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = ChasePlayer()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+    return node_main.run(ChasePlayer, 'il_skills chase', fatal=(auth.KeyFileError,), args=args)
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())
