@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import os
 import sys
 
 
@@ -61,6 +62,31 @@ def _memory_mb(pid: int) -> tuple[float, float]:
     return found.get('Rss', 0.0), found.get('Pss', 0.0)
 
 
+def _union_mb(pids) -> float | None:
+    """Memory that the processes take together, MB: their distinct resident physical pages, a library page
+    they both map counted once (what summing RSS counts twice and PSS splits among every process of the
+    match). Read from /proc/<pid>/pagemap, whose page frame numbers only root sees: None otherwise."""
+    import numpy as np
+    page = os.sysconf('SC_PAGE_SIZE')
+    frames = []
+    try:
+        for pid in pids:
+            with open(f'/proc/{pid}/maps') as maps, open(f'/proc/{pid}/pagemap', 'rb') as pagemap:
+                for line in maps:
+                    start, end = (int(x, 16) for x in line.split()[0].split('-'))
+                    if line.rstrip().endswith('[vsyscall]'):
+                        continue
+                    pagemap.seek(start // page * 8)
+                    entries = np.frombuffer(pagemap.read((end - start) // page * 8), dtype=np.uint64)
+                    frames.append(entries[(entries >> np.uint64(63)) == 1] & np.uint64((1 << 55) - 1))
+    except OSError:
+        return None
+    distinct = np.unique(np.concatenate(frames)) if frames else np.zeros(0, np.uint64)
+    if distinct.size == 0 or not distinct.any():
+        return None
+    return distinct.size * page / 2 ** 20
+
+
 def _children(pid: int) -> set[int]:
     """Every process descended from pid (this match's nodes, not another match's running beside it)."""
     from pathlib import Path
@@ -81,14 +107,15 @@ def _children(pid: int) -> set[int]:
     return out
 
 
-def _node_kind(pid: int) -> str | None:
+def _node_arg(pid: int, name: bytes) -> str | None:
+    """A remapping of the node process's command line (b'__node', b'__ns'), or None."""
     try:
         argv = open(f'/proc/{pid}/cmdline', 'rb').read().split(b'\0')
     except OSError:
         return None
     for a in argv:
-        if a.startswith(b'__node:='):
-            return a[len(b'__node:='):].decode()
+        if a.startswith(name + b':='):
+            return a[len(name) + 2:].decode()
     return None
 
 
@@ -105,13 +132,22 @@ def measure_match(players: int, cycles: int, mode: str = 'sync') -> dict:
             '--mode', mode, '--log', str(out_dir / 'match.jsonl')]
     proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     peak: dict[int, tuple[str, float, float]] = {}       # pid -> kind, peak RSS, peak PSS
+    union = None                                         # peak of one player's two processes together
+    last_union = 0.0
     while proc.poll() is None:
+        player = []
         for pid in _children(proc.pid):
-            kind = _node_kind(pid)
+            kind = _node_arg(pid, b'__node')
             if kind in ('sim', 'skills', 'individual', 'captain'):
                 rss, pss = _memory_mb(pid)
                 _, top_rss, top_pss = peak.get(pid, ('', 0.0, 0.0))
                 peak[pid] = (kind, max(rss, top_rss), max(pss, top_pss))
+                if kind in ('skills', 'individual') and _node_arg(pid, b'__ns') == '/left/p1':
+                    player.append(pid)
+        if len(player) == 2 and time.monotonic() - last_union > 2.0:    # pagemap reads are not free
+            last_union = time.monotonic()
+            mb = _union_mb(player)
+            union = mb if union is None or (mb is not None and mb > union) else union
         time.sleep(0.5)
     sim_log = (out_dir / 'match.run' / 'logs' / 'sim.log').read_text()
     m = re.search(r'ran (\d+) cycles in ([\d.]+) s: ([\d.]+) cycles/s; percept-to-command latency median '
@@ -130,6 +166,7 @@ def measure_match(players: int, cycles: int, mode: str = 'sync') -> dict:
     for size in ('rss', 'pss'):
         top = row[f'{size}_mb_max']
         row[f'player_two_processes_{size}_mb'] = round(top.get('skills', 0) + top.get('individual', 0), 1)
+    row['player_two_processes_union_mb'] = round(union, 1) if union is not None else None
     return row
 
 
@@ -142,7 +179,8 @@ def run_match(args) -> int:
         print(f"{n:2d} v {n:<2d} {mode:8s} {row['processes']:2d} processes  {row['cycles_per_s']:7.1f} cycles/s = "
               f"x{row['realtime_ratio']:<5} real time  latency median {row['latency_median_ms']} ms "
               f"p99 {row['latency_p99_ms']} ms  late {row['late_fraction']}  player's two processes "
-              f"RSS {row['player_two_processes_rss_mb']} MB (PSS {row['player_two_processes_pss_mb']} MB)  "
+              f"RSS {row['player_two_processes_rss_mb']} MB, together {row['player_two_processes_union_mb']} MB "
+              f"(PSS {row['player_two_processes_pss_mb']} MB)  "
               f"peak RSS {row['rss_mb_max']}",
               file=sys.stderr if args.json else sys.stdout, flush=True)
     if args.json:

@@ -1,6 +1,7 @@
 """The main() every il player-side node shares: init, spin until Ctrl-C, clean exit, clear start-up errors."""
 from __future__ import annotations
 
+import gc
 import signal
 import sys
 import threading
@@ -21,6 +22,7 @@ def run(make_node, prog: str, fatal: tuple = (), args=None) -> int:
     node = None
     try:
         node = make_node()
+        settle()
         spin(node, stop)
     except fatal as e:
         print(f'{prog}: {e}', file=sys.stderr)
@@ -51,6 +53,14 @@ def init(args=None) -> threading.Event:
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
     return stop
+
+
+def settle() -> None:
+    """Call once start-up is over: the objects made so far (rclpy, numpy, the weights: some 30,000) go to the
+    collector's permanent generation, so that its full collections, which the garbage of a cycle's messages
+    triggers now and then, no longer walk them all (7 ms here, a late command's worth in real-time mode)."""
+    gc.collect()
+    gc.freeze()
 
 
 def executor(node) -> EventsExecutor:

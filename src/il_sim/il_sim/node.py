@@ -334,6 +334,7 @@ def main(args=None):
     node = None
     try:
         node = SimNode()
+        node_main.settle()
         executor = node_main.executor(node)
         node.run(executor, stop)
         # let the last messages (final /game, stats) reach late subscribers before the process ends
