@@ -10,7 +10,7 @@ import pytest
 from match_logs import first_difference, ground_truth
 
 pytestmark = [pytest.mark.node, pytest.mark.slow, pytest.mark.timeout(400)]
-MATCH = ['--players', '3', '--half-time', '150', '--seed', '5', '--right', 'random', '--json']   # 1:0 on this seed
+MATCH = ['--players', '3', '--half-time', '150', '--seed', '1', '--right', 'random', '--json']   # 1:0 on this seed
 
 
 def link_bytes(hosts, host: str) -> int:

@@ -33,9 +33,10 @@ TEAMS = {
     'chase': {'skills': 'chase', 'individual': 'none', 'captain': 'none'},
 }
 LAYERS = ('skills', 'individual', 'captain')
-# sync mode: after every percept reader is matched, the simulator waits this long before cycle 0 for the
-# players' own links (request, command replay, strategy) to match too; 0.5 s was not always enough for 26
-# processes started at once
+# after every percept reader is matched, the simulator waits this long before cycle 0 for the players' own
+# links (request, command replay, strategy) to match too (sync mode: 0.5 s was not always enough for 26
+# processes started at once) and, in real time, for the burst of discovery work of 47 processes finding
+# each other to pass, which otherwise makes the first cycles' commands late
 START_DELAY_S = 2.0
 MAX_RESTARTS = 3        # per node: one that keeps dying (a broken weights file) is not restarted for ever
 IMPLEMENTATIONS = {
@@ -150,7 +151,7 @@ def plan(args, keys_dir: Path) -> list[tuple[str, list[str]]]:
     nodes = [('/sim', python_node('il_sim.node', 'sim', '', {
         'players_left': n, 'players_right': n, 'mode': args.mode, 'seed': args.seed,
         'half_time': args.half_time, 'max_cycles': args.cycles, 'wait_for_players': 2 * n,
-        'wait_for_readers': readers, 'wait_for_observers': 1, 'start_delay': START_DELAY_S if args.mode == 'sync' else 0.0,
+        'wait_for_readers': readers, 'wait_for_observers': 1, 'start_delay': START_DELAY_S,
         'command_timeout': args.command_timeout, 'keys_dir': str(keys_dir)}))]
     for s in teams:
         first = len(nodes)

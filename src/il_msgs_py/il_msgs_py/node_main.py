@@ -1,4 +1,5 @@
-"""The main() every il player-side node shares: init, spin until Ctrl-C, clean exit, clear start-up errors."""
+"""What every il node shares: init with Ctrl-C as a stop event, the executor, spin until stopped, clean exit,
+clear start-up errors."""
 from __future__ import annotations
 
 import gc
