@@ -192,12 +192,14 @@ def test_choose_from_a_world_model_in_an_arena(training):
     from il_individual.training import dribble_pass as tr
     _, cfg, _ = training
     choice = dp.load(cfg.out)
-    arena, _, _, receivers = tr.prepare(small(batch=2), np.random.default_rng(2), 2, tr.load_skills())
+    skills = tr.load_skills()
+    arena, _, _, receivers = tr.prepare(small(batch=2), np.random.default_rng(2), 2, skills)
     wm = arena.models[0][tr.LEARNER]
-    skill, p = choice.choose(wm, 0.7)
+    receiver, _ = tr.receiver_of(wm, skills)
+    skill, p = choice.choose(wm, 0.7, receiver)
     assert skill in ('pass', 'dribble') and 0.0 <= p <= 1.0 and (skill == 'pass') == (p >= 0.5)
     assert choice.name == 'learned'
-    assert call_times(lambda: choice.choose(wm, 0.7), 100).mean() < 1e-3
+    assert call_times(lambda: choice.choose(wm, 0.7, receiver), 100).mean() < 1e-3
 
 
 def test_missing_or_corrupt_weights_raise_naming_the_file(tmp_path):

@@ -31,14 +31,15 @@ goal_sin >= 0 and never has to learn the symmetry.
   (goal_dist). Distances in m, capped at FAR (40 m: farther, the goal line does not limit a play-out of the
   training's horizon, and an opponent that far does not take part).
 
-The max-min receiver is the pass skill's (il_skills.skills.passing, the same rule il_individual.strategy
-uses among the known teammates more than 2 m away); `LearnedChoice` holds a pass skill to find it.
+The max-min receiver is the pass skill's (il_skills.skills.passing) among the known teammates more than
+RECEIVER_MIN_DIST m away: il_individual.strategy finds it (and its P(success)) and hands both to
+`LearnedChoice.choose`; the training finds it the same way (il_individual.training.dribble_pass.receiver_of).
 
 Its output (sigmoid): P(pass is better), the probability that passing to the pass skill's max-min receiver
 gains more reward than dribbling, where reward = distance gained - 0.01 x time consumed (the labels:
 il_individual.training.dribble_pass). `LearnedChoice.choose` passes when it is at least 0.5.
 
-Runtime code: numpy, il_skills (viewcone, nets, the pass skill) only; no torch.
+Runtime code: numpy, il_skills (viewcone, nets) only; no torch.
 """
 from __future__ import annotations
 
@@ -60,7 +61,7 @@ CONF_MIN = 0.3
 THRESHOLD = 0.5
 FAR = 40.0                               # m: distances are capped here (also: nobody known)
 AHEAD = 45.0                             # degrees either side of the goal direction for ahead_dist
-RECEIVER_MIN_DIST = 2.0                  # m: teammates nearer than this are not passed to (as the strategy)
+RECEIVER_MIN_DIST = 2.0                  # m: teammates nearer than this are not passed to (strategy and training)
 
 META = {
     'features': list(FEATURES),
@@ -87,8 +88,7 @@ def cone(wm) -> viewcone.Viewcone:
     """The learner's own viewcone (see the module docstring)."""
     me = (wm.me.x, wm.me.y)
     mates = [(t.x, t.y) for t in _known(wm.teammates)]
-    opps = [(t.x, t.y) for t in _known(wm.opponents)]
-    opps += [(t.x, t.y) for t in _known(getattr(wm, 'players', ())) if getattr(t, 'side', 'us') is None]
+    opps = [(t.x, t.y) for t in _opponents(wm)]
     # the learner as the passer: its own point is closer than min_dist, so it is OUTSIDE and does not count
     return viewcone.viewcone(me, wm.me.body, me, mates, opps)
 
@@ -143,54 +143,32 @@ def features(wm, pass_success: float = 0.0, receiver=None) -> np.ndarray:
                     np.float32)
 
 
-def receiver_of(wm, pass_skill):
-    """(the pass skill's max-min receiver among the known teammates more than RECEIVER_MIN_DIST m away, its
-    max-min P(success)), or (None, 0.0) when there is none."""
-    from il_skills.skills import passing
-    mates = [t for t in passing.known(wm.teammates)
-             if math.hypot(t.x - wm.me.x, t.y - wm.me.y) > RECEIVER_MIN_DIST]
-    if not mates:
-        return None, 0.0
-    receiver, S = pass_skill.choose_receiver(wm, mates, passing.known(wm.opponents))
-    return receiver, float(S.min(axis=1).max())
-
 
 class LearnedChoice:
     """The individual-strategy layer's dribble-or-pass choice by the learned net."""
 
     name = 'learned'
 
-    def __init__(self, net: nets.MLP, pass_skill=None):
+    def __init__(self, net: nets.MLP):
         if net.n_inputs != len(FEATURES) or net.weights[-1].shape[1] != 1 or net.output != 'sigmoid':
             raise nets.WeightsError(f'dribble-pass net takes {net.n_inputs} inputs with {net.weights[-1].shape[1]} '
                                     f'{net.output} outputs, expected {len(FEATURES)} and 1 sigmoid; '
                                     f'{nets.recreate_hint(NAME)}')
         self.net = net
-        self._pass = pass_skill
-
-    @property
-    def pass_skill(self):
-        """The pass skill that finds the max-min receiver (il_skills' shipped weights unless given)."""
-        if self._pass is None:
-            from il_skills.skills import passing
-            self._pass = passing.load()
-        return self._pass
 
     def p_pass_better(self, x: np.ndarray) -> np.ndarray:
         """P(pass is better) for rows of features."""
         return self.net(np.asarray(x, np.float32).reshape(-1, len(FEATURES)))[:, 0]
 
-    def choose(self, wm, pass_success: float = 0.0) -> tuple[str, float]:
-        """('pass' or 'dribble', P(pass is better)); pass_success: the max-min P(success) of the best pass
-        (as il_individual.strategy computes it; the receiver is found again by the pass skill)."""
-        receiver, _ = receiver_of(wm, self.pass_skill)
+    def choose(self, wm, pass_success: float, receiver) -> tuple[str, float]:
+        """('pass' or 'dribble', P(pass is better)); pass_success and receiver: the max-min P(success) of the
+        best pass and its receiver, as il_individual.strategy found them with the pass skill."""
         p = float(self.p_pass_better(features(wm, pass_success, receiver))[0])
         return ('pass' if p >= THRESHOLD else 'dribble'), p
 
 
-def load(weights_dir: Path | None = None, pass_skill=None) -> LearnedChoice:
+def load(weights_dir: Path | None = None) -> LearnedChoice:
     """The learned choice from <weights_dir or il_individual/weights>/dribble_pass.npz (WeightsError naming the
-    file and `il train dribble-pass` when it is missing or corrupt); pass_skill: the one that finds the
-    receiver (default: il_skills' shipped pass skill, loaded on first use)."""
+    file and `il train dribble-pass` when it is missing or corrupt)."""
     d = WEIGHTS_DIR if weights_dir is None else Path(weights_dir)
-    return LearnedChoice(nets.MLP.load(d / f'{FILE}.npz', NAME), pass_skill)
+    return LearnedChoice(nets.MLP.load(d / f'{FILE}.npz', NAME))

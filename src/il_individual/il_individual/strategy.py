@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 
 from il_skills import motion
 
+from . import dribble_pass
 from .formations import Formation, HomeArea
 
 SHOOT_RANGE = 24.0          # m from the goal centre
@@ -97,7 +98,8 @@ class Individual:
     # -- aggressive --------------------------------------------------------------------------------------
     def _aggressive(self, kind: str, wm) -> Decision:
         gx, gy = wm.opponent_goal
-        mates = [t for t in _known(wm.teammates) if math.hypot(t.x - wm.me.x, t.y - wm.me.y) > 2.0]
+        mates = [t for t in _known(wm.teammates)
+                 if math.hypot(t.x - wm.me.x, t.y - wm.me.y) > dribble_pass.RECEIVER_MIN_DIST]
         opps = _known(wm.opponents)
         scores = {}
         if self.randomize:
@@ -119,7 +121,7 @@ class Individual:
             return Decision(kind, 'clear', scores=scores, reason='pressed in our half with no one to pass to')
         if not mates:
             return Decision(kind, 'dribble', scores=scores, reason='no teammate known')
-        choice, p_pass = self.choice.choose(wm, scores['pass_success'])
+        choice, p_pass = self.choice.choose(wm, scores['pass_success'], receiver)
         scores['p_pass_better'] = round(p_pass, 3)
         args = {'target': receiver.unum} if choice == 'pass' and receiver.unum is not None else {}
         return Decision(kind, choice, args, scores, reason=self.choice.name)
@@ -186,7 +188,7 @@ class ScriptedChoice:
 
     name = 'scripted'
 
-    def choose(self, wm, pass_success: float) -> tuple[str, float]:
+    def choose(self, wm, pass_success: float, receiver) -> tuple[str, float]:
         near = min((math.hypot(o.x - wm.me.x, o.y - wm.me.y) for o in _known(wm.opponents)), default=99.0)
         p = pass_success if near < 5.0 else pass_success - 0.15
         return ('pass' if p >= 0.7 else 'dribble'), p
@@ -198,5 +200,5 @@ class RandomChoice:
     def __init__(self, rng: random.Random):
         self.rng = rng
 
-    def choose(self, wm, pass_success: float) -> tuple[str, float]:
+    def choose(self, wm, pass_success: float, receiver) -> tuple[str, float]:
         return self.rng.choice(('pass', 'dribble')), 0.5
