@@ -42,7 +42,7 @@ class RosGraph:
 
     def start_players(self, side: str, n: int, **individual) -> None:
         """Players 1..n of a side: for each a skill node and an individual-strategy node with these
-        parameters (besides side, unum and sim time)."""
+        parameters (besides side and unum)."""
         from il_cli.processes import python_node
         from il_msgs_py import contract
         for unum in range(1, n + 1):

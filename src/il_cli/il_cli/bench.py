@@ -107,16 +107,13 @@ def _children(pid: int) -> set[int]:
     return out
 
 
-def _node_arg(pid: int, name: bytes) -> str | None:
-    """A remapping of the node process's command line (b'__node', b'__ns'), or None."""
+def _remaps(pid: int) -> dict[str, str]:
+    """The name remappings of a node process's command line ('__node', '__ns': their values); {} if none."""
     try:
-        argv = open(f'/proc/{pid}/cmdline', 'rb').read().split(b'\0')
+        argv = open(f'/proc/{pid}/cmdline', 'rb').read().decode(errors='replace').split('\0')
     except OSError:
-        return None
-    for a in argv:
-        if a.startswith(name + b':='):
-            return a[len(name) + 2:].decode()
-    return None
+        return {}
+    return dict(a.split(':=', 1) for a in argv if a.startswith(('__node:=', '__ns:=')))
 
 
 def measure_match(players: int, cycles: int, mode: str = 'sync') -> dict:
@@ -137,12 +134,13 @@ def measure_match(players: int, cycles: int, mode: str = 'sync') -> dict:
     while proc.poll() is None:
         player = []
         for pid in _children(proc.pid):
-            kind = _node_arg(pid, b'__node')
+            remaps = _remaps(pid)
+            kind = remaps.get('__node')
             if kind in ('sim', 'skills', 'individual', 'captain'):
                 rss, pss = _memory_mb(pid)
                 _, top_rss, top_pss = peak.get(pid, ('', 0.0, 0.0))
                 peak[pid] = (kind, max(rss, top_rss), max(pss, top_pss))
-                if kind in ('skills', 'individual') and _node_arg(pid, b'__ns') == '/left/p1':
+                if kind in ('skills', 'individual') and remaps.get('__ns') == '/left/p1':
                     player.append(pid)
         if len(player) == 2 and time.monotonic() - last_union > 2.0:    # pagemap reads are not free
             last_union = time.monotonic()
