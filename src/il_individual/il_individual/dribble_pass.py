@@ -6,8 +6,8 @@ with the ball at its feet faces where it may play it: a dribbler keeps its body 
 target) is split into six 15-degree arcs, arc 0 the rightmost, and each arc is weighted by the player in it
 closest to the learner: 0 empty, 1 teammate, 2 opponent (viewcone.EMPTY / TEAMMATE / OPPONENT). The learner
 itself does not count (it is the passer). Players come from the learner's own world model (its visual data):
-teammates with conf >= CONF_MIN; opponents with conf >= CONF_MIN, and, to be safe, tracked players whose team
-it could not tell (as the anticipate skill counts them).
+the teammates and opponents the pass skill counts as known (il_skills.skills.passing.known: conf >= 0.3) and,
+to be safe, tracked players whose team it could not tell (as the anticipate skill counts them).
 
 The net's inputs (FEATURES, 17), all from the learner's own world model, in the mirror form: a situation and its
 left-right mirror image (y -> -y: the field and the goal are symmetric about the x axis) are the same problem,
@@ -49,6 +49,7 @@ from pathlib import Path
 import numpy as np
 
 from il_skills import nets, viewcone
+from il_skills.skills.passing import known
 
 NAME = 'dribble-pass'                    # the policy's name (il train / il eval dribble-pass)
 FILE = 'dribble_pass'                    # weights/<FILE>.npz
@@ -57,7 +58,6 @@ PAPER_FEATURES = tuple(f'arc{k}' for k in range(viewcone.N_ARCS)) + ('goal_sin',
 ADDED_FEATURES = ('pass_success', 'rec_adv', 'rec_side', 'rec_opp', 'opp_dist', 'opp_sin', 'opp_cos', 'ahead_dist',
                   'goal_dist')
 FEATURES = PAPER_FEATURES + ADDED_FEATURES
-CONF_MIN = 0.3
 THRESHOLD = 0.5
 FAR = 40.0                               # m: distances are capped here (also: nobody known)
 AHEAD = 45.0                             # degrees either side of the goal direction for ahead_dist
@@ -80,14 +80,10 @@ META = {
 }
 
 
-def _known(players) -> list:
-    return [p for p in players if p.conf >= CONF_MIN]
-
-
 def cone(wm) -> viewcone.Viewcone:
     """The learner's own viewcone (see the module docstring)."""
     me = (wm.me.x, wm.me.y)
-    mates = [(t.x, t.y) for t in _known(wm.teammates)]
+    mates = [(t.x, t.y) for t in known(wm.teammates)]
     opps = [(t.x, t.y) for t in _opponents(wm)]
     # the learner as the passer: its own point is closer than min_dist, so it is OUTSIDE and does not count
     return viewcone.viewcone(me, wm.me.body, me, mates, opps)
@@ -100,9 +96,9 @@ def goal_direction(wm) -> float:
 
 
 def _opponents(wm) -> list:
-    """The opponents the learner knows, as the viewcone counts them (conf >= CONF_MIN, and tracked players
+    """The opponents the learner knows, as the viewcone counts them (passing.known, and tracked players
     whose team it could not tell)."""
-    return _known(wm.opponents) + [t for t in _known(getattr(wm, 'players', ())) if getattr(t, 'side', 'us') is None]
+    return known(wm.opponents) + [t for t in known(getattr(wm, 'players', ())) if getattr(t, 'side', 'us') is None]
 
 
 def _wrap(a: float) -> float:

@@ -32,6 +32,7 @@ import random
 from dataclasses import dataclass, field
 
 from il_skills import motion
+from il_skills.skills.passing import known
 
 from . import dribble_pass
 from .formations import Formation, HomeArea
@@ -41,7 +42,6 @@ SHOOT_MIN = 0.35            # least P(goal) of the best aim for a shot
 CLEAR_PRESSURE = 3.0        # m: an opponent this close counts as pressing
 ANTICIPATE_RANGE = 35.0     # m from the ball
 CONTROL_DISTANCE = 1.6      # m: a player this close to the ball has it
-CONF_MIN = 0.3
 MOVE_MODES = ('before_kick_off', 'goal_l', 'goal_r')
 
 
@@ -52,10 +52,6 @@ class Decision:
     args: dict = field(default_factory=dict)
     scores: dict = field(default_factory=dict)   # what was compared, by name
     reason: str = ''
-
-
-def _known(players):
-    return [p for p in players if p.conf >= CONF_MIN]
 
 
 def _our_set_play(wm) -> bool:
@@ -98,9 +94,9 @@ class Individual:
     # -- aggressive --------------------------------------------------------------------------------------
     def _aggressive(self, kind: str, wm) -> Decision:
         gx, gy = wm.opponent_goal
-        mates = [t for t in _known(wm.teammates)
+        mates = [t for t in known(wm.teammates)
                  if math.hypot(t.x - wm.me.x, t.y - wm.me.y) > dribble_pass.RECEIVER_MIN_DIST]
-        opps = _known(wm.opponents)
+        opps = known(wm.opponents)
         scores = {}
         if self.randomize:
             options = ['dribble', 'clear'] + (['pass'] if mates else []) + (
@@ -129,7 +125,7 @@ class Individual:
     # -- auxiliary ---------------------------------------------------------------------------------------
     def _auxiliary(self, kind: str, wm, home: HomeArea) -> Decision:
         b = wm.ball
-        mates, opps = _known(wm.teammates), _known(wm.opponents)
+        mates, opps = known(wm.teammates), known(wm.opponents)
         holder_mate = min(mates, key=lambda t: math.hypot(t.x - b.x, t.y - b.y), default=None)
         holder_opp = min(opps, key=lambda o: math.hypot(o.x - b.x, o.y - b.y), default=None)
         mate_has = holder_mate is not None and math.hypot(holder_mate.x - b.x, holder_mate.y - b.y) < CONTROL_DISTANCE
@@ -189,7 +185,7 @@ class ScriptedChoice:
     name = 'scripted'
 
     def choose(self, wm, pass_success: float, receiver) -> tuple[str, float]:
-        near = min((math.hypot(o.x - wm.me.x, o.y - wm.me.y) for o in _known(wm.opponents)), default=99.0)
+        near = min((math.hypot(o.x - wm.me.x, o.y - wm.me.y) for o in known(wm.opponents)), default=99.0)
         p = pass_success if near < 5.0 else pass_success - 0.15
         return ('pass' if p >= 0.7 else 'dribble'), p
 
