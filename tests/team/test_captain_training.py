@@ -213,7 +213,7 @@ def test_evaluation_against_the_fixed_formations_and_random(tiny):
     assert sum(sum(v.values()) for v in r['captains']['learned']['choices_by_ball_band'].values()) == 2 * 2
     assert r['best_fixed'].startswith('fixed:') and isinstance(r['target_met'], bool)
     assert set(r['learned_minus']) == set(r['captains']) - {'learned'}
-    assert r['learned_minus'][r['best_fixed']]['goal_difference'] == r['learned_minus_best_fixed']['goal_difference']
+    assert r['target_met'] == (r['learned_minus'][r['best_fixed']]['goal_difference_ci'][0] > 0)
     json.dumps(r)
 
 

@@ -555,11 +555,15 @@ def mean_interval(values) -> tuple[float, list[float]]:
     return m, [m - h, m + h]
 
 
+def _paired(a: dict, b: dict, key: str) -> tuple[float, list[float]]:
+    return mean_interval(np.array(a[f'per_match_{key}']) - np.array(b[f'per_match_{key}']))
+
+
 def paired_difference(a: dict, b: dict) -> dict:
     """a's goal difference and ball advance minus b's, match by match (same opponent and seed): mean, 95% CI."""
     out = {}
     for key in ('goal_difference', 'ball_advance'):
-        m, ci = mean_interval(np.array(a[f'per_match_{key}']) - np.array(b[f'per_match_{key}']))
+        m, ci = _paired(a, b, key)
         out[key], out[f'{key}_ci'] = round(m, 3), [round(x, 3) for x in ci]
     return out
 
@@ -603,8 +607,9 @@ def evaluate(seed: int = 0, episodes: int | None = None, weights_dir: Path | Non
     """The learned captain against each fixed formation and the random captain: `episodes` matches each
     (default DEFAULT_EVAL_MATCHES), the same opponents and seeds for every captain, in the Q-table's own
     training setting. Per captain: mean goal difference and ball advance (m, whole match) per match with 95%
-    intervals, and how often it chose each formation by the ball's band; the learned minus the best fixed
-    formation, match by match (paired), with its interval."""
+    intervals, and how often it chose each formation by the ball's band; the learned minus each other captain,
+    match by match (paired), with its interval: the target is met when the one minus the best fixed formation
+    (best_fixed) lies above 0."""
     n = int(episodes or DEFAULT_EVAL_MATCHES)
     path = Path(weights_dir or DEFAULT_OUT) / f'{NAME}.npz'
     table = nets.QTable.load(path, NAME)
@@ -623,17 +628,15 @@ def evaluate(seed: int = 0, episodes: int | None = None, weights_dir: Path | Non
         res.pop('_opponents')
     fixed = [k for k in names if k.startswith('fixed:')]
     best = max(fixed, key=lambda k: results[k]['goal_difference'])
-    diff = np.array(results['learned']['per_match_goal_difference']) - np.array(results[best]['per_match_goal_difference'])
-    dm, dci = mean_interval(diff)
+    _, best_ci = _paired(results['learned'], results[best], 'goal_difference')   # unrounded: it decides the target
     for name in names:                      # the random and fixed captains' choice tables say nothing new
         if name != 'learned':
             results[name].pop('choices_by_ball_band')
     return {
         'captains': results,
         'best_fixed': best,
-        'learned_minus_best_fixed': {'goal_difference': round(dm, 3), 'ci': [round(x, 3) for x in dci]},
         'learned_minus': {k: paired_difference(results['learned'], results[k]) for k in names if k != 'learned'},
-        'target_met': bool(dci[0] > 0),
+        'target_met': bool(best_ci[0] > 0),
         'target': 'learned goal difference above the best fixed formation\'s, paired by opponent and seed, '
                   'with the 95% interval of the difference above 0',
         'matches_per_captain': n,
