@@ -63,6 +63,18 @@ What limits the error (measured for issue 4 on 600 configurations x 12 play-outs
   viewcone says in which arc the closest player is and of which team, not how far away, while how far up the
   field the receiver stands decides most passes and how near the closest opponent is most dribbles. The
   added features (il_individual.dribble_pass) carry that.
+- what is left with those 17 inputs (measured for issue 4 on 4000 fresh configurations, 5 play-outs each,
+  with more inputs recorded beside them): about 10-11% held-out error, and not for want of inputs or of
+  clean labels. Adding the learner's model of every player (position of each opponent and teammate), or even
+  the ground truth (every position, the ball, the learner's body), leaves it at 10-12% with the same nets;
+  the training error is as high (12-13%); the net's errors are not close calls (their mean |margin| is 8 m);
+  the play-outs' own noise explains about 1% (the margin's standard error). The same placement warmed up
+  twice, each time with noise of its own (faces, view phases, the world models), gives the same label 94% of
+  the time (92% after a 12-cycle warm-up): a few per cent of the labels are set by what no input shows (what
+  the other players have seen), and the rest is a function of the placement that nets of 16-64 hidden units
+  do not learn from ~2400 examples (the larger ones overfit; 800 -> 1600 -> 2400 examples: 11.9 -> 10.7 ->
+  10.4%, flattening). Under 5% would take many times the configurations (play-outs run at ~3
+  configurations a second on one core here).
 
 Evaluation (`il eval dribble-pass`): fresh configurations (a random stream no training run uses, whatever
 the seed), both decisions played out on
