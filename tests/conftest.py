@@ -40,16 +40,19 @@ class RosGraph:
     def start(self, name, argv):
         return self.processes.start(name, argv, env=self.env)
 
-    def start_players(self, side: str, n: int, **individual) -> None:
+    def start_players(self, side: str, n: int, **individual) -> list:
         """Players 1..n of a side: for each a skill node and an individual-strategy node with these
-        parameters (besides side and unum)."""
+        parameters (besides side and unum). Returns the processes started."""
         from il_cli.processes import python_node
         from il_msgs_py import contract
+        started = []
         for unum in range(1, n + 1):
             ns = contract.player_namespace(side, unum)
             base = {'side': side, 'unum': unum}
-            self.start(f'{ns}/skills', python_node('il_skills.node', 'skills', ns, base))
-            self.start(f'{ns}/individual', python_node('il_individual.node', 'individual', ns, {**base, **individual}))
+            started.append(self.start(f'{ns}/skills', python_node('il_skills.node', 'skills', ns, base)))
+            started.append(self.start(f'{ns}/individual', python_node('il_individual.node', 'individual', ns,
+                                                                      {**base, **individual})))
+        return started
 
     def spin_until(self, condition, timeout=20.0, what='condition'):
         end = time.monotonic() + timeout

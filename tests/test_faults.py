@@ -33,13 +33,7 @@ def test_sim_killed_players_notice_and_a_new_sim_resumes(ros_graph, tmp_path):
     sim_params = {'players_left': 1, 'players_right': 1, 'seed': 5, 'command_timeout': 0.3, 'half_time': 100000,
                   'wait_for_players': 2, 'checkpoint': str(ckpt), 'checkpoint_period': 20, 'resume': True}
     sim = g.start('/sim', python_node('il_sim.node', 'sim', '', sim_params))
-    players = []
-    for side in contract.SIDES:
-        ns = contract.player_namespace(side, 1)
-        base = {'side': side, 'unum': 1}
-        players.append(g.start(f'{ns}/skills', python_node('il_skills.node', 'skills', ns, base)))
-        players.append(g.start(f'{ns}/individual', python_node('il_individual.node', 'individual', ns,
-                                                               {**base, 'policy': 'scripted'})))
+    players = [p for side in contract.SIDES for p in g.start_players(side, 1, policy='scripted')]
     worlds = {}
     after_kill = []
 

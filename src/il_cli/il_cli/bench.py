@@ -145,7 +145,8 @@ def measure_match(players: int, cycles: int, mode: str = 'sync') -> dict:
         if len(player) == 2 and time.monotonic() - last_union > 2.0:    # pagemap reads are not free
             last_union = time.monotonic()
             mb = _union_mb(player)
-            union = mb if union is None or (mb is not None and mb > union) else union
+            if mb is not None:
+                union = max(union or 0.0, mb)
         time.sleep(0.5)
     sim_log = (out_dir / 'match.run' / 'logs' / 'sim.log').read_text()
     m = re.search(r'ran (\d+) cycles in ([\d.]+) s: ([\d.]+) cycles/s; percept-to-command latency median '
