@@ -20,15 +20,20 @@ os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(Path(__file__).resol
 _domains = itertools.count(101 + (os.getpid() % 8) * 16)
 
 
+def fresh_domain() -> int:
+    domain = next(_domains)
+    if domain > 232:
+        raise RuntimeError('ran out of test domains')
+    return domain
+
+
 class RosGraph:
     """A ROS 2 context in this test process on the test's own domain, plus the processes it starts."""
 
     def __init__(self, tmp_path):
         import rclpy
         from il_cli.processes import ProcessGroup
-        self.domain = next(_domains)
-        if self.domain > 232:
-            raise RuntimeError('ran out of test domains')
+        self.domain = fresh_domain()
         self.env = dict(os.environ, ROS_DOMAIN_ID=str(self.domain))
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=self.domain)
@@ -71,6 +76,12 @@ class RosGraph:
         self.executor.shutdown()
         self.node.destroy_node()
         self.context.try_shutdown()
+
+
+@pytest.fixture
+def ros_domain() -> int:
+    """A ROS_DOMAIN_ID of the test's own, for a test that starts its processes itself."""
+    return fresh_domain()
 
 
 @pytest.fixture

@@ -1,15 +1,38 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!-- Fast DDS participant defaults for every il process (FASTRTPS_DEFAULT_PROFILES_FILE; ./run and `il` set
-     it unless it is already set). A new participant announces itself ten times in its first half second,
-     and every participant every 1 s instead of every 3 s, so a node that starts late or is restarted is
-     matched within about a second (a restarted skill node plays again 9-13 cycles after it is up, against
-     12-21 with 3 s); a dead one is dropped after 10 s instead of 20. Announcing every 0.25 s matched a
-     little sooner (6-10 cycles) but cost an 11 v 11 match (47 participants, each announcing to all the
-     others) about a fifth of its speed. -->
+     it unless it is already set).
+
+     Discovery on one host. Under ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST there is no multicast: a
+     participant announces itself to 127.0.0.1 at the ports of participant ids 0, 1, ... up to the UDP
+     transport's maxInitialPeersRange, and rmw_fastrtps (Jazzy) sets that range to 32. An 11 v 11 match has 48
+     participants (47 nodes and il match), and two participants whose ids are both 32 or more never learn of
+     each other: the last-started players' skill and individual nodes were never linked (measured: of 40
+     participants, each of ids 32-39 saw 33 nodes, all but the other seven). The UDPv4 transport below comes
+     first in the participant's transports, so it is the one that expands the initial peers: 64 ids, room for
+     a full match plus the ros2 CLI's own processes. rmw still adds its own UDPv4 transport (and the shared
+     memory one that carries the data) after it, so discovery datagrams go out twice: an 11 v 11 match ran at
+     16.6-18.4 cycles/s, against 17.5-18.9 with ids 32-63 listed port by port as initial peers instead (no
+     second transport, but the ports depend on ROS_DOMAIN_ID: a file per domain). Outside LOCALHOST discovery uses multicast, the range does not matter, and
+     this transport is the only one (UDP, no shared memory).
+
+     Announcements. A new participant announces itself ten times in its first half second, and every
+     participant every 1 s instead of every 3 s, so a node that starts late or is restarted is matched within
+     about a second (a restarted skill node plays again 9-13 cycles after it is up, against 12-21 with 3 s); a
+     dead one is dropped after 10 s instead of 20. Announcing every 0.25 s matched a little sooner (6-10
+     cycles) but cost an 11 v 11 match about a fifth of its speed. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>il_udpv4</transport_id>
+        <type>UDPv4</type>
+        <maxInitialPeersRange>64</maxInitialPeersRange>
+      </transport_descriptor>
+    </transport_descriptors>
     <participant profile_name="il_participant" is_default_profile="true">
       <rtps>
+        <userTransports><transport_id>il_udpv4</transport_id></userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
         <builtin>
           <discovery_config>
             <leaseDuration><sec>10</sec></leaseDuration>
