@@ -10,10 +10,11 @@
      participants, each of ids 32-39 saw 33 nodes, all but the other seven). The UDPv4 transport below comes
      first in the participant's transports, so it is the one that expands the initial peers: 64 ids, room for
      a full match plus the ros2 CLI's own processes. rmw still adds its own UDPv4 transport (and the shared
-     memory one that carries the data) after it, so discovery datagrams go out twice: an 11 v 11 match ran at
-     16.6-18.4 cycles/s, against 17.5-18.9 with ids 32-63 listed port by port as initial peers instead (no
-     second transport, but the ports depend on ROS_DOMAIN_ID: a file per domain). Outside LOCALHOST discovery uses multicast, the range does not matter, and
-     this transport is the only one (UDP, no shared memory).
+     memory one that carries the data) after it, so discovery datagrams go out twice. Listing ids 32-63 port
+     by port as initial peers instead sends each once, but the ports depend on ROS_DOMAIN_ID (a file per
+     domain); measured at 11 v 11 against it, the spread between runs was as large as the difference
+     (bench/README.md). Outside LOCALHOST discovery uses multicast, the range does not matter, and this
+     transport is the only one (UDP, no shared memory).
 
      Announcements. A new participant announces itself ten times in its first half second, and every
      participant every 1 s instead of every 3 s, so a node that starts late or is restarted is matched within
