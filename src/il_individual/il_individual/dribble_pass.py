@@ -31,9 +31,10 @@ goal_sin >= 0 and never has to learn the symmetry.
   (goal_dist). Distances in m, capped at FAR (40 m: farther, the goal line does not limit a play-out of the
   training's horizon, and an opponent that far does not take part).
 
-The max-min receiver is the pass skill's (il_skills.skills.passing) among the known teammates more than
-RECEIVER_MIN_DIST m away: il_individual.strategy finds it (and its P(success)) and hands both to
-`LearnedChoice.choose`; the training finds it the same way (il_individual.training.dribble_pass.receiver_of).
+The max-min receiver is the pass skill's (il_skills.skills.passing) among `pass_candidates` (the known
+teammates more than RECEIVER_MIN_DIST m away): il_individual.strategy finds it and its P(success) with
+`best_pass` and hands both to `LearnedChoice.choose`; the training does the same
+(il_individual.training.dribble_pass.receiver_of).
 
 Its output (sigmoid): P(pass is better), the probability that passing to the pass skill's max-min receiver
 gains more reward than dribbling, where reward = distance gained - 0.01 x time consumed (the labels:
@@ -99,6 +100,18 @@ def _opponents(wm) -> list:
     """The opponents the learner knows, as the viewcone counts them (passing.known, and tracked players
     whose team it could not tell)."""
     return known(wm.opponents) + [t for t in known(getattr(wm, 'players', ())) if getattr(t, 'side', 'us') is None]
+
+
+def pass_candidates(wm) -> list:
+    """The teammates a pass may go to: those the pass skill counts as known, more than RECEIVER_MIN_DIST m
+    from the learner."""
+    return [t for t in known(wm.teammates) if math.hypot(t.x - wm.me.x, t.y - wm.me.y) > RECEIVER_MIN_DIST]
+
+
+def best_pass(wm, pass_skill, mates: list, opponents: list) -> tuple:
+    """(the pass skill's max-min receiver among mates against opponents, its max-min P(success))."""
+    receiver, S = pass_skill.choose_receiver(wm, mates, opponents)
+    return receiver, float(S.min(axis=1).max())
 
 
 def _wrap(a: float) -> float:

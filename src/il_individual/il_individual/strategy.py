@@ -94,8 +94,7 @@ class Individual:
     # -- aggressive --------------------------------------------------------------------------------------
     def _aggressive(self, kind: str, wm) -> Decision:
         gx, gy = wm.opponent_goal
-        mates = [t for t in known(wm.teammates)
-                 if math.hypot(t.x - wm.me.x, t.y - wm.me.y) > dribble_pass.RECEIVER_MIN_DIST]
+        mates = dribble_pass.pass_candidates(wm)
         opps = known(wm.opponents)
         scores = {}
         if self.randomize:
@@ -108,8 +107,8 @@ class Individual:
             if p_goal >= SHOOT_MIN:
                 return Decision(kind, 'shoot', scores=scores, reason='in range with a good aim')
         if mates:
-            receiver, S = self.skills['pass'].choose_receiver(wm, mates, opps)
-            scores['pass_success'] = round(float(S.min(axis=1).max()), 3)
+            receiver, success = dribble_pass.best_pass(wm, self.skills['pass'], mates, opps)
+            scores['pass_success'] = round(success, 3)
             if receiver.unum is not None:
                 scores['receiver'] = receiver.unum
         nearest = min((math.hypot(o.x - wm.me.x, o.y - wm.me.y) for o in opps), default=99.0)

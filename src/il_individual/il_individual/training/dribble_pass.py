@@ -268,12 +268,10 @@ def receiver_of(wm, skills):
     """(the pass skill's max-min receiver among the teammates the learner knows (TrackedPlayer), its max-min
     P(success)), or (None, 0.0)."""
     from il_skills.skills import passing
-    mates = [t for t in passing.known(wm.teammates)
-             if math.hypot(t.x - wm.me.x, t.y - wm.me.y) > runtime.RECEIVER_MIN_DIST and t.unum is not None]
+    mates = [t for t in runtime.pass_candidates(wm) if t.unum is not None]
     if not mates or wm.ball is None or not wm.kickable():
         return None, 0.0
-    receiver, S = skills['pass'].choose_receiver(wm, mates, passing.known(wm.opponents))
-    return receiver, float(S.min(axis=1).max())
+    return runtime.best_pass(wm, skills['pass'], mates, passing.known(wm.opponents))
 
 
 def prepare(cfg, rng, B: int, skills):
