@@ -13,6 +13,7 @@ keys/ folder) to sign its commands with; the simulator refuses commands without 
 """
 from __future__ import annotations
 
+import faulthandler
 import json
 import os
 import shlex
@@ -38,6 +39,11 @@ LAYERS = ('skills', 'individual', 'captain')
 # processes started at once) and, in real time, for the burst of discovery work of 47 processes finding
 # each other to pass, which otherwise makes the first cycles' commands late
 START_DELAY_S = 2.0
+# Fast DDS 2.14 can deadlock tearing down this process's participant (seen once in ~20 11 v 11 matches: the
+# main thread in DataWriterImpl's destructor, the event thread in PDP::check_remote_participant_liveliness,
+# while 47 participants left at once). By then the match is over and reported; a hang that long ends the
+# process (exit code 1, with the threads' tracebacks on stderr) instead of never returning.
+ROS_SHUTDOWN_TIMEOUT_S = 20.0
 MAX_RESTARTS = 3        # per node: one that keeps dying (a broken weights file) is not restarted for ever
 IMPLEMENTATIONS = {
     'skills': ('learned', 'chase'),
@@ -368,18 +374,24 @@ def run(args) -> int:
     finally:
         group.stop_all()
         log.close()
+    try:
+        g = state['game']
+        if g is None:
+            raise CliError('no game state was received from the simulator')
+        print(f'final score {g.score_left}:{g.score_right} after {g.cycle} cycles ({g.play_mode}); log {log.path}',
+              flush=True)
+        if args.render:
+            from .render import read_log, render
+            for path in render(read_log(log.path), args.render):
+                print(f'wrote {path}', flush=True)
+        if args.json:
+            print(json.dumps({'score': [g.score_left, g.score_right], 'cycles': g.cycle, 'log': str(log.path)}),
+                  flush=True)
+        return 0
+    finally:
+        # faulthandler's watchdog is a C thread: it fires even while the main thread holds the GIL in C++
+        faulthandler.dump_traceback_later(ROS_SHUTDOWN_TIMEOUT_S, exit=True)
         node.destroy_node()
         rclpy.try_shutdown()
-    g = state['game']
-    if g is None:
-        raise CliError('no game state was received from the simulator')
-    print(f'final score {g.score_left}:{g.score_right} after {g.cycle} cycles ({g.play_mode}); log {log.path}',
-          flush=True)
-    if args.render:
-        from .render import read_log, render
-        for path in render(read_log(log.path), args.render):
-            print(f'wrote {path}', flush=True)
-    if args.json:
-        print(json.dumps({'score': [g.score_left, g.score_right], 'cycles': g.cycle, 'log': str(log.path)}))
-    return 0
+        faulthandler.cancel_dump_traceback_later()
 
