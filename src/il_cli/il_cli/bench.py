@@ -116,9 +116,11 @@ def _remaps(pid: int) -> dict[str, str]:
     return dict(a.split(':=', 1) for a in argv if a.startswith(('__node:=', '__ns:=')))
 
 
-def measure_match(players: int, cycles: int, mode: str = 'sync') -> dict:
-    """One `il match` of `cycles` cycles: cycles/s and latency (from the simulator's log), and the peak
-    resident memory of each kind of node process."""
+def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = False) -> dict:
+    """One `il match` of `cycles` cycles: cycles/s and latency (from the simulator's log); with `memory`, also
+    the peak resident memory of each kind of node process, sampled from /proc twice a second while it runs.
+    The sampling takes CPU from the match (on this 2-core machine it cost about 1 cycle/s at 11 v 11 and
+    made ~2.5% of real-time commands late in one run), so the speed figures come from runs without it."""
     import re
     import subprocess
     import tempfile
@@ -132,6 +134,9 @@ def measure_match(players: int, cycles: int, mode: str = 'sync') -> dict:
     union = None                                         # peak of one player's two processes together
     last_union = 0.0
     while proc.poll() is None:
+        time.sleep(0.5)
+        if not memory:
+            continue
         player = []
         for pid in _children(proc.pid):
             remaps = _remaps(pid)
@@ -147,41 +152,46 @@ def measure_match(players: int, cycles: int, mode: str = 'sync') -> dict:
             mb = _union_mb(player)
             if mb is not None:
                 union = max(union or 0.0, mb)
-        time.sleep(0.5)
     sim_log = (out_dir / 'match.run' / 'logs' / 'sim.log').read_text()
     m = re.search(r'ran (\d+) cycles in ([\d.]+) s: ([\d.]+) cycles/s; percept-to-command latency median '
                   r'([\d.na]+) ms, p99 ([\d.na]+) ms', sim_log)
     late = re.search(r'(\d+) commands, (\d+) late', sim_log)
-    by_kind: dict[str, list[tuple[float, float]]] = {}
-    for kind, rss, pss in peak.values():
-        by_kind.setdefault(kind, []).append((rss, pss))
     rate = float(m.group(3)) if m else 0.0
-    row = {'players_per_side': players, 'mode': mode, 'processes': len(peak),
+    # the processes il match starts: the simulator, a skill and an individual node per player, a captain a side
+    row = {'players_per_side': players, 'mode': mode, 'processes': 1 + 4 * players + 2,
            'cycles_per_s': rate, 'realtime_ratio': round(rate / REAL_TIME, 2),
            'latency_median_ms': float(m.group(4)) if m else None, 'latency_p99_ms': float(m.group(5)) if m else None,
            'late_fraction': round(int(late.group(2)) / max(int(late.group(1)), 1), 4) if late else None,
-           'rss_mb_max': {k: round(max(r for r, _ in v), 1) for k, v in by_kind.items()},
-           'pss_mb_max': {k: round(max(p for _, p in v), 1) for k, v in by_kind.items()}}
-    for size in ('rss', 'pss'):
-        top = row[f'{size}_mb_max']
-        row[f'player_two_processes_{size}_mb'] = round(top.get('skills', 0) + top.get('individual', 0), 1)
-    row['player_two_processes_union_mb'] = round(union, 1) if union is not None else None
+           'memory_sampled': memory}
+    if memory:
+        by_kind: dict[str, list[tuple[float, float]]] = {}
+        for kind, rss, pss in peak.values():
+            by_kind.setdefault(kind, []).append((rss, pss))
+        row['rss_mb_max'] = {k: round(max(r for r, _ in v), 1) for k, v in by_kind.items()}
+        row['pss_mb_max'] = {k: round(max(p for _, p in v), 1) for k, v in by_kind.items()}
+        for size in ('rss', 'pss'):
+            top = row[f'{size}_mb_max']
+            row[f'player_two_processes_{size}_mb'] = round(top.get('skills', 0) + top.get('individual', 0), 1)
+        row['player_two_processes_union_mb'] = round(union, 1) if union is not None else None
     return row
 
 
 def run_match(args) -> int:
     results = []
-    runs = [(n, 'sync') for n in args.sizes] + ([(max(args.sizes), 'realtime')] if args.realtime else [])
-    for n, mode in runs:
+    out = sys.stderr if args.json else sys.stdout
+    for n, mode in [(n, 'sync') for n in args.sizes] + ([(max(args.sizes), 'realtime')] if args.realtime else []):
         row = measure_match(n, args.cycles, mode)
         results.append(row)
         print(f"{n:2d} v {n:<2d} {mode:8s} {row['processes']:2d} processes  {row['cycles_per_s']:7.1f} cycles/s = "
               f"x{row['realtime_ratio']:<5} real time  latency median {row['latency_median_ms']} ms "
-              f"p99 {row['latency_p99_ms']} ms  late {row['late_fraction']}  player's two processes "
-              f"RSS {row['player_two_processes_rss_mb']} MB, together {row['player_two_processes_union_mb']} MB "
-              f"(PSS {row['player_two_processes_pss_mb']} MB)  "
-              f"peak RSS {row['rss_mb_max']}",
-              file=sys.stderr if args.json else sys.stdout, flush=True)
+              f"p99 {row['latency_p99_ms']} ms  late {row['late_fraction']}", file=out, flush=True)
+    n = max(args.sizes)
+    row = measure_match(n, args.cycles, 'sync', memory=True)
+    results.append(row)
+    print(f"{n:2d} v {n:<2d} memory   {row['processes']:2d} processes  player's two processes "
+          f"RSS {row['player_two_processes_rss_mb']} MB, together {row['player_two_processes_union_mb']} MB "
+          f"(PSS {row['player_two_processes_pss_mb']} MB)  peak RSS {row['rss_mb_max']}  "
+          f"(a run of its own: {row['cycles_per_s']:.1f} cycles/s while sampled)", file=out, flush=True)
     if args.json:
         print(json.dumps({'results': results}))
     return 0
