@@ -22,6 +22,13 @@ def add_parser(sub) -> None:
     m.add_argument('--realtime', action='store_true', help='also run the largest size in realtime mode (late commands)')
     m.add_argument('--json', action='store_true', help='print one JSON line {"results": [...]}')
     m.set_defaults(run=run_match)
+    g = which.add_parser('messaging', help="CPU a message delivery costs between two node processes, against the "
+                                           "CPU a cycle can take at 10x real time")
+    g.add_argument('--round-trips', type=int, default=3000, help='messages bounced back and forth (default 3000)')
+    g.add_argument('--bytes', type=int, default=1900, help='payload of each message (default 1900: the mean '
+                                                           'percept of an 11 v 11 match, visual included)')
+    g.add_argument('--json', action='store_true', help='print one JSON line of the result')
+    g.set_defaults(run=run_messaging)
 
 
 TARGETS = {(1, False): 2_000_000, (11, False): 100_000, (1, True): 200_000, (11, True): 20_000}
@@ -107,6 +114,19 @@ def _children(pid: int) -> set[int]:
     return out
 
 
+def _cpu_seconds(pids) -> float:
+    """User + system CPU time the processes have used so far, seconds (/proc/<pid>/stat)."""
+    tick = os.sysconf('SC_CLK_TCK')
+    total = 0
+    for pid in pids:
+        try:
+            fields = open(f'/proc/{pid}/stat').read().rsplit(')', 1)[1].split()
+        except OSError:
+            continue
+        total += int(fields[11]) + int(fields[12])          # utime, stime (fields 14 and 15 of stat)
+    return total / tick
+
+
 def _remaps(pid: int) -> dict[str, str]:
     """The name remappings of a node process's command line ('__node', '__ns': their values); {} if none."""
     try:
@@ -124,12 +144,23 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
     import re
     import subprocess
     import tempfile
+    import threading
     import time
     from pathlib import Path
     out_dir = Path(tempfile.mkdtemp(prefix='il-bench-'))
     argv = [sys.executable, '-m', 'il_cli.main', 'match', '--players', str(players), '--cycles', str(cycles),
             '--mode', mode, '--log', str(out_dir / 'match.jsonl')]
-    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    # CPU time of the whole match at its progress lines (every 2 s): (cycle, seconds summed over its processes)
+    cpu_at: list[tuple[int, float]] = []
+
+    def read_progress():
+        for line in proc.stdout:
+            found = re.match(r'cycle\s+(\d+)', line)
+            if found:
+                cpu_at.append((int(found.group(1)), _cpu_seconds(_children(proc.pid) | {proc.pid})))
+    reader = threading.Thread(target=read_progress, daemon=True)
+    reader.start()
     peak: dict[int, tuple[str, float, float]] = {}       # pid -> kind, peak RSS, peak PSS
     union = None                                         # peak of one player's two processes together
     last_union = 0.0
@@ -152,6 +183,7 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
             mb = _union_mb(player)
             if mb is not None:
                 union = max(union or 0.0, mb)
+    reader.join(timeout=5.0)
     sim_log = (out_dir / 'match.run' / 'logs' / 'sim.log').read_text()
     m = re.search(r'ran (\d+) cycles in ([\d.]+) s: ([\d.]+) cycles/s; percept-to-command latency median '
                   r'([\d.na]+) ms, p99 ([\d.na]+) ms', sim_log)
@@ -163,6 +195,14 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
            'latency_median_ms': float(m.group(4)) if m else None, 'latency_p99_ms': float(m.group(5)) if m else None,
            'late_fraction': round(int(late.group(2)) / max(int(late.group(1)), 1), 4) if late else None,
            'memory_sampled': memory}
+    # the CPU a cycle takes, summed over every process of the match (il match too), between its first and
+    # last progress lines (start-up and teardown left out): what a match on few cores is bound by
+    if len(cpu_at) >= 2 and cpu_at[-1][0] > cpu_at[0][0]:
+        (c0, s0), (c1, s1) = cpu_at[0], cpu_at[-1]
+        row['cpu_ms_per_cycle'] = round((s1 - s0) / (c1 - c0) * 1e3, 1)
+        row['cpu_bound_cycles_per_s'] = round(os.cpu_count() * 1e3 / row['cpu_ms_per_cycle'], 1)
+    else:
+        row['cpu_ms_per_cycle'] = row['cpu_bound_cycles_per_s'] = None
     if memory:
         by_kind: dict[str, list[tuple[float, float]]] = {}
         for kind, rss, pss in peak.values():
@@ -184,7 +224,9 @@ def run_match(args) -> int:
         results.append(row)
         print(f"{n:2d} v {n:<2d} {mode:8s} {row['processes']:2d} processes  {row['cycles_per_s']:7.1f} cycles/s = "
               f"x{row['realtime_ratio']:<5} real time  latency median {row['latency_median_ms']} ms "
-              f"p99 {row['latency_p99_ms']} ms  late {row['late_fraction']}", file=out, flush=True)
+              f"p99 {row['latency_p99_ms']} ms  late {row['late_fraction']}  CPU {row['cpu_ms_per_cycle']} ms a cycle "
+              f"(all processes; {os.cpu_count()} cores: at most {row['cpu_bound_cycles_per_s']} cycles/s)",
+              file=out, flush=True)
     n = max(args.sizes)
     row = measure_match(n, args.cycles, 'sync', memory=True)
     results.append(row)
@@ -195,3 +237,23 @@ def run_match(args) -> int:
     if args.json:
         print(json.dumps({'results': results}))
     return 0
+
+
+def run_messaging(args) -> int:
+    from .bench_messaging import measure
+    if args.round_trips < 1 or args.bytes < 0:
+        print('il bench messaging: --round-trips must be at least 1 and --bytes at least 0', file=sys.stderr)
+        return 2
+    row = measure(args.round_trips, args.bytes)
+    # the baseline: what a cycle may cost, all processes together, for 10x real time on this machine's cores
+    budget_ms = os.cpu_count() * 1e3 / (10 * REAL_TIME)
+    row['cpu_ms_per_cycle_at_10x_real_time'] = budget_ms
+    row['deliveries_that_fill_it'] = int(budget_ms * 1e3 / row['cpu_us_per_delivery'])
+    print(f"one delivery of {args.bytes} bytes between two node processes: {row['cpu_us_per_delivery']} us of CPU "
+          f"(both processes), round trip {row['wall_us_per_round_trip']} us; at 10x real time {os.cpu_count()} "
+          f"cores give {budget_ms:.0f} ms of CPU a cycle = {row['deliveries_that_fill_it']} such deliveries "
+          f"and nothing else", file=sys.stderr if args.json else sys.stdout, flush=True)
+    if args.json:
+        print(json.dumps(row))
+    return 0
+
