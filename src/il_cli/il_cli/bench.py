@@ -244,7 +244,11 @@ def run_messaging(args) -> int:
     if args.round_trips < 1 or args.bytes < 0:
         print('il bench messaging: --round-trips must be at least 1 and --bytes at least 0', file=sys.stderr)
         return 2
-    row = measure(args.round_trips, args.bytes)
+    try:
+        row = measure(args.round_trips, args.bytes)
+    except RuntimeError as e:
+        print(f'il bench messaging: {e}', file=sys.stderr)
+        return 1
     # the baseline: what a cycle may cost, all processes together, for 10x real time on this machine's cores
     budget_ms = os.cpu_count() * 1e3 / (10 * REAL_TIME)
     row['cpu_ms_per_cycle_at_10x_real_time'] = budget_ms

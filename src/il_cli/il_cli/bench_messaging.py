@@ -64,21 +64,30 @@ def worker(role: str, n: int, size: int) -> None:
 
 
 def measure(n: int, size: int, timeout: float = 120.0) -> dict:
-    """CPU a delivery costs (µs, both processes summed) over n round trips of `size`-byte messages."""
+    """CPU a delivery costs (µs, both processes summed) over n round trips of `size`-byte messages.
+    RuntimeError when a side fails or the two do not finish within `timeout` seconds (both are stopped)."""
     argv = [sys.executable, '-m', 'il_cli.bench_messaging']
-    echo = subprocess.Popen(argv + ['echo', str(n), str(size)], stdout=subprocess.PIPE, text=True)
-    send = subprocess.Popen(argv + ['send', str(n), str(size)], stdout=subprocess.PIPE, text=True)
+    procs = [subprocess.Popen(argv + [role, str(n), str(size)], stdout=subprocess.PIPE, text=True)
+             for role in ('echo', 'send')]
     sides = {}
-    for proc in (send, echo):
-        out, _ = proc.communicate(timeout=timeout)
-        if proc.returncode != 0:
-            raise RuntimeError(f'bench_messaging worker exited with code {proc.returncode}')
-        line = json.loads(out.strip().splitlines()[-1])
-        sides[line['role']] = line
+    try:
+        for proc in procs:
+            out, _ = proc.communicate(timeout=timeout)
+            if proc.returncode != 0:
+                raise RuntimeError(f'a bench_messaging worker exited with code {proc.returncode}')
+            line = json.loads(out.strip().splitlines()[-1])
+            sides[line['role']] = line
+    except subprocess.TimeoutExpired:
+        raise RuntimeError(f'the two bench_messaging workers did not finish {n} round trips in {timeout:.0f} s '
+                           f'(do they share ROS_DOMAIN_ID and discovery?)') from None
+    finally:
+        for proc in procs:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
     cpu = sides['send']['cpu_s'] + sides['echo']['cpu_s']
     return {'round_trips': n, 'bytes': size, 'cpu_us_per_delivery': round(cpu / (2 * n) * 1e6, 1),
             'wall_us_per_round_trip': round(sides['send']['wall_s'] / n * 1e6, 1)}
-
 
 if __name__ == '__main__':
     worker(sys.argv[1], int(sys.argv[2]), int(sys.argv[3]))
