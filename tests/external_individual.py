@@ -1,5 +1,10 @@
 """A third-party individual-strategy node that knows nothing of il but the contract: it asks its skill node
-to intercept every cycle. Used to show that `il match --<side>-individual cmd:...` swaps a layer."""
+to intercept every cycle. Used to show that `il match --<side>-individual cmd:...` swaps a layer.
+
+    external_individual.py SIDE UNUM [TOPIC]
+
+TOPIC (default: skill, the contract's) is the name under /SIDE/pUNUM/ it publishes its requests on: another
+name plays a third-party node with a bug, whose requests never reach the skill node."""
 import json
 import sys
 
@@ -10,9 +15,10 @@ from std_msgs.msg import String
 
 def main():
     side, unum = sys.argv[1], int(sys.argv[2])
+    topic = sys.argv[3] if len(sys.argv) > 3 and not sys.argv[3].startswith('--') else 'skill'
     rclpy.init(args=sys.argv)
     node = rclpy.create_node('individual', namespace=f'/{side}/p{unum}')
-    pub = node.create_publisher(String, f'/{side}/p{unum}/skill', QoSProfile(depth=5))
+    pub = node.create_publisher(String, f'/{side}/p{unum}/{topic}', QoSProfile(depth=5))
 
     def on_percept(msg):
         cycle = json.loads(msg.data)['cycle']

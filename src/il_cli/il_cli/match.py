@@ -208,6 +208,24 @@ class MatchLog:
         self.file.close()
 
 
+
+def inputs_never_taken(group: ProcessGroup, teams: list[Side]) -> dict[str, list[str]]:
+    """node name -> the input topics it took no message from in the whole match, by the count each il node
+    logs as it exits (external nodes log none and are left out), but for the inputs of a layer run as
+    'none' (nobody publishes them). The ROS graph cannot show this: it lists both ends of a topic even when
+    DDS never linked them."""
+    unpublished = {s.name: {topic for topic, layer in (('skill', s.individual), ('strategy', s.captain))
+                            if layer == 'none'} for s in teams}
+    out = {}
+    for node in {n.log_path: n for n in group.nodes}.values():   # a restarted node: its last process
+        side = node.name.strip('/').split('/')[0]
+        taken = node.inputs_taken() or {}
+        missing = sorted(t for t, count in taken.items() if count == 0 and t not in unpublished.get(side, ()))
+        if missing:
+            out[node.name] = missing
+    return out
+
+
 def run(args) -> int:
     import rclpy
     from rclpy.node import Node
@@ -378,6 +396,10 @@ def run(args) -> int:
         g = state['game']
         if g is None:
             raise CliError('no game state was received from the simulator')
+        silent = inputs_never_taken(group, sides(args))
+        for name, topics in silent.items():
+            print(f'{name} never received {", ".join(topics)} in {g.cycle} cycles (its own count): no node '
+                  f'publishing it reached it', flush=True)
         print(f'final score {g.score_left}:{g.score_right} after {g.cycle} cycles ({g.play_mode}); log {log.path}',
               flush=True)
         if args.render:
@@ -385,8 +407,8 @@ def run(args) -> int:
             for path in render(read_log(log.path), args.render):
                 print(f'wrote {path}', flush=True)
         if args.json:
-            print(json.dumps({'score': [g.score_left, g.score_right], 'cycles': g.cycle, 'log': str(log.path)}),
-                  flush=True)
+            print(json.dumps({'score': [g.score_left, g.score_right], 'cycles': g.cycle, 'log': str(log.path),
+                              'inputs_never_received': silent}), flush=True)
         return 0
     finally:
         # faulthandler's watchdog is a C thread: it fires even while the main thread holds the GIL in C++

@@ -1,7 +1,9 @@
 """Start ROS 2 nodes as OS processes, watch them, and stop every one of them by PID."""
 from __future__ import annotations
 
+import ast
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -9,6 +11,8 @@ import time
 from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
+
+_ACCEPTED = re.compile(r"\]: accepted (\{[^}]*\}); rejected")
 
 
 @dataclass
@@ -25,6 +29,23 @@ class NodeProcess:
                 return list(deque(f, maxlen=lines))
         except OSError:
             return []
+
+    def inputs_taken(self) -> dict[str, int] | None:
+        """The messages this node took per input topic, from the summary every il node logs as it exits
+        (il_msgs_py.rejections: "accepted {'percept': 300, 'skill': 0}; ..."), the last one in its log; None
+        for a node that logged none (an external node, one that was killed)."""
+        try:
+            with open(self.log_path, errors='replace') as f:
+                found = [m for m in map(_ACCEPTED.search, f) if m]
+        except OSError:
+            return None
+        if not found:
+            return None
+        try:
+            taken = ast.literal_eval(found[-1].group(1))
+        except (ValueError, SyntaxError):
+            return None
+        return taken if isinstance(taken, dict) else None
 
 
 def python_node(module: str, node_name: str, namespace: str, params: dict) -> list[str]:

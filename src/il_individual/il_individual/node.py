@@ -95,7 +95,7 @@ class IndividualNode(Node):
         self.announced = -1         # `decided` cycle of the last strategy this player announced as captain
         self.last_percept_wall = None
         self.say_once = SayOnce(self.get_logger().warning)
-        self.rejections = Rejections(self.get_logger().warning)
+        self.rejections = Rejections(self.get_logger().warning, inputs=('percept', 'strategy', 'command'))
         s, u = self.side, self.unum
         self.skill_pub = self.create_publisher(String, contract.skill_topic(s, u), topic_qos('skill'))
         self.decision_pub = self.create_publisher(String, contract.decision_topic(s, u), topic_qos('decision'))

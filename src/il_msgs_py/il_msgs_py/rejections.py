@@ -8,11 +8,13 @@ from .messages import ContractError
 
 
 class Rejections:
-    """Counts the messages a node refused, by 'topic:field', and logs the first of each reason."""
+    """Counts the messages a node took, by topic, and those it refused, by 'topic:field' (logging the first of
+    each reason). `inputs`: the topics the node reads; they are counted from 0, so that the summary shows an
+    input that never arrived (a publisher that never linked, a third-party node publishing elsewhere)."""
 
-    def __init__(self, log: Callable[[str], None]):
+    def __init__(self, log: Callable[[str], None], inputs: tuple[str, ...] = ()):
         self.counts: Counter = Counter()
-        self.accepted: Counter = Counter()
+        self.accepted: Counter = Counter({topic: 0 for topic in inputs})
         self.log = log
 
     def decode(self, cls, msg, topic: str):

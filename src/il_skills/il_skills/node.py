@@ -47,7 +47,7 @@ class SkillNode(Node):
         self.last_command: Command | None = None
         self.said = -1                              # cycle of the last request whose `say` was sent
         self.say_once = SayOnce(self.get_logger().warning)
-        self.rejections = Rejections(self.get_logger().warning)
+        self.rejections = Rejections(self.get_logger().warning, inputs=('percept', 'skill'))
         s, u = self.side, self.unum
         self.command_pub = self.create_publisher(String, contract.command_topic(s, u), topic_qos('command'))
         self.summary_pub = self.create_publisher(String, contract.world_model_topic(s, u), topic_qos('world_model'))

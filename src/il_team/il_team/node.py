@@ -73,7 +73,7 @@ class CaptainNode(Node):
         path = Path(g('policy_path')) if g('policy_path') else None
         self.policy = make_policy(g('policy'), path, sorted(self.formations), rng)
         self.wm = WorldModel(self.side, self.unum)
-        self.rejections = Rejections(self.get_logger().warning)
+        self.rejections = Rejections(self.get_logger().warning, inputs=('percept', 'command'))
         self.next_decision: int | None = None
         self.ball_at_decision: float | None = None
         self.formation: str | None = None

@@ -1,0 +1,89 @@
+"""What `il match` says of a node's inputs: the count every il node logs as it exits, read back from its
+log, and the inputs a node never received (a publisher DDS never linked to it, a third-party node
+publishing on the wrong topic) named at the end of the match."""
+import json
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from il_cli.match import Side, inputs_never_taken
+from il_cli.processes import NodeProcess
+from il_msgs_py.messages import SkillRequest
+from il_msgs_py.rejections import Rejections
+from std_msgs.msg import String
+
+HERE = Path(__file__).resolve().parent
+
+
+def test_declared_inputs_are_counted_from_zero_and_bad_ones_by_reason():
+    logged = []
+    r = Rejections(logged.append, inputs=('percept', 'skill'))
+    assert r.summary() == "accepted {'percept': 0, 'skill': 0}; rejected 0 by reason {}"
+    good = SkillRequest(cycle=3, skill='hold', args={}).encode()
+    assert r.decode(SkillRequest, good, 'skill') == SkillRequest(cycle=3, skill='hold', args={})
+    assert r.decode(SkillRequest, String(data='{"v": 1, "type": "SkillRequest"}'), 'skill') is None
+    assert r.summary().startswith("accepted {'percept': 0, 'skill': 1}; rejected 1 by reason {'skill:")
+    assert len(logged) == 1 and logged[0].startswith('ignoring a message on skill')
+
+
+def _node(tmp_path, name, text):
+    log = tmp_path / (name.strip('/').replace('/', '.') + '.log')
+    log.write_text(text)
+    return NodeProcess(name=name, argv=[], log_path=log)
+
+
+def test_the_last_summary_in_a_log_is_read_back_and_a_log_without_one_gives_none(tmp_path):
+    restarted = _node(tmp_path, '/left/p1/skills',
+                      "[INFO] [1.0] [left.p1.skills]: left 1: skills ['hold']\n"
+                      "[INFO] [2.0] [left.p1.skills]: accepted {'percept': 40, 'skill': 0}; rejected 0 by reason {}\n"
+                      "[INFO] [3.0] [left.p1.skills]: left 1: skills ['hold']\n"
+                      "[INFO] [4.0] [left.p1.skills]: accepted {'percept': 300, 'skill': 298}; rejected 1 by "
+                      "reason {'skill:cycle': 1}\n")
+    assert restarted.inputs_taken() == {'percept': 300, 'skill': 298}
+    assert _node(tmp_path, '/left/p2/skills', '[WARN] [1.0] [x]: killed before it could say\n').inputs_taken() is None
+    assert _node(tmp_path, '/left/p3/skills', "[INFO] [1.0] [x]: accepted {'percept': 3,; rejected\n").inputs_taken() is None
+    assert NodeProcess(name='/x', argv=[], log_path=tmp_path / 'absent.log').inputs_taken() is None
+
+
+def test_inputs_never_taken_names_them_but_not_those_of_a_layer_run_as_none(tmp_path):
+    class Group:
+        nodes = [_node(tmp_path, '/left/p1/skills', "[INFO] [1] [a]: accepted {'percept': 9, 'skill': 0}; rejected 0\n"),
+                 _node(tmp_path, '/left/p1/individual',
+                       "[INFO] [1] [b]: accepted {'percept': 9, 'strategy': 9, 'command': 9}; rejected 0\n"),
+                 _node(tmp_path, '/right/p1/skills', "[INFO] [1] [c]: accepted {'percept': 9, 'skill': 0}; rejected 0\n"),
+                 _node(tmp_path, '/right/p1/individual',
+                       "[INFO] [1] [d]: accepted {'percept': 0, 'strategy': 0, 'command': 9}; rejected 0\n"),
+                 _node(tmp_path, '/right/p1/external', 'an external node logs what it likes\n')]
+    teams = [Side('left', 'learned', 'learned', 'learned', []), Side('right', 'learned', 'none', 'none', [])]
+    # right runs no individual layer and no captain: nobody publishes its requests and strategy
+    assert inputs_never_taken(Group, teams) == {'/left/p1/skills': ['skill'], '/right/p1/individual': ['percept']}
+
+
+@pytest.mark.node
+@pytest.mark.slow
+@pytest.mark.timeout(200)
+def test_a_third_party_layer_publishing_on_the_wrong_topic_is_named_at_the_end(ros_domain, tmp_path):
+    """The right side's individual layer is a third-party node with a bug: it publishes its requests on
+    /right/p<n>/skil. The ROS graph is complete (every node is up), the match runs, and at the end il match
+    names each right skill node that never received a request; the left side is not named."""
+    wrong = f'cmd:{sys.executable} {HERE / "external_individual.py"} {{side}} {{unum}} skil'
+    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    proc = subprocess.Popen([sys.executable, '-m', 'il_cli.main', 'match', '--players', '2', '--cycles', '60',
+                             '--log', str(tmp_path / 'm.jsonl'), '--json', '--right-individual', wrong],
+                            env=env, text=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            start_new_session=True)
+    try:
+        out, _ = proc.communicate(timeout=180)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGINT)
+            proc.communicate(timeout=30)
+    assert proc.returncode == 0, out
+    assert '/right/p1/skills never received skill in 60 cycles' in out
+    assert '/right/p2/skills never received skill in 60 cycles' in out
+    result = json.loads(out.strip().splitlines()[-1])
+    assert result['inputs_never_received'] == {'/right/p1/skills': ['skill'], '/right/p2/skills': ['skill']}
