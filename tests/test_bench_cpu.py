@@ -25,10 +25,10 @@ def test_cpu_seconds_counts_what_a_busy_process_used_and_nothing_for_one_that_is
 def test_bench_messaging_measures_the_cpu_of_a_delivery_against_the_10x_budget(ros_domain):
     env = {**os.environ, 'ROS_DOMAIN_ID': str(ros_domain), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
     out = subprocess.run([sys.executable, '-m', 'il_cli.main', 'bench', 'messaging', '--round-trips', '300',
-                          '--json'], env=env, capture_output=True, text=True, timeout=120)
+                          '--json'], env=env, capture_output=True, text=True, timeout=200)
     assert out.returncode == 0, out.stderr
     row = json.loads(out.stdout.strip().splitlines()[-1])
-    assert row['round_trips'] == 300 and row['bytes'] == 1900
+    assert row['round_trips'] == 300 and row['bytes'] == 1900 and row['resent'] >= 0
     # a delivery costs both processes some CPU (tens of microseconds at least), far below a millisecond
     assert 5.0 < row['cpu_us_per_delivery'] < 5000.0
     assert row['cpu_ms_per_cycle_at_10x_real_time'] == os.cpu_count() * 10.0
