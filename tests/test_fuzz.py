@@ -7,13 +7,14 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import fresh_domain
 
 pytestmark = [pytest.mark.node, pytest.mark.slow, pytest.mark.timeout(300)]
 HERE = Path(__file__).resolve().parent
 
 
 def test_fuzzing_every_subscribed_topic_during_a_match(tmp_path):
-    env = dict(os.environ, ROS_DOMAIN_ID='151', ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    env = dict(os.environ, ROS_DOMAIN_ID=str(fresh_domain()), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     log = tmp_path / 'match.jsonl'
     match = subprocess.Popen([sys.executable, '-m', 'il_cli.main', 'match', '--players', '1', '--half-time', '1000',
                               '--seed', '2', '--log', str(log), '--json'], env=env, text=True,

@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import fresh_domain
 from match_logs import first_difference, ground_truth
 
 pytestmark = [pytest.mark.node, pytest.mark.slow, pytest.mark.timeout(300)]
@@ -87,7 +88,7 @@ def test_a_short_3v3_match_with_an_external_layer_keeps_the_rules(tmp_path):
     log = tmp_path / 'match.jsonl'
     external = f'cmd:{sys.executable} {HERE / "external_individual.py"} {{side}} {{unum}}'
     proc = il('--players', '3', '--half-time', '150', '--seed', '3', '--log', str(log), '--json',
-              '--right-individual', external, env_domain=141)
+              '--right-individual', external, env_domain=fresh_domain())
     out, _ = proc.communicate(timeout=280)
     assert proc.returncode == 0, out
     result = json.loads(out.strip().splitlines()[-1])
@@ -118,7 +119,7 @@ def test_the_same_seed_gives_the_same_match(tmp_path):
     have the same ground truth at every cycle, across a half-time and every layer's decisions."""
     logs = [tmp_path / f'run{i}.jsonl' for i in (1, 2)]
     procs = [il('--players', '3', '--half-time', '200', '--cycles', '400', '--seed', '4', '--log', str(log),
-                '--json', env_domain=143 + i) for i, log in enumerate(logs)]
+                '--json', env_domain=fresh_domain()) for log in logs]
     for proc in procs:
         out, _ = proc.communicate(timeout=240)
         assert proc.returncode == 0, out[-3000:]
@@ -130,7 +131,7 @@ def test_the_same_seed_gives_the_same_match(tmp_path):
 
 
 def test_ctrl_c_stops_every_process_it_started():
-    proc = il('--players', '2', '--half-time', '3000', env_domain=142)
+    proc = il('--players', '2', '--half-time', '3000', env_domain=fresh_domain())
     read_until(proc, 'all ')
     started = descendants(proc.pid)
     assert len(alive(started)) >= 8                 # sim, 4 skills, 4 individual, 2 captains (+ their threads)
@@ -141,7 +142,7 @@ def test_ctrl_c_stops_every_process_it_started():
 
 
 def test_a_node_killed_mid_match_is_reported_and_the_match_finishes():
-    proc = il('--players', '2', '--half-time', '120', '--json', env_domain=145)
+    proc = il('--players', '2', '--half-time', '120', '--json', env_domain=fresh_domain())
     read_until(proc, 'all ')
     os.kill(node_pid(proc, 'il_individual.node', '/left/p2'), signal.SIGKILL)
     out, _ = proc.communicate(timeout=200)
@@ -157,7 +158,7 @@ def test_a_killed_skill_node_is_restarted_and_plays_again():
     cycles it takes is a speed figure (9-21 measured), not a target checked here. (In sync mode cycles are
     not time: the simulator runs as fast as the live players let it while DDS discovers the new node.)"""
     proc = il('--players', '2', '--half-time', '150', '--mode', 'realtime', '--restart-dead', '--json',
-              env_domain=146)
+              env_domain=fresh_domain())
     read_until(proc, 'all ')
     time.sleep(6.0)                                  # well into the match
     os.kill(node_pid(proc, 'il_skills.node', '/left/p2'), signal.SIGKILL)

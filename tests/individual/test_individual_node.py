@@ -7,6 +7,7 @@ import subprocess
 import sys
 
 import pytest
+from conftest import fresh_domain
 from std_msgs.msg import String
 
 from il_cli.processes import python_node
@@ -34,9 +35,9 @@ def possession(log_path) -> float:
 
 def test_learned_individual_keeps_the_ball_longer_than_random(tmp_path):
     shares = {}
-    for k, policy in enumerate(('learned', 'random')):
+    for policy in ('learned', 'random'):
         log = tmp_path / f'{policy}.jsonl'
-        env = dict(os.environ, ROS_DOMAIN_ID=str(161 + k), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+        env = dict(os.environ, ROS_DOMAIN_ID=str(fresh_domain()), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
         out = subprocess.run([sys.executable, '-m', 'il_cli.main', 'match', '--players', '3', '--half-time', '300',
                               '--seed', '1', '--left', 'learned', '--left-individual', policy,
                               '--left-captain', 'fixed:half_half', '--right', 'scripted',
