@@ -93,7 +93,7 @@ def test_a_short_3v3_match_with_an_external_layer_keeps_the_rules(tmp_path):
     assert proc.returncode == 0, out
     result = json.loads(out.strip().splitlines()[-1])
     assert result['cycles'] == 300 and result['log'] == str(log)
-    assert result['inputs_never_received'] == {}        # every node took every one of its inputs
+    assert result['inputs_without_messages'] == {}        # every node took every one of its inputs
     records = [json.loads(line) for line in log.read_text().splitlines()]
     cycles = [r['cycle'] for r in records]
     assert cycles == sorted(cycles) and cycles[-1] == 300 and len(set(cycles)) == len(cycles)

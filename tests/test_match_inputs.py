@@ -1,5 +1,5 @@
 """What `il match` says of a node's inputs: the count every il node logs as it exits, read back from its
-log, and the inputs a node never received (a publisher DDS never linked to it, a third-party node
+log, and the inputs a node took no message on (a publisher DDS never linked to it, a third-party node
 publishing on the wrong topic) named at the end of the match."""
 import json
 import os
@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from il_cli.match import Side, inputs_never_taken
+from il_cli.match import Side, inputs_without_messages
 from il_cli.processes import NodeProcess
 from il_msgs_py.messages import SkillRequest
 from il_msgs_py.rejections import Rejections
@@ -49,7 +49,7 @@ def test_the_last_summary_in_a_log_is_read_back_and_a_log_without_one_gives_none
     assert NodeProcess(name='/x', argv=[], log_path=tmp_path / 'absent.log').inputs_taken() is None
 
 
-def test_inputs_never_taken_names_them_but_not_those_of_a_layer_run_as_none(tmp_path):
+def test_inputs_without_messages_names_them_but_not_those_of_a_layer_run_as_none(tmp_path):
     class Group:
         nodes = [_node(tmp_path, '/left/p1/skills', "[INFO] [1] [a]: accepted {'percept': 9, 'skill': 0}; rejected 0\n"),
                  _node(tmp_path, '/left/p1/individual',
@@ -60,7 +60,7 @@ def test_inputs_never_taken_names_them_but_not_those_of_a_layer_run_as_none(tmp_
                  _node(tmp_path, '/right/p1/external', 'an external node logs what it likes\n')]
     teams = [Side('left', 'learned', 'learned', 'learned', []), Side('right', 'learned', 'none', 'none', [])]
     # right runs no individual layer and no captain: nobody publishes its requests and strategy
-    assert inputs_never_taken(Group, teams) == {'/left/p1/skills': ['skill'], '/right/p1/individual': ['percept']}
+    assert inputs_without_messages(Group, teams) == {'/left/p1/skills': ['skill'], '/right/p1/individual': ['percept']}
 
 
 @pytest.mark.node
@@ -83,7 +83,7 @@ def test_a_third_party_layer_publishing_on_the_wrong_topic_is_named_at_the_end(r
             os.killpg(proc.pid, signal.SIGINT)
             proc.communicate(timeout=30)
     assert proc.returncode == 0, out
-    assert '/right/p1/skills never received skill in 60 cycles' in out
-    assert '/right/p2/skills never received skill in 60 cycles' in out
+    assert '/right/p1/skills took no valid message on skill in 60 cycles' in out
+    assert '/right/p2/skills took no valid message on skill in 60 cycles' in out
     result = json.loads(out.strip().splitlines()[-1])
-    assert result['inputs_never_received'] == {'/right/p1/skills': ['skill'], '/right/p2/skills': ['skill']}
+    assert result['inputs_without_messages'] == {'/right/p1/skills': ['skill'], '/right/p2/skills': ['skill']}

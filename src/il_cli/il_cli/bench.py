@@ -139,8 +139,8 @@ def _remaps(pid: int) -> dict[str, str]:
 def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = False) -> dict:
     """One `il match` of `cycles` cycles: cycles/s and latency (from the simulator's log); with `memory`, also
     the peak resident memory of each kind of node process, sampled from /proc twice a second while it runs.
-    The sampling takes CPU from the match (on this 2-core machine it cost about 1 cycle/s at 11 v 11 and
-    made ~2.5% of real-time commands late in one run), so the speed figures come from runs without it."""
+    The sampling takes CPU from the match (on this 2-core machine 11 v 11 ran 19.3-21.5 cycles/s sampled,
+    21.6-24.5 unsampled), so the speed figures come from runs without it."""
     import re
     import subprocess
     import tempfile

@@ -208,10 +208,9 @@ class MatchLog:
         self.file.close()
 
 
-
-def inputs_never_taken(group: ProcessGroup, teams: list[Side]) -> dict[str, list[str]]:
-    """node name -> the input topics it took no message from in the whole match, by the count each il node
-    logs as it exits (external nodes log none and are left out), but for the inputs of a layer run as
+def inputs_without_messages(group: ProcessGroup, teams: list[Side]) -> dict[str, list[str]]:
+    """node name -> the input topics it took no valid message from in the whole match, by the count each il
+    node logs as it exits (external nodes log none and are left out), but for the inputs of a layer run as
     'none' (nobody publishes them). The ROS graph cannot show this: it lists both ends of a topic even when
     DDS never linked them."""
     unpublished = {s.name: {topic for topic, layer in (('skill', s.individual), ('strategy', s.captain))
@@ -396,10 +395,10 @@ def run(args) -> int:
         g = state['game']
         if g is None:
             raise CliError('no game state was received from the simulator')
-        silent = inputs_never_taken(group, sides(args))
+        silent = inputs_without_messages(group, sides(args))
         for name, topics in silent.items():
-            print(f'{name} never received {", ".join(topics)} in {g.cycle} cycles (its own count): no node '
-                  f'publishing it reached it', flush=True)
+            print(f'{name} took no valid message on {", ".join(topics)} in {g.cycle} cycles (its own count): '
+                  f'its publisher never reached it, or sent nothing valid', flush=True)
         print(f'final score {g.score_left}:{g.score_right} after {g.cycle} cycles ({g.play_mode}); log {log.path}',
               flush=True)
         if args.render:
@@ -408,7 +407,7 @@ def run(args) -> int:
                 print(f'wrote {path}', flush=True)
         if args.json:
             print(json.dumps({'score': [g.score_left, g.score_right], 'cycles': g.cycle, 'log': str(log.path),
-                              'inputs_never_received': silent}), flush=True)
+                              'inputs_without_messages': silent}), flush=True)
         return 0
     finally:
         # faulthandler's watchdog is a C thread: it fires even while the main thread holds the GIL in C++
