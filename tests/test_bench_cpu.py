@@ -3,6 +3,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 
 from il_cli.bench import _cpu_seconds
 
@@ -13,8 +14,9 @@ def test_cpu_seconds_counts_what_a_busy_process_used_and_nothing_for_one_that_is
                             stdin=subprocess.PIPE, text=True)
     try:
         before = _cpu_seconds([busy.pid])
-        while _cpu_seconds([busy.pid]) < 0.5:        # its busy loop runs for 0.6 s of CPU, then waits
-            pass
+        end = time.monotonic() + 60
+        while _cpu_seconds([busy.pid]) < 0.5 and time.monotonic() < end:   # it busy-loops 0.6 s of CPU, then waits
+            time.sleep(0.01)
         used = _cpu_seconds([busy.pid])
     finally:
         busy.communicate('\n', timeout=30)
