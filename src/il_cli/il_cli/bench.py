@@ -151,14 +151,16 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
     argv = [sys.executable, '-m', 'il_cli.main', 'match', '--players', str(players), '--cycles', str(cycles),
             '--mode', mode, '--log', str(out_dir / 'match.jsonl')]
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
-    # CPU time of the whole match at its progress lines (every 2 s): (cycle, seconds summed over its processes)
-    cpu_at: list[tuple[int, float]] = []
+    # at each progress line of the match (every 2 s): (cycle, CPU seconds summed over il match and the node
+    # processes it started, how many of those there are)
+    cpu_at: list[tuple[int, float, int]] = []
 
     def read_progress():
         for line in proc.stdout:
             found = re.match(r'cycle\s+(\d+)', line)
             if found:
-                cpu_at.append((int(found.group(1)), _cpu_seconds(_children(proc.pid) | {proc.pid})))
+                nodes = _children(proc.pid)
+                cpu_at.append((int(found.group(1)), _cpu_seconds(nodes | {proc.pid}), len(nodes)))
     reader = threading.Thread(target=read_progress, daemon=True)
     reader.start()
     peak: dict[int, tuple[str, float, float]] = {}       # pid -> kind, peak RSS, peak PSS
@@ -189,8 +191,7 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
                   r'([\d.na]+) ms, p99 ([\d.na]+) ms', sim_log)
     late = re.search(r'(\d+) commands, (\d+) late', sim_log)
     rate = float(m.group(3)) if m else 0.0
-    # the processes il match starts: the simulator, a skill and an individual node per player, a captain a side
-    row = {'players_per_side': players, 'mode': mode, 'processes': 1 + 4 * players + 2,
+    row = {'players_per_side': players, 'mode': mode, 'processes': max((k for _, _, k in cpu_at), default=0),
            'cycles_per_s': rate, 'realtime_ratio': round(rate / REAL_TIME, 2),
            'latency_median_ms': float(m.group(4)) if m else None, 'latency_p99_ms': float(m.group(5)) if m else None,
            'late_fraction': round(int(late.group(2)) / max(int(late.group(1)), 1), 4) if late else None,
@@ -198,7 +199,7 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
     # the CPU a cycle takes, summed over every process of the match (il match too), between its first and
     # last progress lines (start-up and teardown left out): what a match on few cores is bound by
     if len(cpu_at) >= 2 and cpu_at[-1][0] > cpu_at[0][0]:
-        (c0, s0), (c1, s1) = cpu_at[0], cpu_at[-1]
+        (c0, s0, _), (c1, s1, _) = cpu_at[0], cpu_at[-1]
         row['cpu_ms_per_cycle'] = round((s1 - s0) / (c1 - c0) * 1e3, 1)
         row['cpu_bound_cycles_per_s'] = round(os.cpu_count() * 1e3 / row['cpu_ms_per_cycle'], 1)
     else:

@@ -85,9 +85,10 @@ def measure(n: int, size: int, timeout: float = 120.0) -> dict:
     procs = {role: subprocess.Popen(argv + [role, str(n), str(size)], stdout=subprocess.PIPE, stderr=logs[role],
                                     text=True) for role in ('echo', 'send')}
     sides = {}
+    deadline = time.monotonic() + timeout
     try:
         for role, proc in procs.items():
-            out, _ = proc.communicate(timeout=timeout)
+            out, _ = proc.communicate(timeout=max(deadline - time.monotonic(), 0.1))
             lines = out.strip().splitlines()
             if proc.returncode != 0 or not lines:
                 raise RuntimeError(f'the {role} worker exited with code {proc.returncode}' + _tail(logs[role], lines))
