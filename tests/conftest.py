@@ -10,18 +10,16 @@ from pathlib import Path
 
 import pytest
 
+from il_msgs_py import contract
+
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
-os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(Path(__file__).resolve().parents[1] / 'src' / 'il_msgs_py'
-                                                            / 'il_msgs_py' / 'fastdds_profile.xml'))
+os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(contract.FASTDDS_PROFILE))
 
-# Test domains keep their ports out of Linux's ephemeral range (32768-60999), where the kernel binds
-# outgoing sockets, other DDS participants' among them, which could take a port the test's participants
-# need: a participant's ports are 7400 + 250 x domain + 10..137 (up to 64 participants a host,
-# fastdds_profile.xml), so domains 1..100 and 215..231, as the ROS 2 docs' "About Domain ID" advises (232
-# overflows at 64 participants). The session's own domain (./run picks one in 1..100) is left out. Parallel
-# test sessions start at different points of the list, by PID; each test takes the next domain.
-_DOMAINS = [d for d in (*range(1, 101), *range(215, 232)) if str(d) != os.environ.get('ROS_DOMAIN_ID')]
+# Each test takes the next of the domains whose ports stay out of the ephemeral range (contract.SAFE_DOMAINS),
+# less the session's own (./run picks one in 1..100); parallel test sessions start at different points of the
+# list, by PID.
+_DOMAINS = [d for d in contract.SAFE_DOMAINS if str(d) != os.environ.get('ROS_DOMAIN_ID')]
 _START = (os.getpid() % 8) * 14
 _taken = itertools.count()
 

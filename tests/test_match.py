@@ -170,3 +170,21 @@ def test_a_killed_skill_node_is_restarted_and_plays_again():
     print(f'\n{back[0]}')
     after_up = int(back[0].split(': ')[1].split()[0])
     assert 0 <= after_up < 100                       # ten announcement periods
+
+
+def test_a_node_that_never_comes_up_is_named_and_no_match_is_played(tmp_path):
+    """A layer's process that never makes its node (here a third-party one that only sleeps): il match names
+    it once --startup-timeout is over and exits non-zero; the simulator, which starts a match only once
+    il match observes /world (after every node is up), has not played a cycle in vain meanwhile."""
+    sleeper = tmp_path / 'sleeper.py'
+    sleeper.write_text('import time\ntime.sleep(600)\n')
+    log = tmp_path / 'match.jsonl'
+    proc = il('--players', '1', '--half-time', '50', '--startup-timeout', '15', '--log', str(log),
+              '--right-individual', f'cmd:{sys.executable} {sleeper}', env_domain=fresh_domain())
+    out, _ = proc.communicate(timeout=120)
+    assert proc.returncode != 0
+    assert "nodes not up after 15 s: ['/right/p1/individual']" in out, out
+    sim_log = (tmp_path / 'match.run' / 'logs' / 'sim.log').read_text()
+    assert 'waiting for 2 players and 1 observers' in sim_log, sim_log
+    assert 'stopped before the match started' in sim_log and ' cycles in ' not in sim_log, sim_log
+    assert not log.exists() or log.read_text() == ''

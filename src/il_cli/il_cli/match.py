@@ -313,7 +313,6 @@ def run(args) -> int:
 
     node.create_subscription(String, contract.GAME_TOPIC, keep(GameState, lambda g: state.update(game=g)),
                              topic_qos('game'))
-    node.create_subscription(String, contract.WORLD_TOPIC, keep(WorldState, on_world), topic_qos('world'))
     for side in contract.SIDES:
         node.create_subscription(String, contract.strategy_topic(side), keep(
             TeamStrategy, lambda t: strategy.setdefault(t.side, {}).update(formation=t.formation)),
@@ -349,7 +348,8 @@ def run(args) -> int:
             report_dead()
             if sim_process.popen.poll() is not None:
                 raise CliError(f'the simulator exited with code {sim_process.popen.returncode} before all nodes '
-                               f'were up; last lines:\n' + ''.join(sim_process.tail(10)))
+                               f'were up (not up: {sorted(expected - up)}); last lines:\n'
+                               + ''.join(sim_process.tail(10)))
             if time.monotonic() > deadline:
                 raise CliError(f'nodes not up after {args.startup_timeout:.0f} s: {sorted(expected - up)}')
             if time.monotonic() - last_report > 5.0:
@@ -358,6 +358,9 @@ def run(args) -> int:
             executor.spin_once(timeout_sec=0.1)
             interrupted()
         print(f'all {len(expected)} nodes up', flush=True)
+        # the simulator starts the match once /world has its observer (wait_for_observers): subscribing only
+        # now keeps it from playing while a node is not up, which would end in this script's error anyway
+        node.create_subscription(String, contract.WORLD_TOPIC, keep(WorldState, on_world), topic_qos('world'))
         t0, c0, last_print, last_check = time.monotonic(), None, 0.0, 0.0
         while True:
             executor.spin_once(timeout_sec=0.05)

@@ -1,7 +1,8 @@
 """`il tournament`: many matches between team configurations, several at once, with a results table.
 
-Each match is an `il match` of its own (its own processes and its own ROS_DOMAIN_ID, so matches running at
-the same time never see each other), with seeds seed, seed + 1, ...
+Each match is an `il match` of its own (its own processes and its own ROS_DOMAIN_ID, one that no other match
+running at the same time has, nor the tournament's own, from contract.SAFE_DOMAINS), with seeds seed,
+seed + 1, ...
 """
 from __future__ import annotations
 
@@ -12,6 +13,8 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+
+from il_msgs_py import contract
 
 from .match import TEAMS
 
@@ -66,9 +69,11 @@ def table(results: list[dict]) -> dict:
 
 
 def run(args) -> int:
+    from .main import CliError
+    if not 1 <= args.jobs < len(contract.SAFE_DOMAINS):
+        raise CliError(f'--jobs must be 1..{len(contract.SAFE_DOMAINS) - 1} (a domain for each match at once), '
+                       f'got {args.jobs}')
     jobs = []
-    base_domain = int(os.environ.get('ROS_DOMAIN_ID', '1'))
-    k = 0
     for left, right in pairings(args.pairings):
         for i in range(args.matches):
             seed = args.seed + i
@@ -76,19 +81,20 @@ def run(args) -> int:
             argv = [sys.executable, '-m', 'il_cli.main', 'match', '--json', '--left', left, '--right', right,
                     '--seed', str(seed), '--players', str(args.players), '--half-time', str(args.half_time),
                     '--log', str(log)]
-            # a domain of its own per match running at the same time (1..100 and 101..232 are valid)
-            env = dict(os.environ, ROS_DOMAIN_ID=str((base_domain + 1 + k) % 200 + 1))
-            jobs.append({'left': left, 'right': right, 'seed': seed, 'argv': argv, 'env': env, 'log': log})
-            k += 1
+            jobs.append({'left': left, 'right': right, 'seed': seed, 'argv': argv, 'log': log})
     results, running, start = [], [], time.monotonic()
     pending = list(jobs)
     while pending or running:
         while pending and len(running) < args.jobs:
             job = pending.pop(0)
             job['log'].parent.mkdir(parents=True, exist_ok=True)
-            job['proc'] = subprocess.Popen(job['argv'], env=job['env'], stdout=subprocess.PIPE,
+            taken = {os.environ.get('ROS_DOMAIN_ID')} | {j['domain'] for j in running}
+            job['domain'] = next(str(d) for d in contract.SAFE_DOMAINS if str(d) not in taken)
+            job['proc'] = subprocess.Popen(job['argv'], env=dict(os.environ, ROS_DOMAIN_ID=job['domain']), stdout=subprocess.PIPE,
                                            stderr=open(job['log'].with_suffix('.out'), 'w'), text=True)
             running.append(job)
+            print(f"started {job['left']} v {job['right']} seed {job['seed']} on ROS_DOMAIN_ID={job['domain']}",
+                  file=sys.stderr if args.json else sys.stdout, flush=True)
         for job in list(running):
             if job['proc'].poll() is None:
                 continue

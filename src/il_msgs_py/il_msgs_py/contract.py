@@ -25,6 +25,13 @@ SIM_STATS_TOPIC = '/sim/stats'
 # FASTRTPS_DEFAULT_PROFILES_FILE to it unless the user set their own.
 FASTDDS_PROFILE = Path(__file__).with_name('fastdds_profile.xml')
 
+# ROS_DOMAIN_IDs whose DDS ports stay out of Linux's ephemeral range (32768-60999), where the kernel binds
+# outgoing sockets, other participants' among them, and so can take a port a participant needs: a
+# participant's ports are 7400 + 250 x domain + 10..137 (up to 64 participants a host with
+# fastdds_profile.xml), so 1..100 and 215..231, as the ROS 2 docs' "About Domain ID" advise (0 is everyone's
+# default; 232 overflows port 65535 at 64 participants). Tests and `il tournament` take their domains from it.
+SAFE_DOMAINS = (*range(1, 101), *range(215, 232))
+
 
 def _check_side(side) -> str:
     if side not in SIDES:

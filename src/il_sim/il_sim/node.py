@@ -264,7 +264,7 @@ class SimNode(Node):
         end = time.monotonic() + READERS_WAIT_S
         while live() and self.percept_readers() < self.wait_for_readers and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
-        if self.percept_readers() < self.wait_for_readers:
+        if live() and self.percept_readers() < self.wait_for_readers:
             self.get_logger().warning(f'starting with {self.percept_readers()} of {self.wait_for_readers} '
                                       f'percept readers after {READERS_WAIT_S:.0f} s')
         # the players' nodes also find each other (skill requests, commands replayed, the strategy): in sync
@@ -272,6 +272,9 @@ class SimNode(Node):
         end = time.monotonic() + self.start_delay
         while live() and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
+        if not live():
+            self.get_logger().info('stopped before the match started')
+            return
         self.refresh_connected()
         self.publish()
         started = time.monotonic()
