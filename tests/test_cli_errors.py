@@ -25,6 +25,7 @@ def il(*args, timeout=60):
     (['match', '--left-host', "'unclosed"], '--left-host: cannot read'),
     (['match', '--right-individual', 'cmd:my_node {bogus}'], '--right-individual: bad placeholder'),
     (['tournament', '--pairings', 'learned-random'], 'is not LEFT:RIGHT'),
+    (['tournament', '--jobs', '0'], '--jobs must be 1..116'),
     (['eval', 'pass', '--weights-dir', '/nonexistent/weights'], 'pass.npz not found'),
     (['replay', '/nonexistent/match.jsonl'], 'no match log'),
     (['bench', 'sim', '--batches', 'x'], 'invalid'),
