@@ -2,6 +2,7 @@
 positions, the reward ordering, a tiny training run that must be appropriate more often than random, act()
 from a world model in a small arena, weights errors, inference time."""
 import time
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -88,6 +89,36 @@ def test_reward_ordering():
     assert best > mate_two > max(opp, outside, behind)
 
 
+def _model(learner, teammates=(), opponents=()):
+    """A stand-in world model: the passer (left 2) at P facing +x, the learner and the others where given."""
+    passer = SimpleNamespace(unum=2, x=P[0], y=P[1], body=0.0, side='us')
+    mates = [passer] + [SimpleNamespace(unum=3 + i, x=x, y=y, body=None, side='us') for i, (x, y) in enumerate(teammates)]
+    opps = [SimpleNamespace(unum=1 + i, x=x, y=y, body=None, side='them') for i, (x, y) in enumerate(opponents)]
+    me = SimpleNamespace(x=learner[0], y=learner[1])
+    return SimpleNamespace(me=me, teammates=mates, players=mates + opps), passer
+
+
+def test_outside_the_cone_the_state_is_read_on_the_right():
+    """A learner outside the cone on the passer's left gets the state of its mirror image (on the right)
+    and its actions are mirrored back: a situation and its mirror image share one state, and the same
+    choice on it runs into the cone from either side."""
+    mirror_y = lambda p: (p[0], -p[1])  # noqa: E731
+    mates, opps = [at(10, 20)], [at(12, -35), at(20, 5)]
+    right, passer = _model(at(15, -60), mates, opps)
+    left, passer_l = _model(mirror_y(at(15, -60)), [mirror_y(m) for m in mates], [mirror_y(o) for o in opps])
+    s_right, mirrored_right = skill.situation(right, passer)
+    s_left, mirrored_left = skill.situation(left, passer_l)
+    assert (mirrored_right, mirrored_left) == (False, True)
+    assert s_left == s_right and V.decode(s_right)[1] == V.OUTSIDE
+    assert V.decode(s_right)[0] == skill.cone(right, passer).arcs == tuple(reversed(skill.cone(left, passer_l).arcs))
+    # turn left (3) on the right of the cone turns the learner into it; on the left it is carried out as right
+    assert [skill.world_action(a, False) for a in range(4)] == [0, 1, 2, 3]
+    assert [skill.world_action(a, True) for a in range(4)] == [0, 1, 3, 2]
+    # inside the cone the arc says the side: nothing is mirrored
+    inside, passer_i = _model(at(15, 20), mates, opps)
+    assert skill.situation(inside, passer_i) == (skill.cone(inside, passer_i).index, False)
+
+
 @pytest.fixture(scope='module')
 def trained(tmp_path_factory):
     out = tmp_path_factory.mktemp('anticipate')
@@ -131,10 +162,10 @@ def test_act_from_world_model(trained):
     passer = skill.find_passer(wm, T.PASSER_UNUM)
     assert passer is not None and passer.unum == T.PASSER_UNUM
     assert skill.find_passer(wm) is not None          # also found as the teammate with the ball
-    s = skill.state(wm, T.PASSER_UNUM)
+    s, mirrored = skill.situation(wm, passer)
     assert 0 <= s < 5103
     f = skill.features(wm, T.PASSER_UNUM)
-    assert f.shape == (8,) and V.state_index(tuple(int(x) for x in f[:6]), int(f[6])) == s
+    assert f.shape == (8,) and V.state_index(tuple(int(x) for x in f[:6]), int(f[6])) == (V.mirror(s) if mirrored else s)
     cmd = antic.act(wm, {'passer': T.PASSER_UNUM})
     assert isinstance(cmd, Command) and cmd.cycle == wm.cycle
     assert cmd.body is None or isinstance(cmd.body, (Dash, Turn))

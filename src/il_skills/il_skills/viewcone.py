@@ -79,6 +79,7 @@ class Viewcone:
     learner_arc: int            # 0..5, or OUTSIDE
     unobstructed: bool          # the learner is the closest player of its arc (and in the cone)
     blocker: int = EMPTY        # when obstructed in the cone: TEAMMATE or OPPONENT, the kind in front of it
+    learner_dir: float = 0.0    # the learner's direction relative to the cone's centre, degrees (+ = left)
 
     @property
     def index(self) -> int:
@@ -123,7 +124,7 @@ def viewcone(passer: Point, facing: float, learner: Point, teammates: Iterable[P
         closest[learner_arc] = (ld, TEAMMATE)
     unobstructed = learner_arc != OUTSIDE and blocker[1] == EMPTY
     return Viewcone(arcs=tuple(kind for _, kind in closest), learner_arc=learner_arc,
-                    unobstructed=unobstructed, blocker=EMPTY if unobstructed else blocker[1])
+                    unobstructed=unobstructed, blocker=EMPTY if unobstructed else blocker[1], learner_dir=ldir)
 
 
 def state_index(arcs: Iterable[int], learner_arc: int) -> int:

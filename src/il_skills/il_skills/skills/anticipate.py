@@ -7,7 +7,14 @@ the model's ball (within PASSER_RADIUS of it). The cone is centred on the passer
 seen (TrackedPlayer.body); when it was never seen with identity, on the direction from the passer to the
 opponents' goal (a passer looks upfield). Teammates are the model's 'us' tracks other than the passer;
 opponents its 'them' tracks and, to be safe, those whose team it could not tell. The state is the viewcone's
-index: six arc weights and the learner's place, 3**6 * 7 = 5103 states.
+index: six arc weights and the learner's place, 3**6 * 7 = 5103 states, read in the canonical side
+(`situation`): the paper's single place "outside the cone" does not say on which side of the cone the learner
+is, and so not which of turn-right / turn-left leads into it (a table over it learns a coin toss there:
+measured, the learned choice outside the cone was right no more often than always turning left). The field
+is left-right symmetric, so a learner outside the cone on the passer's left is given the state of the mirror
+image (arcs reversed, the learner on the right: viewcone.mirror) and its action is mirrored back
+(MIRROR_ACTION) to be carried out: outside the cone the table's right and left mean away from and into the
+cone. Inside the cone the learner's arc already says the side, and nothing is mirrored.
 
 Actions (ACTIONS), relative to the direction from the learner to the passer (so that the action means the
 same whatever the body faces, as the state does):
@@ -98,9 +105,19 @@ def features(wm, passer_unum: int | None = None) -> np.ndarray:
     return np.array([*vc.arcs, vc.learner_arc, float(vc.unobstructed)], np.float32)
 
 
-def state(wm, passer_unum: int | None = None) -> int | None:
-    p = find_passer(wm, passer_unum)
-    return None if p is None else cone(wm, p).index
+def situation(wm, passer) -> tuple[int, bool]:
+    """(state, mirrored) with `passer` (a TrackedPlayer of wm): the viewcone's index in the canonical side
+    (see the module docstring); mirrored: the state is the mirror image's, so an action chosen on it is
+    carried out as world_action(action, True)."""
+    vc = cone(wm, passer)
+    if vc.learner_arc == viewcone.OUTSIDE and vc.learner_dir > 0.0:
+        return viewcone.mirror(vc.index), True
+    return vc.index, False
+
+
+def world_action(action: int, mirrored: bool) -> int:
+    """The action to carry out for `action` chosen on a (possibly mirrored) state."""
+    return MIRROR_ACTION[action] if mirrored else action
 
 
 def _neck(wm, body, target_dir_body: float) -> float | None:
@@ -189,7 +206,8 @@ class Anticipate:
         p = find_passer(wm, unum)
         if p is None:
             return hold(wm)
-        return command(wm, self.best(cone(wm, p).index), p)
+        s, mirrored = situation(wm, p)
+        return command(wm, world_action(self.best(s), mirrored), p)
 
 
 def load(weights_dir: Path | None = None) -> Anticipate:

@@ -9,13 +9,16 @@ passer_max m from the passer, facing it. The other seven players drift slowly: e
 every cycle along a random heading of its own (about drift_power / 100 m per cycle; 0 keeps them still).
 
 The learner acts through its own world model only: every `step_cycles` cycles it takes a decision, the
-state being skills.anticipate.state(wm) (the viewcone built from its beliefs), the action one of the four
-of skills.anticipate, carried out with skills.anticipate.command for step_cycles cycles. The reward is the
+state being skills.anticipate.situation (the viewcone built from its beliefs, in the canonical side), the
+action one of the four of skills.anticipate, carried out (skills.anticipate.world_action) with
+skills.anticipate.command for step_cycles cycles. The reward is the
 viewcone's (viewcone.reward) of the state reached, computed from the ground truth (true positions and the
 passer's true body direction): what the passer would really see. Q(s, a) += alpha_n (r + gamma max Q(s') -
 Q(s, a)), alpha_n = max(alpha, 1 / n(s, a)), epsilon-greedy with epsilon decaying linearly from epsilon to
-epsilon_min over the iterations. The scenario is left-right symmetric, so each transition is also learned
-as seen in a mirror (viewcone.mirror, right and left actions swapped; `mirror`). One iteration = one
+epsilon_min over the iterations. The scenario is left-right symmetric, so each transition from a state
+inside the cone is also learned as seen in a mirror (mirrored_transition; `mirror`); from outside the cone
+the states are already read on one side (skills.anticipate.situation), where the mirror image's transition
+is the same one. One iteration = one
 decision and its Q update; an episode is warmup_cycles of looking around (the skill's neck scan, no
 decisions: the model gets to know the players about, as it would have in a match) and then
 steps_per_episode decisions; then the world is placed anew. Default 60,000 iterations (the paper: over
@@ -136,6 +139,7 @@ class Anticipating:
         self.params = self.arena.params
         self.arena.sim.set_play_mode('play_on')
         self.steps = [0] * batch
+        self.mirrored = [False] * batch     # per world: the last state read is the mirror image's
         self.drift = np.zeros(batch, bool)
 
     def reset(self, b: int, sit: dict) -> None:
@@ -178,14 +182,21 @@ class Anticipating:
         a.observe([LEARNER], worlds)
 
     def states(self, worlds) -> dict[int, int | None]:
-        """The learner's state in each world, from its world model (None: no passer known)."""
-        return {b: skill.state(self.arena.models[b][LEARNER], PASSER_UNUM) for b in worlds}
+        """The learner's state in each world, from its world model (None: no passer known); run_step carries
+        out the actions chosen on them."""
+        out = {}
+        for b in worlds:
+            wm = self.arena.models[b][LEARNER]
+            p = skill.find_passer(wm, PASSER_UNUM)
+            out[b], self.mirrored[b] = skill.situation(wm, p) if p is not None else (None, False)
+        return out
 
     def run_step(self, actions: dict[int, int]) -> None:
         """Carry out each world's action for step_cycles cycles (the learner re-reads its model every
         cycle); the model is up to date with the last cycle afterwards."""
         a = self.arena
         worlds = list(actions)
+        actions = {b: skill.world_action(act, self.mirrored[b]) for b, act in actions.items()}
         for t in range(self.cfg.step_cycles):
             if t > 0:
                 a.observe([LEARNER], worlds)
@@ -203,7 +214,17 @@ class Anticipating:
 # ---------------------------------------------------------------------------------------------------------
 # Q-TD
 
-def update(q: np.ndarray, visits: np.ndarray, s: int, a: int, r: float, s2: int | None, cfg: Config) -> None:
+def mirrored_transition(s: int, a: int, s2: int | None) -> tuple[int, int, int | None]:
+    """(s, a, s2) of a transition from inside the cone as seen in a mirror, in the canonical side of
+    skills.anticipate.situation: arcs reversed and right and left swapped, but a next state outside the cone
+    stays as it is (the mirror image of a learner outside on the right is outside on the left, which is read
+    on the right again)."""
+    if s2 is not None and viewcone.decode(s2)[1] != viewcone.OUTSIDE:
+        s2 = viewcone.mirror(s2)
+    return viewcone.mirror(s), skill.MIRROR_ACTION[a], s2
+
+
+def update(q: np.ndarray, visits: np.ndarray, s: int, a: int, s2: int | None, r: float, cfg: Config) -> None:
     """One Q-TD update: Q(s, a) += alpha_n (r + gamma max Q(s') - Q(s, a)); s2 None: no bootstrap."""
     visits[s, a] += 1
     boot = 0.0 if s2 is None else cfg.gamma * q[s2].max()
@@ -250,10 +271,9 @@ def train(cfg: Config) -> dict:
             st, a = s[b], actions[b]
             if st is None:
                 continue
-            update(q, visits, st, a, r, s2[b], cfg)
-            if cfg.mirror:
-                update(q, visits, viewcone.mirror(st), skill.MIRROR_ACTION[a], r,
-                       None if s2[b] is None else viewcone.mirror(s2[b]), cfg)
+            update(q, visits, st, a, s2[b], r=r, cfg=cfg)
+            if cfg.mirror and viewcone.decode(st)[1] != viewcone.OUTSIDE:
+                update(q, visits, *mirrored_transition(st, a, s2[b]), r=r, cfg=cfg)
             it += 1
             bar.update(1)
             if it % cfg.curve_every == 0:
@@ -296,8 +316,6 @@ def train(cfg: Config) -> dict:
         metrics['evaluation'] = evaluate(cfg.seed + 1000, cfg.eval_episodes, out)
         write_metrics(out / 'anticipate.metrics.json', metrics)
     return metrics
-
-
 
 
 # ---------------------------------------------------------------------------------------------------------
