@@ -7,6 +7,7 @@ import subprocess
 import sys
 
 import pytest
+from conftest import fresh_domain
 from match_logs import first_difference, ground_truth
 
 pytestmark = [pytest.mark.node, pytest.mark.slow, pytest.mark.timeout(400)]
@@ -29,12 +30,12 @@ def result(proc) -> dict:
 def test_a_match_across_hosts_equals_the_single_host_match(tmp_path, hosts):
     il = [sys.executable, '-m', 'il_cli.main', 'match', *MATCH]
     single = subprocess.Popen([*il, '--log', str(tmp_path / 'single.jsonl')], text=True, stdout=subprocess.PIPE,
-                              stderr=subprocess.STDOUT, env=dict(os.environ, ROS_DOMAIN_ID='161',
+                              stderr=subprocess.STDOUT, env=dict(os.environ, ROS_DOMAIN_ID=str(fresh_domain()),
                                                                   ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST'))
     multi = subprocess.Popen([*hosts.exec('sim'), *il, '--log', str(tmp_path / 'multi.jsonl'),
                               '--left-host', ' '.join(hosts.exec('left')),
                               '--right-host', ' '.join(hosts.exec('right'))],
-                             text=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=hosts.env(162))
+                             text=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=hosts.env(fresh_domain()))
     results = {'single host': result(single), 'three hosts': result(multi)}
     crossed = {host: link_bytes(hosts, host) for host in ('left', 'right')}
     print(f'\n{json.dumps(results)}\nbytes over the links: {crossed}')

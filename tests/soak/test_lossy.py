@@ -9,6 +9,7 @@ import subprocess
 import sys
 
 import pytest
+from conftest import fresh_domain
 
 pytestmark = [pytest.mark.node, pytest.mark.slow, pytest.mark.timeout(900)]
 SEEDS = (11, 12, 13)
@@ -25,14 +26,14 @@ def test_matches_over_lossy_links_finish_and_the_learned_team_still_plays(tmp_pa
                 subprocess.run([*hosts.exec(host), 'nft', 'delete', 'table', 'inet', 'loss'], check=True)
                 hosts.lose(host, 30)
         procs = {}
-        for i, seed in enumerate(SEEDS):
+        for seed in SEEDS:
             log = tmp_path / f'loss{loss}-seed{seed}.jsonl'
             procs[seed] = (log, subprocess.Popen(
                 [*hosts.exec('sim'), sys.executable, '-m', 'il_cli.main', 'match', '--players', str(PLAYERS),
                  '--half-time', str(HALF), '--seed', str(seed), '--left', 'learned', '--right', 'random',
                  '--command-timeout', '0.1', '--log', str(log), '--json',
                  '--left-host', ' '.join(hosts.exec('left')), '--right-host', ' '.join(hosts.exec('right'))],
-                text=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=hosts.env(170 + loss + i)))
+                text=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=hosts.env(fresh_domain())))
         w = d = l = gf = ga = 0
         reached = []
         for seed, (log, proc) in procs.items():
