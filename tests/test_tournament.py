@@ -31,3 +31,14 @@ def test_two_matches_at_once_in_domains_of_their_own(tmp_path):
     assert own not in domains and set(domains) <= set(contract.SAFE_DOMAINS)
     for seed in (0, 1):
         assert (tmp_path / 'random-vs-chase' / f'seed{seed}.jsonl').stat().st_size > 0
+
+
+def test_the_score_is_read_from_the_match_output_even_after_a_failed_teardown():
+    from il_cli.tournament import final_score
+    result = '{"score": [2, 0], "cycles": 600, "log": "x.jsonl", "inputs_without_messages": {}}'
+    assert final_score(f'cycle   598  half 2  play_on  score 2:0\n{result}\n') == [2, 0]
+    # il match's watchdog ended a hang in ROS's teardown after the result: still played to the end
+    assert final_score(f'{result}\nTimeout (0:00:20)!\nThread 0x7f29 (most recent call first):\n  File "x"\n') == [2, 0]
+    for unfinished in ('', 'waiting for nodes: 45/47 up\nil match: error: nodes not up after 120 s: [...]\n',
+                       '{"score": [1]}', '{"score": "2:0"}', '{"score": [-1, 0]}', '{"cycles": 600}'):
+        assert final_score(unfinished) is None, unfinished

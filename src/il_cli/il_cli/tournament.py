@@ -45,6 +45,20 @@ def pairings(text: str) -> list[tuple[str, str]]:
     return out
 
 
+def final_score(output: str) -> list[int] | None:
+    """The score from the output of `il match --json`: its last JSON line, printed once the match is over
+    (before ROS's teardown, which on rare occasions hangs in rclpy's logging shutdown and is then ended by
+    il match's watchdog, exit code 1, its traceback after that line); None when the match did not finish."""
+    for line in reversed(output.splitlines()):
+        try:
+            score = json.loads(line)['score']
+        except (ValueError, KeyError, TypeError):
+            continue
+        if isinstance(score, list) and len(score) == 2 and all(isinstance(g, int) and g >= 0 for g in score):
+            return score
+    return None
+
+
 def table(results: list[dict]) -> dict:
     """Per pairing: wins, draws, losses (of the left team), goals for and against, mean goal difference with
     a 95% interval (normal approximation)."""
@@ -90,8 +104,10 @@ def run(args) -> int:
             job['log'].parent.mkdir(parents=True, exist_ok=True)
             taken = {os.environ.get('ROS_DOMAIN_ID')} | {j['domain'] for j in running}
             job['domain'] = next(str(d) for d in contract.SAFE_DOMAINS if str(d) not in taken)
-            job['proc'] = subprocess.Popen(job['argv'], env=dict(os.environ, ROS_DOMAIN_ID=job['domain']), stdout=subprocess.PIPE,
-                                           stderr=open(job['log'].with_suffix('.out'), 'w'), text=True)
+            # its output to a file, not a pipe read at the end: a long match's progress lines would fill a pipe
+            with open(job['log'].with_suffix('.out'), 'w') as out:
+                job['proc'] = subprocess.Popen(job['argv'], env=dict(os.environ, ROS_DOMAIN_ID=job['domain']),
+                                               stdout=out, stderr=subprocess.STDOUT)
             running.append(job)
             print(f"started {job['left']} v {job['right']} seed {job['seed']} on ROS_DOMAIN_ID={job['domain']}",
                   file=sys.stderr if args.json else sys.stdout, flush=True)
@@ -99,16 +115,14 @@ def run(args) -> int:
             if job['proc'].poll() is None:
                 continue
             running.remove(job)
-            out = job['proc'].stdout.read().strip().splitlines()
-            score = None
-            if job['proc'].returncode == 0 and out:
-                try:
-                    score = json.loads(out[-1])['score']
-                except (ValueError, KeyError):
-                    score = None
+            score = final_score(job['log'].with_suffix('.out').read_text(errors='replace'))
+            code = job['proc'].returncode
             results.append({'left': job['left'], 'right': job['right'], 'seed': job['seed'], 'score': score})
-            print(f"[{len(results)}/{len(jobs)}] {job['left']} v {job['right']} seed {job['seed']}: "
-                  f"{'%d:%d' % tuple(score) if score else 'FAILED (see ' + str(job['log'].with_suffix('.out')) + ')'}"
+            see = f"(see {job['log'].with_suffix('.out')})"
+            # a match that printed its result was played to the end, even when ROS's teardown after it failed
+            outcome = ('%d:%d' % tuple(score) + (f'  (il match exited with code {code} after the match {see})'
+                                                 if code else '')) if score else f'FAILED {see}'
+            print(f"[{len(results)}/{len(jobs)}] {job['left']} v {job['right']} seed {job['seed']}: {outcome}"
                   f"  ({time.monotonic() - start:.0f} s)", file=sys.stderr if args.json else sys.stdout, flush=True)
         time.sleep(0.2)
     t = table(results)
