@@ -119,6 +119,16 @@ def test_outside_the_cone_the_state_is_read_on_the_right():
     assert skill.situation(inside, passer_i) == (skill.cone(inside, passer_i).index, False)
 
 
+def test_the_mirror_update_keeps_a_next_state_outside_the_cone():
+    inside = V.state_index((0, 2, 0, 1, 0, 0), 1)
+    inside_next = V.state_index((0, 0, 1, 0, 0, 2), 2)
+    outside_next = V.state_index((0, 1, 0, 0, 2, 0), V.OUTSIDE)
+    assert T.mirrored_transition(inside, 2, inside_next) == (V.mirror(inside), 3, V.mirror(inside_next))
+    # outside the cone the mirror image is read on the right again: the same state
+    assert T.mirrored_transition(inside, 1, outside_next) == (V.mirror(inside), 1, outside_next)
+    assert T.mirrored_transition(inside, 0, None) == (V.mirror(inside), 0, None)
+
+
 @pytest.fixture(scope='module')
 def trained(tmp_path_factory):
     out = tmp_path_factory.mktemp('anticipate')

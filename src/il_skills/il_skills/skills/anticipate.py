@@ -10,7 +10,7 @@ opponents its 'them' tracks and, to be safe, those whose team it could not tell.
 index: six arc weights and the learner's place, 3**6 * 7 = 5103 states, read in the canonical side
 (`situation`): the paper's single place "outside the cone" does not say on which side of the cone the learner
 is, and so not which of turn-right / turn-left leads into it (a table over it learns a coin toss there:
-measured, the learned choice outside the cone was right no more often than always turning left). The field
+measured, its choice outside the cone was appropriate 24% of the time, the turn towards the cone 45%). The field
 is left-right symmetric, so a learner outside the cone on the passer's left is given the state of the mirror
 image (arcs reversed, the learner on the right: viewcone.mirror) and its action is mirrored back
 (MIRROR_ACTION) to be carried out: outside the cone the table's right and left mean away from and into the
