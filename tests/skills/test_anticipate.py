@@ -110,6 +110,7 @@ def test_outside_the_cone_the_state_is_read_on_the_right():
     s_left, mirrored_left = skill.situation(left, passer_l)
     assert (mirrored_right, mirrored_left) == (False, True)
     assert s_left == s_right and V.decode(s_right)[1] == V.OUTSIDE
+    assert V.state_index(tuple(int(x) for x in skill.features(left, 2)[:6]), int(skill.features(left, 2)[6])) == s_left
     assert V.decode(s_right)[0] == skill.cone(right, passer).arcs == tuple(reversed(skill.cone(left, passer_l).arcs))
     # turn left (3) on the right of the cone turns the learner into it; on the left it is carried out as right
     assert [skill.world_action(a, False) for a in range(4)] == [0, 1, 2, 3]
@@ -172,10 +173,10 @@ def test_act_from_world_model(trained):
     passer = skill.find_passer(wm, T.PASSER_UNUM)
     assert passer is not None and passer.unum == T.PASSER_UNUM
     assert skill.find_passer(wm) is not None          # also found as the teammate with the ball
-    s, mirrored = skill.situation(wm, passer)
+    s, _ = skill.situation(wm, passer)
     assert 0 <= s < 5103
     f = skill.features(wm, T.PASSER_UNUM)
-    assert f.shape == (8,) and V.state_index(tuple(int(x) for x in f[:6]), int(f[6])) == (V.mirror(s) if mirrored else s)
+    assert f.shape == (8,) and V.state_index(tuple(int(x) for x in f[:6]), int(f[6])) == s
     cmd = antic.act(wm, {'passer': T.PASSER_UNUM})
     assert isinstance(cmd, Command) and cmd.cycle == wm.cycle
     assert cmd.body is None or isinstance(cmd.body, (Dash, Turn))

@@ -96,13 +96,14 @@ def cone(wm, passer) -> viewcone.Viewcone:
 
 
 def features(wm, passer_unum: int | None = None) -> np.ndarray:
-    """The state's variables: the six arc weights, the learner's place (0..6) and whether the passer sees
-    it unobstructed (0 / 1); all -1 when no passer is known."""
+    """The variables of the state the skill acts on (`situation`, so read on the canonical side): the six arc
+    weights, the learner's place (0..6) and whether the passer sees it unobstructed (0 / 1); all -1 when no
+    passer is known."""
     p = find_passer(wm, passer_unum)
     if p is None:
         return np.full(viewcone.N_ARCS + 2, -1.0, np.float32)
-    vc = cone(wm, p)
-    return np.array([*vc.arcs, vc.learner_arc, float(vc.unobstructed)], np.float32)
+    s, _ = situation(wm, p)
+    return np.array([*viewcone.index_features(s), float(cone(wm, p).unobstructed)], np.float32)
 
 
 def situation(wm, passer) -> tuple[int, bool]:
