@@ -242,9 +242,9 @@ def run_match(args) -> int:
 
 def run_messaging(args) -> int:
     from .bench_messaging import measure
+    from .main import CliError
     if args.round_trips < 1 or args.bytes < 0:
-        print('il bench messaging: --round-trips must be at least 1 and --bytes at least 0', file=sys.stderr)
-        return 2
+        raise CliError('messaging: --round-trips must be at least 1 and --bytes at least 0')
     try:
         row = measure(args.round_trips, args.bytes)
     except RuntimeError as e:

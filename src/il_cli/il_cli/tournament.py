@@ -95,7 +95,9 @@ def run(args) -> int:
             argv = [sys.executable, '-m', 'il_cli.main', 'match', '--json', '--left', left, '--right', right,
                     '--seed', str(seed), '--players', str(args.players), '--half-time', str(args.half_time),
                     '--log', str(log)]
-            jobs.append({'left': left, 'right': right, 'seed': seed, 'argv': argv, 'log': log})
+            jobs.append({'left': left, 'right': right, 'seed': seed, 'argv': argv, 'log': log,
+                         'out': log.with_suffix('.out')})
+    progress = sys.stderr if args.json else sys.stdout
     results, running, start = [], [], time.monotonic()
     pending = list(jobs)
     while pending or running:
@@ -105,25 +107,25 @@ def run(args) -> int:
             taken = {os.environ.get('ROS_DOMAIN_ID')} | {j['domain'] for j in running}
             job['domain'] = next(str(d) for d in contract.SAFE_DOMAINS if str(d) not in taken)
             # its output to a file, not a pipe read at the end: a long match's progress lines would fill a pipe
-            with open(job['log'].with_suffix('.out'), 'w') as out:
+            with open(job['out'], 'w') as out:
                 job['proc'] = subprocess.Popen(job['argv'], env=dict(os.environ, ROS_DOMAIN_ID=job['domain']),
                                                stdout=out, stderr=subprocess.STDOUT)
             running.append(job)
             print(f"started {job['left']} v {job['right']} seed {job['seed']} on ROS_DOMAIN_ID={job['domain']}",
-                  file=sys.stderr if args.json else sys.stdout, flush=True)
+                  file=progress, flush=True)
         for job in list(running):
             if job['proc'].poll() is None:
                 continue
             running.remove(job)
-            score = final_score(job['log'].with_suffix('.out').read_text(errors='replace'))
+            score = final_score(job['out'].read_text(errors='replace'))
             code = job['proc'].returncode
             results.append({'left': job['left'], 'right': job['right'], 'seed': job['seed'], 'score': score})
-            see = f"(see {job['log'].with_suffix('.out')})"
+            see = f"(see {job['out']})"
             # a match that printed its result was played to the end, even when ROS's teardown after it failed
             outcome = ('%d:%d' % tuple(score) + (f'  (il match exited with code {code} after the match {see})'
                                                  if code else '')) if score else f'FAILED {see}'
             print(f"[{len(results)}/{len(jobs)}] {job['left']} v {job['right']} seed {job['seed']}: {outcome}"
-                  f"  ({time.monotonic() - start:.0f} s)", file=sys.stderr if args.json else sys.stdout, flush=True)
+                  f"  ({time.monotonic() - start:.0f} s)", file=progress, flush=True)
         time.sleep(0.2)
     t = table(results)
     if args.json:
