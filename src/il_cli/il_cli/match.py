@@ -415,7 +415,7 @@ def run(args) -> int:
     finally:
         # faulthandler's watchdog is a C thread: it fires even while the main thread holds the GIL in C++
         faulthandler.dump_traceback_later(ROS_SHUTDOWN_TIMEOUT_S, exit=True)
-        node.destroy_node()
+        node_main.close(node, executor)
         rclpy.try_shutdown()
         faulthandler.cancel_dump_traceback_later()
 

@@ -20,11 +20,12 @@ def run(make_node, prog: str, fatal: tuple = (), args=None) -> int:
     On the way out the node's count of refused messages (its `rejections`, if it has one) and of the waits
     for its inputs that ran out (its `inputs`) are logged."""
     stop = init(args)
-    node = None
+    node = ex = None
     try:
         node = make_node()
         settle()
-        spin(node, stop)
+        ex = executor(node)
+        spin(ex, stop)
     except fatal as e:
         print(f'{prog}: {e}', file=sys.stderr)
         return 1
@@ -39,7 +40,7 @@ def run(make_node, prog: str, fatal: tuple = (), args=None) -> int:
                 node.get_logger().info(node.rejections.summary())
             if hasattr(node, 'inputs'):
                 node.get_logger().info(f'waits for inputs that ran out: {node.inputs.timeouts}')
-            node.destroy_node()
+            close(node, ex)
         rclpy.try_shutdown()
     return 0
 
@@ -68,17 +69,26 @@ def executor(node) -> EventsExecutor:
     """The executor every il node spins: rclpy's EventsExecutor (C++), which takes each message as its event
     comes instead of rebuilding a wait set over every entity at each spin. A player's nodes spend ~40% less
     CPU per cycle with it (bench/README.md), which is what a 47-process match on two cores is bound by."""
-    ex = EventsExecutor()
+    ex = EventsExecutor(context=node.context)
     ex.add_node(node)
     return ex
 
 
-def spin(node, stop: threading.Event) -> None:
+def spin(ex: EventsExecutor, stop: threading.Event) -> None:
     """Spin until shutdown or `stop`, in spin_once steps: the Jazzy wheels' EventsExecutor.spin() busy-loops
     here without running a callback or letting another thread run (seen on this machine; spin_once works)."""
-    ex = executor(node)
     while rclpy.ok() and not stop.is_set():
         ex.spin_once(timeout_sec=0.1)
+
+
+def close(node, ex: EventsExecutor | None) -> None:
+    """Destroy the node, its executor first. The EventsExecutor keeps the entities of a node it spins in use, and
+    destroy_node() leaves a node in use standing: the node stays on the graph, its subscriptions still taking
+    DDS events, until rclpy's shutdown finalises it in the middle of tearing logging down (where il match hung
+    now and then). Shutting the executor down first lets destroy_node() take it off the graph there and then."""
+    if ex is not None:
+        ex.shutdown()
+    node.destroy_node()
 
 
 # Player nodes' timers run on wall time: with use_sim_time the ROS clock stops whenever the simulator waits or

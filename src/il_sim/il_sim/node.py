@@ -334,7 +334,7 @@ class SimNode(Node):
 
 def main(args=None):
     stop = node_main.init(args)
-    node = None
+    node = executor = None
     try:
         node = SimNode()
         node_main.settle()
@@ -348,9 +348,8 @@ def main(args=None):
         pass
     finally:
         if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+            node_main.close(node, executor)
+        rclpy.try_shutdown()
 
 
 if __name__ == '__main__':
