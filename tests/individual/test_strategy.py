@@ -56,6 +56,23 @@ def test_dribble_when_passing_is_risky_and_clear_only_when_nothing_else_is_possi
     assert individual().decide(free, HALF).skill == 'dribble'
 
 
+def test_the_dribble_or_pass_choice_gets_the_pass_skills_own_figures():
+    """The learned net was trained on the pass skill's unrounded P(success): the strategy hands it that, not the
+    rounded score it publishes on the decision topic."""
+    seen = {}
+
+    class Recording(ScriptedChoice):
+        def choose(self, wm, pass_success, receiver):
+            seen.update(pass_success=pass_success, receiver=receiver)
+            return super().choose(wm, pass_success, receiver)
+
+    mate = Thing(-20.0, 5.0, unum=4)
+    wm = FakeWorld(unum=2, me=Me(x=-40.0), ball=Thing(-39.5, 0.0), teammates=[mate])
+    skills = {'pass': FakePass(0.123456), 'shoot': FakeShoot(0.0)}
+    d = Individual(Recording(), skills, random.Random(0)).decide(wm, HALF)
+    assert seen == {'pass_success': 0.123456, 'receiver': mate}
+    assert d.scores['pass_success'] == 0.123
+
 def test_auxiliary_intercept_only_for_the_first_teammate_to_the_ball():
     ball = Thing(-10.0, 0.0)
     near = FakeWorld(unum=6, me=Me(x=-12.0), ball=ball, teammates=[Thing(-30.0, 0.0, unum=2)])
