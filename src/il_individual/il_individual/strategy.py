@@ -116,7 +116,7 @@ class Individual:
             return Decision(kind, 'clear', scores=scores, reason='pressed in our half with no one to pass to')
         if not mates:
             return Decision(kind, 'dribble', scores=scores, reason='no teammate known')
-        choice, p_pass = self.choice.choose(wm, success, receiver)       # unrounded, as in training
+        choice, p_pass = self.choice.choose(wm, success, receiver)  # unrounded, as training computed it
         scores['p_pass_better'] = round(p_pass, 3)
         args = {'target': receiver.unum} if choice == 'pass' and receiver.unum is not None else {}
         return Decision(kind, choice, args, scores, reason=self.choice.name)
