@@ -160,6 +160,42 @@ def test_statistical_tie_rule_drops_only_configurations_within_their_standard_er
     assert agree == 1.0
 
 
+
+def test_a_configuration_placed_again_is_placed_the_same_with_fresh_hidden_noise():
+    """What the learner can see is the situation's; the others' faces and the view phases are drawn again."""
+    _skills_or_skip()
+    from il_individual.training import dribble_pass as tr
+    cfg = small(batch=3)
+    skills = tr.load_skills()
+    first, sits, _, _ = tr.prepare(cfg, np.random.default_rng(4), 3, skills)
+    again, _, _, _ = tr.prepare(cfg, np.random.default_rng(5), 3, skills, situations=sits)
+    assert all(s.ball_angle is not None for s in sits)
+    fresh, _, _, _ = tr.prepare(cfg, np.random.default_rng(5), 3, skills)
+    w1, w2 = first.sim.world, again.sim.world
+    # the warm-up only turns players (they hold), so the positions are still the placement's
+    np.testing.assert_allclose(w1.pos, w2.pos, atol=1e-5)
+    np.testing.assert_allclose(w1.ball_pos, w2.ball_pos, atol=1e-5)
+    assert not np.allclose(w1.pos, fresh.sim.world.pos)
+
+
+def test_relabel_agreement_and_the_error_floor_it_implies():
+    from il_individual.training import dribble_pass as tr
+    sits = [tr.Situation((0.0, 0.0, 0.0), [], []) for _ in range(4)]
+    cfg = small(tie_z=0.0)
+
+    def labelled(margins, order):
+        # one repeat; reward = gain: pass - dribble = margin
+        gain = np.stack([np.zeros(len(margins)), np.array(margins, float)], axis=-1)[:, None, :]
+        return {'gain': gain, 'cycles': np.zeros_like(gain, int), 'situations': [sits[i] for i in order]}
+    first = labelled([1, 1, -1, 2], [0, 1, 2, 3])
+    # placed again: situation 3 skipped, the others in another order; situation 1's label flips
+    again = labelled([-1, -1, 1], [2, 1, 0])
+    r = tr.relabel_agreement(first, again, cfg)
+    assert r['compared'] == 3 and r['agreement'] == pytest.approx(2 / 3, abs=1e-4)
+    q = r['error_floor']
+    assert 1 - 2 * q * (1 - q) == pytest.approx(2 / 3, abs=1e-3)
+    assert tr.relabel_agreement(first, first, cfg)['error_floor'] == 0.0
+
 # -- a tiny training run -------------------------------------------------------------------------------
 
 def test_tiny_training_learns_and_beats_random(training):
@@ -176,8 +212,10 @@ def test_tiny_training_learns_and_beats_random(training):
     assert result['learned']['reward']['mean'] > result['random']['reward']['mean']
     assert result['eval_error'] < 0.3
     assert 0.0 < result['eval_used_fraction'] <= 1.0
+    assert result['relabel']['compared'] > 0 and 0.5 <= result['relabel']['agreement'] <= 1.0
     again = tr.evaluate(seed=8, episodes=60, weights_dir=cfg.out)
     assert again['learned'] == result['learned']          # same seed, same result
+    assert again['relabel'] == result['relabel']
 
 
 def test_numpy_and_torch_inference_agree(training):

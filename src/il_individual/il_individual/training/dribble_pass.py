@@ -82,7 +82,10 @@ copies of each as above; the learned choice, always-dribble, always-pass, a rand
 (the better one in hindsight) read off the same play-outs: the distance gained per possession and the
 possession length (cycles until the opponents have the ball, or the limit) with 95% intervals over the
 configurations, the reward, and the net's error on these situations (ties dropped as in training)
-beside its held-out error from training.
+beside its held-out error from training. Then every configuration is placed again and labelled again, with
+noise of its own (`relabel`): how often the two labels agree tells how much of a label is set by what the
+learner cannot see, and so the error that even a choice knowing the placement exactly would make against
+these labels (relabel_agreement's `error_floor`).
 """
 from __future__ import annotations
 
@@ -199,11 +202,14 @@ def describe_skills(weights_dir=None) -> dict:
 
 @dataclass
 class Situation:
-    """One configuration, global frame (the learner on the left team): learner (x, y, body), mates, opps."""
+    """One configuration, global frame (the learner on the left team): learner (x, y, body), mates, opps, and
+    the ball's direction from the learner relative to its body (degrees; drawn when it is first placed, kept
+    when the same configuration is placed again)."""
 
     learner: tuple[float, float, float]
     mates: list[tuple[float, float]]
     opps: list[tuple[float, float]]
+    ball_angle: float | None = None
 
 
 def _inside(x, y, margin, params) -> bool:
@@ -238,10 +244,14 @@ def sample_situation(rng, params, cfg) -> Situation:
 
 
 def place(arena: Arena, situations: list[Situation], rng) -> None:
+    """Everything the learner can see comes from the situation (a situation placed again is placed the same);
+    what it cannot (the others' faces, everyone's view phase) is drawn afresh."""
     sim = arena.sim
     for b, s in enumerate(situations):
         lx, ly, body = s.learner
-        bx, by = _polar(lx, ly, BALL_AHEAD, body + rng.uniform(-10, 10))
+        if s.ball_angle is None:
+            s.ball_angle = rng.uniform(-10, 10)
+        bx, by = _polar(lx, ly, BALL_AHEAD, body + s.ball_angle)
         sim.place_player(0, 1, lx, ly, body, worlds=[b])
         sim.place_ball(bx, by, worlds=[b])
         for side, pts in ((0, s.mates), (1, s.opps)):
@@ -274,11 +284,11 @@ def receiver_of(wm, skills):
     return runtime.best_pass(wm, skills['pass'], mates, passing.known(wm.opponents))
 
 
-def prepare(cfg, rng, B: int, skills):
-    """B configurations placed and warmed up: (arena, situations, features (B, 17), receivers (B,) player
-    index or -1 where the configuration is skipped)."""
+def prepare(cfg, rng, B: int, skills, situations: list[Situation] | None = None):
+    """B configurations (new ones, or these B situations placed again) placed and warmed up: (arena,
+    situations, features (B, 17), receivers (B,) player index or -1 where the configuration is skipped)."""
     arena = Arena(B, 1 + N_MATES, N_OPPS, seed=int(rng.integers(2 ** 31)), noise=NoiseConfig())
-    sits = [sample_situation(rng, arena.params, cfg) for _ in range(B)]
+    sits = [sample_situation(rng, arena.params, cfg) for _ in range(B)] if situations is None else situations
     place(arena, sits, rng)
     warm_up(arena, cfg.warmup)
     feats = np.zeros((B, len(runtime.FEATURES)), np.float32)
@@ -411,16 +421,18 @@ def decisions_for(decision: int, receivers: np.ndarray) -> np.ndarray:
     return np.where(receivers >= 0, decision, DRIBBLE)
 
 
-def label_batch(cfg, rng, B: int, skills, repeats: int | None = None) -> dict:
+def label_batch(cfg, rng, B: int, skills, repeats: int | None = None,
+                situations: list[Situation] | None = None) -> dict:
     """B configurations, each played out both ways `repeats` times on copies. Every decision is played in a
     copy of the whole warmed-up batch of its own (repeats copies of each world, with noise of their own), in
     which every configuration takes that decision: the noise a world gets depends on what the other worlds of
     its simulator do (kick and turn noise are drawn for the players that kick or turn), so this is what makes
     a decision's scores exactly those of re-running the batch from scratch with that decision.
+    situations: B configurations to place again instead of new ones.
     Returns, for the n configurations not skipped: x (n, 17), gain / cycles / end (n, repeats, 2) with
-    [.., 0] dribble and [.., 1] pass; and the count skipped."""
+    [.., 0] dribble and [.., 1] pass, their situations; and the count skipped."""
     K = cfg.repeats if repeats is None else int(repeats)
-    arena, _, feats, receivers = prepare(cfg, rng, B, skills)
+    arena, sits, feats, receivers = prepare(cfg, rng, B, skills, situations)
     keep = np.flatnonzero(receivers >= 0)
     n = len(keep)
     gain, cycles = np.zeros((n, K, 2)), np.zeros((n, K, 2), int)
@@ -433,7 +445,8 @@ def label_batch(cfg, rng, B: int, skills, repeats: int | None = None) -> dict:
             gain[..., d] = g.reshape(B, K)[keep]
             cycles[..., d] = c.reshape(B, K)[keep]
             end[..., d] = e.reshape(B, K)[keep]
-    return {'x': feats[keep], 'gain': gain, 'cycles': cycles, 'end': end, 'skipped': B - n}
+    return {'x': feats[keep], 'gain': gain, 'cycles': cycles, 'end': end, 'situations': [sits[b] for b in keep],
+            'skipped': B - n}
 
 
 def play_outs(cfg, rng, skills) -> dict:
@@ -461,17 +474,22 @@ def rewards(gain: np.ndarray, cycles: np.ndarray, time_cost: float) -> np.ndarra
     return gain - time_cost * cycles
 
 
-def generate(cfg, rng, skills, configurations: int, desc: str = 'dribble-pass play-outs') -> dict:
+def generate(cfg, rng, skills, configurations: int, desc: str = 'dribble-pass play-outs',
+             situations: list[Situation] | None = None) -> dict:
+    """label_batch over `configurations` new configurations, or over the first `configurations` of these
+    situations placed again."""
     parts = []
     bar = progress(configurations, desc)
     done = 0
     while done < configurations:
         B = min(cfg.batch, configurations - done)
-        parts.append(label_batch(cfg, rng, B, skills))
+        parts.append(label_batch(cfg, rng, B, skills,
+                                 situations=None if situations is None else situations[done:done + B]))
         done += B
         bar.update(B)
     bar.close()
     out = {k: np.concatenate([p[k] for p in parts]) for k in ('x', 'gain', 'cycles', 'end')}
+    out['situations'] = [sit for p in parts for sit in p['situations']]
     out['skipped'] = sum(p['skipped'] for p in parts)
     return out
 
@@ -513,6 +531,26 @@ def split_half_agreement(r_each: np.ndarray, keep: np.ndarray) -> float | None:
     d = r_each[keep, :, PASS] - r_each[keep, :, DRIBBLE]
     h = K // 2
     return float(((d[:, :h].mean(axis=1) > 0) == (d[:, h:2 * h].mean(axis=1) > 0)).mean())
+
+
+def relabel_agreement(first: dict, again: dict, cfg) -> dict:
+    """How often the configurations of `first`, placed again and labelled with noise of their own (`again`:
+    the others' faces and view phases, every world model, the play-outs' noise; everything the learner's
+    inputs could show is the same), get the same label, among those kept (not a tie, not skipped) both
+    times. If each label is the placement's own flipped with probability q by what no input shows, two
+    labellings agree with probability 1 - 2q(1 - q), so even a choice that knew the placement exactly would
+    disagree with these labels about q = (1 - sqrt(2 x agreement - 1)) / 2 of the time: `error_floor`."""
+    L1 = label_stats(first, cfg.time_cost, cfg.tie_margin, cfg.tie_z)
+    L2 = label_stats(again, cfg.time_cost, cfg.tie_margin, cfg.tie_z)
+    row = {id(sit): i for i, sit in enumerate(again['situations'])}
+    pairs = [(i, row[id(sit)]) for i, sit in enumerate(first['situations'])
+             if id(sit) in row and L1['keep'][i] and L2['keep'][row[id(sit)]]]
+    if not pairs:
+        return {'compared': 0, 'agreement': None, 'error_floor': None}
+    i, j = np.array(pairs).T
+    agreement = float((L1['y'][i] == L2['y'][j]).mean())
+    floor = (1.0 - math.sqrt(max(2.0 * agreement - 1.0, 0.0))) / 2.0
+    return {'compared': len(pairs), 'agreement': round(agreement, 4), 'error_floor': round(floor, 4)}
 
 
 def train(cfg: Config) -> dict:
@@ -635,6 +673,8 @@ def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = 
     rng = np.random.default_rng([seed, EVAL_STREAM])
     pick_rng = np.random.default_rng(seed + 7919)
     data = generate(cfg, rng, skills, episodes, desc='eval dribble-pass')
+    again = generate(cfg, rng, skills, len(data['situations']), situations=data['situations'],
+                     desc='eval dribble-pass, the same placements again')
     x = data['x']
     n = len(x)
     L = label_stats(data, cfg.time_cost, cfg.tie_margin, cfg.tie_z)
@@ -658,6 +698,7 @@ def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = 
         'eval_error': round(err, 4), 'eval_error_with_ties': round(float((learned != picks['oracle']).mean()), 4),
         'eval_labelled': int(keep.sum()), 'eval_used_fraction': round(float(keep.mean()), 4) if n else None,
         'replay_agreement': replay_agreement(L['reward_each']),
+        'relabel': relabel_agreement(data, again, cfg),
         'paper': dict(PAPER), 'episodes': int(n), 'skipped': int(data['skipped']), 'seed': seed,
         'repeats': cfg.repeats, 'tie_z': cfg.tie_z, 'tie_margin': cfg.tie_margin,
     })
