@@ -73,8 +73,13 @@ What limits the error (measured for issue 4 on 600 configurations x 12 play-outs
   the time (92% after a 12-cycle warm-up): a few per cent of the labels are set by what no input shows (what
   the other players have seen), and the rest is a function of the placement that nets of 16-64 hidden units
   do not learn from ~2400 examples (the larger ones overfit; 800 -> 1600 -> 2400 examples: 11.9 -> 10.7 ->
-  10.4%, flattening). Under 5% would take many times the configurations (play-outs run at ~3
-  configurations a second on one core here).
+  10.4%, flattening).
+- more configurations do not help with these 17 inputs (measured for issue 4: 9000 more play-outs, seeds
+  10 and 11, with the shipped training's; one test set of 1500 kept configurations): 2300 / 4600 / 7567
+  training examples give 14.9-16.7 / 15.1-15.6 / 14.6-15.5% test error with nets of 16 to 64 x 2 hidden
+  units, whose training error itself stays about 12.5%; yet the labels are a function of the placement to
+  within a few per cent (`il eval dribble-pass`'s relabel: the same placements labelled again agree 93.5%,
+  an error floor of 3.4%). What the 17 inputs leave out of the placement is what keeps the error high.
 
 Evaluation (`il eval dribble-pass`): fresh configurations (a random stream no training run uses, whatever
 the seed), both decisions played out on
