@@ -23,6 +23,11 @@ def at(dist, direction):
     return (float(dist * np.cos(a)), float(dist * np.sin(a)))
 
 
+def state_of(features) -> int:
+    """The state index that skill.features' first seven variables (arcs, learner's place) describe."""
+    return V.state_index(tuple(int(x) for x in features[:6]), int(features[6]))
+
+
 def test_state_space_is_5103():
     assert V.N_STATES == 3 ** 6 * 7 == 5103
     seen = set()
@@ -110,7 +115,7 @@ def test_outside_the_cone_the_state_is_read_on_the_right():
     s_left, mirrored_left = skill.situation(left, passer_l)
     assert (mirrored_right, mirrored_left) == (False, True)
     assert s_left == s_right and V.decode(s_right)[1] == V.OUTSIDE
-    assert V.state_index(tuple(int(x) for x in skill.features(left, 2)[:6]), int(skill.features(left, 2)[6])) == s_left
+    assert state_of(skill.features(left, 2)) == s_left
     assert V.decode(s_right)[0] == skill.cone(right, passer).arcs == tuple(reversed(skill.cone(left, passer_l).arcs))
     # turn left (3) on the right of the cone turns the learner into it; on the left it is carried out as right
     assert [skill.world_action(a, False) for a in range(4)] == [0, 1, 2, 3]
@@ -176,7 +181,7 @@ def test_act_from_world_model(trained):
     s, _ = skill.situation(wm, passer)
     assert 0 <= s < 5103
     f = skill.features(wm, T.PASSER_UNUM)
-    assert f.shape == (8,) and V.state_index(tuple(int(x) for x in f[:6]), int(f[6])) == s
+    assert f.shape == (8,) and state_of(f) == s
     cmd = antic.act(wm, {'passer': T.PASSER_UNUM})
     assert isinstance(cmd, Command) and cmd.cycle == wm.cycle
     assert cmd.body is None or isinstance(cmd.body, (Dash, Turn))
