@@ -121,9 +121,12 @@ def run(args) -> int:
             code = job['proc'].returncode
             results.append({'left': job['left'], 'right': job['right'], 'seed': job['seed'], 'score': score})
             see = f"(see {job['out']})"
-            # a match that printed its result was played to the end, even when ROS's teardown after it failed
-            outcome = ('%d:%d' % tuple(score) + (f'  (il match exited with code {code} after the match {see})'
-                                                 if code else '')) if score else f'FAILED {see}'
+            if score is None:
+                outcome = f'FAILED {see}'
+            else:
+                outcome = '%d:%d' % tuple(score)
+                if code:        # played to the end all the same: ROS's teardown after the result failed
+                    outcome += f'  (il match exited with code {code} after the match {see})'
             print(f"[{len(results)}/{len(jobs)}] {job['left']} v {job['right']} seed {job['seed']}: {outcome}"
                   f"  ({time.monotonic() - start:.0f} s)", file=progress, flush=True)
         time.sleep(0.2)
