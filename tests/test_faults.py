@@ -62,13 +62,16 @@ def test_sim_killed_players_notice_and_a_new_sim_resumes(ros_graph, tmp_path):
     end = time.monotonic() + 1.0                      # drain what the old sim had sent
     while time.monotonic() < end:
         g.executor.spin_once(timeout_sec=0.05)
-    killed_at = max([killed_at] + after_kill)
+    killed_at = max([killed_at] + after_kill)     # the last cycle seen; the sim may have gone further
+    saved = int(Simulator.load(ckpt).world.cycle[0])
+    assert saved % 20 == 0 and saved >= killed_at - 20   # no older than one checkpoint period
     after_kill.clear()
-    g.start('/sim', python_node('il_sim.node', 'sim', '', sim_params))
+    new_sim = g.start('/sim', python_node('il_sim.node', 'sim', '', sim_params))
     g.spin_until(lambda: after_kill, timeout=60, what='the new sim')
-    print(f'killed at cycle {killed_at}, resumed from the checkpoint at cycle {after_kill[0]}')
-    assert killed_at - 20 <= after_kill[0] <= killed_at and after_kill[0] % 20 == 0
-    g.spin_until(lambda: worlds['w'].cycle > killed_at + 30, timeout=60, what='play to go on after the resume')
+    print(f'last seen cycle {killed_at}, checkpoint at cycle {saved}, first seen from the new sim {after_kill[0]}')
+    assert f'at cycle {saved},'.encode() in new_sim.log_path.read_bytes()     # the sim says where it resumed
+    assert min(after_kill) >= saved                       # worlds go on from the checkpoint, not from kick-off
+    g.spin_until(lambda: worlds['w'].cycle > saved + 30, timeout=60, what='play to go on after the resume')
 
 
 def test_captain_killed_players_keep_the_strategy_and_take_a_new_captains(ros_graph):
