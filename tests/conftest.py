@@ -6,7 +6,6 @@ its own, so tests never see each other's nodes, nor anything else on the machine
 import itertools
 import os
 import time
-from pathlib import Path
 
 import pytest
 

@@ -29,6 +29,7 @@ def il(*args, timeout=60):
     (['eval', 'pass', '--weights-dir', '/nonexistent/weights'], 'pass.npz not found'),
     (['replay', '/nonexistent/match.jsonl'], 'no match log'),
     (['bench', 'sim', '--batches', 'x'], 'invalid'),
+    (['bench', 'decisions', '--players', '12'], '--players must be 1..11'),
     (['frobnicate'], 'invalid choice'),
 ])
 def test_cli_refuses_with_one_clear_line(args, says):

@@ -5,7 +5,6 @@ import math
 
 import numpy as np
 import pytest
-from timing import call_times
 from fake_world import FakeWorld, Me, Thing
 
 from il_individual import dribble_pass as dp
@@ -237,7 +236,6 @@ def test_choose_from_a_world_model_in_an_arena(training):
     skill, p = choice.choose(wm, 0.7, receiver)
     assert skill in ('pass', 'dribble') and 0.0 <= p <= 1.0 and (skill == 'pass') == (p >= 0.5)
     assert choice.name == 'learned'
-    assert call_times(lambda: choice.choose(wm, 0.7, receiver), 100).mean() < 1e-3
 
 
 def test_missing_or_corrupt_weights_raise_naming_the_file(tmp_path):

@@ -1,6 +1,5 @@
 """The visual and body sensors (il_sim.core.vision) against rcssserver's rules, on hand-built worlds."""
 import math
-import time
 
 import numpy as np
 import pytest
@@ -435,33 +434,6 @@ def test_percept_messages_round_trip_and_see_only_when_due():
             assert len(m.see.lines) == v.lines_seen[1, p].sum() <= 2
             for f in m.see.flags:
                 assert round(f.dist, 1) == f.dist and f.dir == round(f.dir)
-
-
-# ---- speed ------------------------------------------------------------------------------------------
-
-def test_timing(capsys):
-    """Prints worlds/s of compute_visual (no assertion on time)."""
-    lines = []
-    for B, n in ((4096, 1), (256, 11)):
-        w = match_world(B=B, n=n)
-        w.view_width[:] = NORMAL
-        rng = np.random.default_rng(0)
-        v = vision.compute_visual(w, P, NOISE, rng)
-        reps = 5
-        t0 = time.perf_counter()
-        for _ in range(reps):
-            v = vision.compute_visual(w, P, NOISE, rng, out=v)
-        dt = (time.perf_counter() - t0) / reps
-        lines.append(f'compute_visual {n}v{n} B={B}, every observer due: {B / dt:,.0f} worlds/s ({dt * 1e3:.1f} ms)')
-    w = match_world(B=1)
-    v, body = see(w), vision.body_sense(w, P)
-    t0 = time.perf_counter()
-    for _ in range(20):
-        vision.percept_messages(w, v, body, 0, 'play_on')
-    dt = (time.perf_counter() - t0) / 20
-    lines.append(f'percept_messages 11v11, all due: {dt * 1e6 / 22:.0f} us per player')
-    with capsys.disabled():
-        print('\n' + '\n'.join(lines))
 
 
 @pytest.mark.parametrize('noise', [NOISE, EXACT])

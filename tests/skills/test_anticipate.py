@@ -6,7 +6,6 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from timing import call_times
 
 from il_msgs_py.messages import Command, Dash, Turn
 from il_skills import nets, viewcone as V
@@ -191,14 +190,6 @@ def test_act_from_world_model(trained):
         assert c.body is None or isinstance(c.body, (Dash, Turn))
     with pytest.raises(SkillError):
         antic.act(wm, {'passer': 'two'})
-
-
-def test_inference_time(trained):
-    out, _, _ = trained
-    antic = skill.load(out)
-    _, wm = _world()
-    per = call_times(lambda: antic.act(wm, {})).mean()
-    assert per < 1e-3, per
 
 
 def test_unvisited_states_use_the_coarse_table(trained):

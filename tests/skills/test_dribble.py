@@ -5,7 +5,6 @@ import time
 
 import numpy as np
 import pytest
-from timing import call_times
 
 from il_msgs_py.messages import Command, Dash, Kick, Turn
 from il_skills import nets
@@ -114,14 +113,6 @@ def test_remembered_opponent():
     f = Forgetful(wm)
     assert wm.last_opponent is not None
     assert skill.state(f) == skill.state(wm)
-
-
-def test_inference_time(trained):
-    out, _, _ = trained
-    dribble = skill.load(out)
-    _, wm = _game()
-    per = call_times(lambda: dribble.act(wm, {})).mean()
-    assert per < 1e-3, per
 
 
 def test_weights_errors(tmp_path, trained):

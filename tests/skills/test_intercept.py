@@ -6,7 +6,6 @@ import sys
 
 import numpy as np
 import pytest
-from timing import call_times
 
 from il_msgs_py.messages import Command, Dash, Turn
 from il_msgs_py.server_params import ServerParams
@@ -94,12 +93,6 @@ def test_bad_weights_raise_weights_error(tmp_path):
     (tmp_path / 'intercept.npz').write_bytes(b'not a zip file')
     with pytest.raises(nets.WeightsError, match='intercept.npz.*corrupt'):
         skill.Intercept.load(tmp_path)
-
-
-def test_inference_under_a_millisecond(trained, arena):
-    player = skill.Intercept.load(trained[0])
-    wm = arena.models[0][T.PLAYER]
-    assert float(np.median(call_times(lambda: player.act(wm, {})))) < 1e-3
 
 
 def test_same_seed_same_data():

@@ -11,7 +11,6 @@ import math
 
 import numpy as np
 import pytest
-from timing import call_times
 
 from il_msgs_py.messages import Command, Kick
 from il_skills import nets
@@ -130,13 +129,6 @@ def test_features_mirror_form():
             d_o, a_o = wm.relative(o.x, o.y)
             assert x[1] >= 0 and x[0] == pytest.approx(d_t, abs=1e-4) and x[2] == pytest.approx(d_o, abs=1e-4)
             assert abs(x[3]) == pytest.approx(abs(((a_o - a_t) + 180) % 360 - 180), abs=1e-3)
-
-
-def test_inference_under_a_millisecond(trained):
-    out, _ = trained
-    p = skill.Pass.load(out)
-    arena, wm = _scene()
-    assert call_times(lambda: p.act(wm, {})).mean() < 1e-3
 
 
 def test_bad_weights_raise(tmp_path, trained):

@@ -8,7 +8,6 @@ import sys
 
 import numpy as np
 import pytest
-from timing import call_times
 
 from il_msgs_py.messages import Command, Kick
 from il_sim.core.state import LEFT, RIGHT
@@ -112,12 +111,6 @@ def test_bad_weights_raise_weights_error(tmp_path):
     (tmp_path / 'shoot.npz').write_bytes(b'garbage')
     with pytest.raises(nets.WeightsError, match='shoot.npz.*corrupt'):
         skill.Shoot.load(tmp_path)
-
-
-def test_inference_under_a_millisecond(trained):
-    player = skill.Shoot.load(trained[0])
-    wm = scene(goalie_y=3.0).models[0][0]
-    assert float(np.median(call_times(lambda: player.act(wm, {})))) < 1e-3
 
 
 def test_play_time_code_imports_neither_torch_nor_the_simulator():

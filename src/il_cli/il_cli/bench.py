@@ -29,6 +29,13 @@ def add_parser(sub) -> None:
                                                            'percept of an 11 v 11 match, visual included)')
     g.add_argument('--json', action='store_true', help='print one JSON line of the result')
     g.set_defaults(run=run_messaging)
+    d = which.add_parser('decisions', help="a player's individual decision and skill command a cycle, against "
+                                          "its world-model update")
+    d.add_argument('--players', type=int, default=11, help='players a side (default 11)')
+    d.add_argument('--cycles', type=int, default=300, help='cycles played (default 300)')
+    d.add_argument('--seed', type=int, default=0, help='random seed of the match (default 0)')
+    d.add_argument('--json', action='store_true', help='print one JSON line of the result')
+    d.set_defaults(run=run_decisions)
 
 
 TARGETS = {(1, False): 2_000_000, (11, False): 100_000, (1, True): 200_000, (11, True): 20_000}
@@ -262,3 +269,23 @@ def run_messaging(args) -> int:
         print(json.dumps(row))
     return 0
 
+
+
+def run_decisions(args) -> int:
+    from .bench_decisions import TARGET_MS, measure
+    from .main import CliError
+    if not 1 <= args.players <= 11 or args.cycles < 1:
+        raise CliError('decisions: --players must be 1..11 and --cycles at least 1')
+    out = sys.stderr if args.json else sys.stdout
+    result = measure(args.players, args.cycles, args.seed,
+                     progress=lambda done, total: print(f'cycle {done}/{total}', file=sys.stderr, flush=True))
+    print(f"{args.players} v {args.players}, {args.cycles} cycles, seed {args.seed} (score "
+          f"{result['score'][0]}:{result['score'][1]}); per call, against the {result['baseline']}; "
+          f"target {TARGET_MS:g} ms", file=out)
+    for r in result['rows']:
+        print(f"  {r['what']:<34} {r['calls']:6d} calls  median {r['median_us']:7.1f} us  p99 {r['p99_us']:7.1f} us"
+              f"  x{r['median_vs_baseline']:<5} p99 {'under' if r['under_target'] else 'OVER'} the target",
+              file=out, flush=True)
+    if args.json:
+        print(json.dumps(result))
+    return 0

@@ -14,7 +14,7 @@ from il_skills.skills.base import SkillError, hold
 from il_skills.training.arena import Arena
 
 from .. import formations
-from ..strategy import Individual, RandomChoice, ScriptedChoice
+from ..strategy import Decision, Individual, RandomChoice, ScriptedChoice
 
 
 @dataclass
@@ -59,16 +59,22 @@ class TeamPlay:
             raise formations.FormationError(f'unknown formation {name!r}')
         self.formation[b][side] = name
 
-    def command(self, b: int, p: int) -> Command:
-        """What player p of world b does this cycle: its individual strategy, then the chosen skill."""
+    def decide(self, b: int, p: int) -> Decision:
+        """Player p of world b's individual strategy this cycle."""
         side = self.arena.sides[p]
+        return self.individual[side].decide(self.arena.models[b][p], self.formations[self.formation[b][side]])
+
+    def act(self, b: int, p: int, decision: Decision) -> Command:
+        """The command of the skill the decision chose (hold where the skill cannot act)."""
         wm = self.arena.models[b][p]
-        ind = self.individual[side]
-        d = ind.decide(wm, self.formations[self.formation[b][side]])
         try:
-            return ind.skills[d.skill].act(wm, d.args)
+            return self.individual[self.arena.sides[p]].skills[decision.skill].act(wm, decision.args)
         except SkillError:
             return hold(wm)
+
+    def command(self, b: int, p: int) -> Command:
+        """What player p of world b does this cycle: its individual strategy, then the chosen skill."""
+        return self.act(b, p, self.decide(b, p))
 
     def step(self, worlds=None) -> None:
         worlds = range(self.arena.batch) if worlds is None else worlds

@@ -52,18 +52,21 @@ class Arena:
                        for _ in range(self.batch)]
         self.last = [[None] * self.n_players for _ in range(self.batch)]
 
-    def observe(self, players: list[int], worlds=None) -> None:
-        """Update the world models of the given player indices from this cycle's percepts."""
+    def percepts(self, players: list[int], worlds=None) -> dict:
+        """This cycle's percept of each given player index in each world: {(world, player): percept}."""
         sim = self.sim
         worlds = range(self.batch) if worlds is None else worlds
         self._visual = vision.compute_visual(sim.world, self.params, sim.noise, sim.vision_rng, sim.due,
                                              out=self._visual)
         body = vision.body_sense(sim.world, self.params)
-        for b in worlds:
-            mode = PLAY_MODES[sim.world.play_mode[b]]
-            for p in players:
-                percept = vision.percept_message(sim.world, self._visual, body, b, p, mode)
-                self.models[b][p].update(percept, self.last[b][p])
+        return {(b, p): vision.percept_message(sim.world, self._visual, body, b, p,
+                                               PLAY_MODES[sim.world.play_mode[b]])
+                for b in worlds for p in players}
+
+    def observe(self, players: list[int], worlds=None) -> None:
+        """Update the world models of the given player indices from this cycle's percepts."""
+        for (b, p), percept in self.percepts(players, worlds).items():
+            self.models[b][p].update(percept, self.last[b][p])
 
     def step(self, commands: dict[tuple[int, int], Command | None]):
         """One cycle: the given players' commands (world, player) -> Command; everyone else idles."""
