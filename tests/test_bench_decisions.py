@@ -3,7 +3,7 @@ import json
 import subprocess
 import sys
 
-from il_cli.bench_decisions import BASELINE, CHOICE, measure
+from il_cli.bench_decisions import BASELINE, CHOICE, VISUAL, measure
 
 
 def test_every_players_cycle_is_timed_once_per_kind():
@@ -15,6 +15,7 @@ def test_every_players_cycle_is_timed_once_per_kind():
     assert sum(row['calls'] for row in skills.values()) == 8 * 150                      # one command each
     assert {'skill intercept', 'skill dribble', 'skill pass'} <= set(skills)
     assert rows[BASELINE]['median_vs_baseline'] == 1.0
+    assert 0 < rows[VISUAL]['calls'] < rows[BASELINE]['calls'] and rows[VISUAL]['median_us'] > rows[BASELINE]['median_us']
     assert 0 < rows[CHOICE]['calls'] < skills['skill dribble']['calls'] + skills['skill pass']['calls']
     for row in rows.values():
         assert 0.0 < row['median_us'] <= row['p99_us'] <= row['max_us']

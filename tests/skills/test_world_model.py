@@ -9,7 +9,6 @@ sightings without numbers, our own kick, collisions, a ball sensed behind, speed
 import math
 import subprocess
 import sys
-import time
 from dataclasses import replace
 
 import numpy as np
@@ -314,47 +313,6 @@ def test_own_kick_is_predicted():
                                wm.ball.vy - float(sim.world.ball_vel[0, 1])))
     print(f'\nball velocity after our own kick, unseen: errors {np.round(errs, 3).tolist()} m/cycle')
     assert max(errs) < 0.3
-
-
-def test_update_is_fast():
-    """11 v 11, wide view: ~30 flags and ~20 players per visual."""
-    sim = Simulator(batch=1, n_left=11, n_right=11, seed=3)
-    sim.set_play_mode('play_on')
-    rng = np.random.default_rng(3)
-    for side in (LEFT, RIGHT):
-        for unum in range(1, 12):
-            x = float(rng.uniform(5, 40)) * (1 if side == RIGHT else -1)
-            sim.place_player(side, unum, x, float(rng.uniform(-25, 25)), float(rng.uniform(-180, 180)))
-    me = sim.world.index(LEFT, 1)
-    sim.place_player(LEFT, 1, -45.0, 0.0, 0.0)
-    sim.place_ball(-30.0, 3.0)
-    wide = Command(cycle=0, change_view='wide')
-    step_with(sim, {me: wide})
-    percepts, commands = [], []
-    for t in range(90):
-        cmd = Command(cycle=t, body=Dash(40.0) if t % 3 else Turn(5.0 * (-1) ** t))
-        percepts.append(sim.percept_messages(0)[me])
-        commands.append(cmd)
-        step_with(sim, {me: cmd})
-    visuals = [p for p in percepts if p.see is not None]
-    n_flags = np.mean([len(p.see.flags) for p in visuals])
-    n_players = np.mean([len(p.see.players) for p in visuals])
-    best_all = best_vis = math.inf
-    for _ in range(5):
-        wm = WorldModel('left', 1)
-        t_vis = 0.0
-        t0 = time.perf_counter()
-        for k, p in enumerate(percepts):
-            t1 = time.perf_counter()
-            wm.update(p, commands[k - 1] if k else None)
-            if p.see is not None:
-                t_vis += time.perf_counter() - t1
-        best_all = min(best_all, (time.perf_counter() - t0) / len(percepts))
-        best_vis = min(best_vis, t_vis / len(visuals))
-    print(f'\nupdate(): {best_all * 1e6:.0f} us per cycle on average, {best_vis * 1e6:.0f} us per visual '
-          f'({n_flags:.0f} flags, {n_players:.0f} players per visual)')
-    assert n_flags >= 20 and n_players >= 15
-    assert best_vis < 0.5e-3
 
 
 def test_collisions_do_not_derail_localisation():

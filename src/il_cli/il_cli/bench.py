@@ -283,7 +283,7 @@ def run_decisions(args) -> int:
           f"{result['score'][0]}:{result['score'][1]}); per call, against the {result['baseline']}; "
           f"target {TARGET_MS:g} ms", file=out)
     for r in result['rows']:
-        print(f"  {r['what']:<34} {r['calls']:6d} calls  median {r['median_us']:7.1f} us  p99 {r['p99_us']:7.1f} us"
+        print(f"  {r['what']:<37} {r['calls']:6d} calls  median {r['median_us']:7.1f} us  p99 {r['p99_us']:7.1f} us"
               f"  x{r['median_vs_baseline']:<5} p99 {'under' if r['under_target'] else 'OVER'} the target",
               file=out, flush=True)
     if args.json:

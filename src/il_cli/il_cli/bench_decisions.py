@@ -6,6 +6,7 @@ the shipped weights: the left team's dribble-or-pass choice learned, the right t
 half/half) and times, for every player every cycle, what its two nodes compute:
 
 - its world-model update from the percept (the skill node's, every cycle whatever it does): the baseline;
+  also on its own where the percept carries a visual (localisation from the flags seen, the players seen);
 - its individual strategy's decision (the individual node's `Individual.decide`), per team (the teams'
   situations differ: the median is of where each team's players were, not of the choice alone);
 - the learned dribble-or-pass net's choice, where the left team's aggressive players ask it;
@@ -24,6 +25,7 @@ import numpy as np
 
 TARGET_MS = 1.0
 BASELINE = 'world model update'
+VISUAL = 'world model update, with a visual'
 CHOICE = 'dribble-or-pass net (learned)'
 
 
@@ -57,7 +59,10 @@ def measure(players: int = 11, cycles: int = 300, seed: int = 0, progress=None) 
         for (b, p), percept in arena.percepts(play.players).items():
             t = clock()
             arena.models[b][p].update(percept, arena.last[b][p])
-            times[BASELINE].append(clock() - t)
+            took = clock() - t
+            times[BASELINE].append(took)
+            if percept.see is not None:
+                times[VISUAL].append(took)
         commands = {}
         for p in play.players:
             t0 = clock()
@@ -72,7 +77,7 @@ def measure(players: int = 11, cycles: int = 300, seed: int = 0, progress=None) 
             progress(cycle + 1, cycles)
     base = float(np.median(times[BASELINE]))
     rows = []
-    for what, ts in sorted(times.items(), key=lambda kv: (kv[0] != BASELINE, kv[0])):
+    for what, ts in sorted(times.items(), key=lambda kv: (kv[0] not in (BASELINE, VISUAL), kv[0])):
         if not ts:
             continue
         us = 1e6 * np.asarray(ts)
