@@ -189,11 +189,23 @@ def test_relabel_agreement_and_the_error_floor_it_implies():
     first = labelled([1, 1, -1, 2], [0, 1, 2, 3])
     # placed again: situation 3 skipped, the others in another order; situation 1's label flips
     again = labelled([-1, -1, 1], [2, 1, 0])
-    r = tr.relabel_agreement(first, again, cfg)
+    r = tr.relabel_agreement(first, again, cfg, choice=np.array([1, 0, 0, 0]))
     assert r['compared'] == 3 and r['agreement'] == pytest.approx(2 / 3, abs=1e-4)
     q = r['error_floor']
     assert 1 - 2 * q * (1 - q) == pytest.approx(2 / 3, abs=1e-3)
+    assert r['choice_error'] == pytest.approx(1 / 3, abs=1e-4)      # situation 1 (of 0, 1, 2) chosen wrong
     assert tr.relabel_agreement(first, first, cfg)['error_floor'] == 0.0
+    # a tie the second time: out of `compared`, but its margin's sign still counts for the upper estimate
+    cfg = small(tie_z=0.0, tie_margin=0.5)
+    again = labelled([-1, 0.2, 1], [2, 1, 0])
+    r = tr.relabel_agreement(first, again, cfg)
+    assert r['compared'] == 2 and r['agreement'] == 1.0 and r['error_floor'] == 0.0 and r['choice_error'] is None
+    assert r['kept_first'] == 3 and r['agreement_kept_first'] == 1.0
+    again = labelled([-1, -0.2, 1], [2, 1, 0])
+    r = tr.relabel_agreement(first, again, cfg)
+    assert r['compared'] == 2 and r['agreement'] == 1.0
+    assert r['kept_first'] == 3 and r['agreement_kept_first'] == pytest.approx(2 / 3, abs=1e-4)
+    assert r['error_floor_upper'] == q
 
 # -- a tiny training run -------------------------------------------------------------------------------
 

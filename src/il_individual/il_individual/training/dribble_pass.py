@@ -78,8 +78,17 @@ What limits the error (measured for issue 4 on 600 configurations x 12 play-outs
   10 and 11, with the shipped training's; one test set of 1500 kept configurations): 2300 / 4600 / 7567
   training examples give 14.9-16.7 / 15.1-15.6 / 14.6-15.5% test error with nets of 16 to 64 x 2 hidden
   units, whose training error itself stays about 12.5%; yet the labels are a function of the placement to
-  within a few per cent (`il eval dribble-pass`'s relabel: the same placements labelled again agree 93.5%,
-  an error floor of 3.4%). What the 17 inputs leave out of the placement is what keeps the error high.
+  within a few per cent (`il eval dribble-pass --seed 1 --episodes 1000`'s relabel: an error floor of 3.4%
+  on the 612 configurations kept both times, on which the net errs 9.8%, and at most about 6.1% on the 749
+  kept once, on which it errs 13.4%: see relabel_agreement).
+- nor does the whole placement with 4x the data (measured for issue 4, ninth session: 9000 fresh
+  configurations, seeds 20 and 21, 6815 kept, one test set of 1500; nets of 16 / 64 x 2 / 128 x 2 hidden
+  units on 5315 training examples): the 17 inputs 12.8 / 14.1 / 17.0% test error, the ground-truth
+  placement instead (29 numbers: the learner's x, y, body and the ball's angle, every teammate's and
+  opponent's offset and distance, the max-min receiver first) 12.5 / 14.6 / 16.1%, both together 13.4 /
+  15.6 / 16.7% (the larger nets fit their training set to 2-3% and overfit). With 2300 examples: 13.4-17.9,
+  13.9-18.1 and 14.5-18.0%. So it is not what the inputs leave out either: nets of this kind do not learn
+  the labels from some thousands of examples, whatever they are shown.
 
 Evaluation (`il eval dribble-pass`): fresh configurations (a random stream no training run uses, whatever
 the seed), both decisions played out on
@@ -538,24 +547,44 @@ def split_half_agreement(r_each: np.ndarray, keep: np.ndarray) -> float | None:
     return float(((d[:, :h].mean(axis=1) > 0) == (d[:, h:2 * h].mean(axis=1) > 0)).mean())
 
 
-def relabel_agreement(first: dict, again: dict, cfg) -> dict:
+def relabel_agreement(first: dict, again: dict, cfg, choice: np.ndarray | None = None) -> dict:
     """How often the configurations of `first`, placed again and labelled with noise of their own (`again`:
     the others' faces and view phases, every world model, the play-outs' noise; everything the learner's
-    inputs could show is the same), get the same label, among those kept (not a tie, not skipped) both
-    times. If each label is the placement's own flipped with probability q by what no input shows, two
-    labellings agree with probability 1 - 2q(1 - q), so even a choice that knew the placement exactly would
-    disagree with these labels about q = (1 - sqrt(2 x agreement - 1)) / 2 of the time: `error_floor`."""
+    inputs could show is the same), get the same label. If each label is the placement's own flipped with
+    probability q by what no input shows, two labellings agree with probability 1 - 2q(1 - q), so even a
+    choice that knew the placement exactly would disagree with these labels about
+    q = (1 - sqrt(2 x agreement - 1)) / 2 of the time.
+
+    - `agreement` / `error_floor`: over the configurations kept (not a tie, not skipped) both times. These are
+      the clearer cases (a configuration near a tie is often a tie in one of the two labellings), so this
+      floor is low for the labels a choice is scored on, which are kept once;
+    - `agreement_kept_first` / `error_floor_upper`: the labels of first's kept configurations against the
+      sign of again's margin, ties included: again's labels are then noisier than first's kept ones, so the
+      q this implies lies between first's error and again's: an estimate of the floor from above;
+    - `choice_error`: where the choice's labels for first's configurations are given, how often they differ
+      from first's labels over the configurations kept both times (to set beside `error_floor`)."""
     L1 = label_stats(first, cfg.time_cost, cfg.tie_margin, cfg.tie_z)
     L2 = label_stats(again, cfg.time_cost, cfg.tie_margin, cfg.tie_z)
     row = {id(sit): i for i, sit in enumerate(again['situations'])}
-    pairs = [(i, row[id(sit)]) for i, sit in enumerate(first['situations'])
-             if id(sit) in row and L1['keep'][i] and L2['keep'][row[id(sit)]]]
-    if not pairs:
-        return {'compared': 0, 'agreement': None, 'error_floor': None}
-    i, j = np.array(pairs).T
-    agreement = float((L1['y'][i] == L2['y'][j]).mean())
-    floor = (1.0 - math.sqrt(max(2.0 * agreement - 1.0, 0.0))) / 2.0
-    return {'compared': len(pairs), 'agreement': round(agreement, 4), 'error_floor': round(floor, 4)}
+    placed = [(i, row[id(sit)]) for i, sit in enumerate(first['situations']) if id(sit) in row and L1['keep'][i]]
+    both = [(i, j) for i, j in placed if L2['keep'][j]]
+    signed = [(i, j) for i, j in placed if L2['margin'][j] != 0]
+
+    def floor(agreement: float) -> float:
+        return round((1.0 - math.sqrt(max(2.0 * agreement - 1.0, 0.0))) / 2.0, 4)
+    out = {'compared': len(both), 'agreement': None, 'error_floor': None, 'choice_error': None,
+           'kept_first': len(signed), 'agreement_kept_first': None, 'error_floor_upper': None}
+    if both:
+        i, j = np.array(both).T
+        agreement = float((L1['y'][i] == L2['y'][j]).mean())
+        out.update(agreement=round(agreement, 4), error_floor=floor(agreement))
+        if choice is not None:
+            out['choice_error'] = round(float((np.asarray(choice)[i] != L1['y'][i]).mean()), 4)
+    if signed:
+        i, j = np.array(signed).T
+        agreement = float((L1['y'][i] == (L2['margin'][j] > 0)).mean())
+        out.update(agreement_kept_first=round(agreement, 4), error_floor_upper=floor(agreement))
+    return out
 
 
 def train(cfg: Config) -> dict:
@@ -703,7 +732,7 @@ def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = 
         'eval_error': round(err, 4), 'eval_error_with_ties': round(float((learned != picks['oracle']).mean()), 4),
         'eval_labelled': int(keep.sum()), 'eval_used_fraction': round(float(keep.mean()), 4) if n else None,
         'replay_agreement': replay_agreement(L['reward_each']),
-        'relabel': relabel_agreement(data, again, cfg),
+        'relabel': relabel_agreement(data, again, cfg, learned),
         'paper': dict(PAPER), 'episodes': int(n), 'skipped': int(data['skipped']), 'seed': seed,
         'repeats': cfg.repeats, 'tie_z': cfg.tie_z, 'tie_margin': cfg.tie_margin,
     })
