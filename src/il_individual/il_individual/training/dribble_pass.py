@@ -88,7 +88,10 @@ What limits the error (measured for issue 4 on 600 configurations x 12 play-outs
   opponent's offset and distance, the max-min receiver first) 12.5 / 14.6 / 16.1%, both together 13.4 /
   15.6 / 16.7% (the larger nets fit their training set to 2-3% and overfit). With 2300 examples: 13.4-17.9,
   13.9-18.1 and 14.5-18.0%. So it is not what the inputs leave out either: nets of this kind do not learn
-  the labels from some thousands of examples, whatever they are shown.
+  the labels from some thousands of examples, whatever they are shown. Regressing the margin (pass - dribble
+  reward, Huber loss) and passing where it is positive, instead of classifying, did not help either (the 17
+  inputs, another test set of 1500: 14.1-14.2% against 14.3-14.7%; with the ties in the training set too,
+  14.7-16.1%).
 
 Evaluation (`il eval dribble-pass`): fresh configurations (a random stream no training run uses, whatever
 the seed), both decisions played out on
