@@ -270,7 +270,6 @@ def run_messaging(args) -> int:
     return 0
 
 
-
 def run_decisions(args) -> int:
     from .bench_decisions import TARGET_MS, measure
     from .main import CliError
