@@ -42,7 +42,12 @@ def test_sim_killed_players_notice_and_a_new_sim_resumes(ros_graph, tmp_path):
         if 'killed' in worlds:
             after_kill.append(worlds['w'].cycle)
     g.node.create_subscription(String, contract.WORLD_TOPIC, on_world, topic_qos('world'))
-    g.spin_until(lambda: 'w' in worlds and worlds['w'].cycle > 70, timeout=120, what='70 cycles')
+    deciding = set()          # an individual node that never had a percept has nothing to go stale
+    for side in contract.SIDES:
+        g.node.create_subscription(String, contract.decision_topic(side, 1), lambda _m, s=side: deciding.add(s),
+                                   topic_qos('decision'))
+    g.spin_until(lambda: len(deciding) == 2 and 'w' in worlds and worlds['w'].cycle > 70, timeout=120,
+                 what='70 cycles with both individual nodes deciding')
     sim.popen.send_signal(signal.SIGKILL)
     sim.popen.wait()
     killed_at = worlds['w'].cycle
