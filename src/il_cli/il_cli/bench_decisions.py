@@ -44,7 +44,8 @@ class _TimedChoice:
 
 def measure(players: int = 11, cycles: int = 300, seed: int = 0, progress=None) -> dict:
     """Play `cycles` cycles of a `players` v `players` match and time every player's computations (see the
-    module docstring). Returns {'rows': [{'what', 'calls', 'median_us', 'p99_us', 'max_us'}...], ...}."""
+    module docstring). Returns {'rows': [{'what', 'calls', 'median_us', 'p99_us', 'max_us',
+    'median_vs_baseline', 'under_target'}...], 'score', ...}, the baseline's rows first."""
     from il_individual.training.play import TeamPlay, TeamSpec
     from il_skills.training.arena import Arena
 
