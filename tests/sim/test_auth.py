@@ -47,7 +47,8 @@ def test_forged_and_replayed_commands_are_ignored_while_the_owners_work(ros_grap
     key = auth.load_key(auth.write_keys(keys, [('left', 1)])[('left', 1)])
     g.start('/sim', python_node('il_sim.node', 'sim', '', {
         'players_left': 1, 'players_right': 0, 'seed': 1, 'command_timeout': 0.1, 'kick_off_wait': 1,
-        'noise_motion': False, 'noise_turn': False, 'wait_for_players': 1, 'keys_dir': str(keys)}))
+        'noise_motion': False, 'noise_turn': False, 'wait_for_players': 1, 'keys_dir': str(keys),
+        'half_time': 100000}))     # no half time while forging: a 1 v 0 runs hundreds of cycles a second
     g.spin_until(lambda: '/sim' in g.node_names(), what='the sim')
     pub = g.node.create_publisher(String, contract.command_topic('left', 1), topic_qos('command'))
     box = {}
