@@ -159,7 +159,6 @@ def test_statistical_tie_rule_drops_only_configurations_within_their_standard_er
     assert agree == 1.0
 
 
-
 def test_a_configuration_placed_again_is_placed_the_same_with_fresh_hidden_noise():
     """What the learner can see is the situation's; the others' faces and the view phases are drawn again."""
     _skills_or_skip()
@@ -206,6 +205,7 @@ def test_relabel_agreement_and_the_error_floor_it_implies():
     assert r['compared'] == 2 and r['agreement'] == 1.0
     assert r['kept_first'] == 3 and r['agreement_kept_first'] == pytest.approx(2 / 3, abs=1e-4)
     assert r['error_floor_upper'] == q
+
 
 # -- a tiny training run -------------------------------------------------------------------------------
 
