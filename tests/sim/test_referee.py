@@ -99,6 +99,28 @@ def test_set_play_keeps_opponents_away_and_restarts_on_the_owners_kick():
     assert sim.world.ball_pos[0, 1] < 34.0                 # it moved on the kick's own cycle
 
 
+def test_untaken_set_play_is_dropped_and_players_beyond_the_margin_come_back():
+    params = ServerParams(drop_ball_time=5)
+    sim = Simulator(batch=1, n_left=2, n_right=1, params=params, noise=NoiseConfig.off())
+    sim.set_play_mode('kick_in_r')
+    sim.place_ball(10.0, 34.0)
+    sim.place_player(LEFT, 1, 300.0, -3.0)                 # far beyond the goal line
+    sim.place_player(LEFT, 2, -20.0, -90.0)                # beyond the touch line
+    sim.place_player(RIGHT, 1, 10.0, 35.0)                 # the taker, which never kicks
+    idle = Actions.idle(1, 3)
+    for _ in range(4):
+        sim.step(idle)
+    assert mode(sim) == 'kick_in_r' and sim.world.pos[0, 0, 0] == pytest.approx(300.0)
+    sim.step(idle)
+    assert mode(sim) == 'play_on'
+    hx = P.field.pitch_length / 2 + P.field.pitch_margin
+    hy = P.field.pitch_width / 2 + P.field.pitch_margin
+    assert sim.world.pos[0, 0].tolist() == pytest.approx([hx, -3.0])
+    assert sim.world.pos[0, 1].tolist() == pytest.approx([-20.0, -hy])
+    assert sim.world.pos[0, 2].tolist() == pytest.approx([10.0, 35.0])   # inside the margin: left alone
+    assert sim.world.ball_pos[0].tolist() == pytest.approx([10.0, 34.0])
+
+
 def test_before_kick_off_then_kick_off_then_halves_and_time_over():
     params = ServerParams(half_time=30, kick_off_wait=3)
     sim = Simulator(batch=1, n_left=1, n_right=1, params=params, noise=NoiseConfig.off())

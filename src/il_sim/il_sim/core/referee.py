@@ -83,6 +83,15 @@ def _clear_opponents(w: WorldBatch, params: ServerParams) -> None:
         w.pos[bi[k], p] = w.ball_pos[bi[k]] + n * r
 
 
+def _place_players_in_field(w: WorldBatch, worlds: np.ndarray, params: ServerParams) -> None:
+    """Players beyond the pitch margin go to the nearest point of its edge, as the server does at a drop
+    ball (Stadium::placePlayersInField); in play_on nothing keeps a player near the field."""
+    f = params.field
+    hx, hy = f.pitch_length / 2 + f.pitch_margin, f.pitch_width / 2 + f.pitch_margin
+    w.pos[worlds, :, 0] = np.clip(w.pos[worlds, :, 0], -hx, hx)
+    w.pos[worlds, :, 1] = np.clip(w.pos[worlds, :, 1], -hy, hy)
+
+
 def referee(w: WorldBatch, params: ServerParams, kicked: np.ndarray, touched: np.ndarray,
             caught: np.ndarray) -> np.ndarray:
     """Judge the cycle that just moved. Returns (B,) bool: worlds whose play mode changed (the referee
@@ -169,6 +178,7 @@ def referee(w: WorldBatch, params: ServerParams, kicked: np.ndarray, touched: np
     if drop.any():
         _set_mode(w, np.nonzero(drop)[0], M['play_on'])
         w.goalie_holds[drop] = -1
+        _place_players_in_field(w, np.nonzero(drop)[0], params)
 
     # halves: the clock counts every cycle; the half ends when it reaches half_time * half
     w.cycle += (w.play_mode != M['time_over'])
