@@ -233,7 +233,7 @@ def test_identity_in_messages():
     body = vision.body_sense(w, P)
     sides = set()
     for b in range(B):
-        me = vision.percept_message(w, v, body, b, 0, 'play_on')
+        me = vision.percept_messages(w, v, body, b, 'play_on', players=[0])[0]
         far, mid = me.see.players
         assert far.unum is None and far.distchg is None and far.body_dir is None
         sides.add(far.side)

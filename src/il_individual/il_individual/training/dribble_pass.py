@@ -336,10 +336,10 @@ def observe_some(arena: Arena, players: dict[int, list[int]]) -> None:
                                           out=arena._visual)
     body = vision.body_sense(sim.world, arena.params)
     for b, ps in players.items():
-        mode = PLAY_MODES[sim.world.play_mode[b]]
-        for p in ps:
-            arena.models[b][p].update(vision.percept_message(sim.world, arena._visual, body, b, p, mode),
-                                      arena.last[b][p])
+        percepts = vision.percept_messages(sim.world, arena._visual, body, b, PLAY_MODES[sim.world.play_mode[b]],
+                                           players=ps)
+        for p, percept in zip(ps, percepts):
+            arena.models[b][p].update(percept, arena.last[b][p])
 
 
 def play_out(arena: Arena, decisions: np.ndarray, receivers: np.ndarray, skills, horizon: int,

@@ -51,7 +51,7 @@ from .params import NoiseConfig, ServerParams
 from .state import COUNT_NAMES, SIDE_NAMES, VIEW_WIDTHS, WorldBatch
 
 __all__ = ['VisualBatch', 'BodySenseBatch', 'visual_due', 'advance_view_phase', 'compute_visual',
-           'body_sense', 'percept_messages', 'percept_message', 'FLAG_NAMES', 'LINE_NAMES']
+           'body_sense', 'percept_messages', 'FLAG_NAMES', 'LINE_NAMES']
 
 _F32 = np.float32
 _RAD2DEG = _F32(180.0 / np.pi)
@@ -781,12 +781,6 @@ def percept_messages(state: WorldBatch, visual: VisualBatch, body: BodySenseBatc
         result.append(Percept(cycle=cycle, side=SIDE_NAMES[side_names[p]], unum=unums[p], play_mode=play_mode_name,
                               body=bs, see=sees.get(p), hear=tuple(heard.get(p, ()))))
     return result
-
-
-def percept_message(state: WorldBatch, visual: VisualBatch, body: BodySenseBatch, b: int, p: int,
-                    play_mode_name: str, heard: tuple[Heard, ...] = ()) -> Percept:
-    """The Percept of player index p of world b alone."""
-    return percept_messages(state, visual, body, b, play_mode_name, {p: heard}, players=[p])[0]
 
 
 def _visuals(v: VisualBatch, r: int, obs: list[int], side_names, unums, dd, ad, cd, xd) -> dict[int, Visual]:

@@ -59,9 +59,9 @@ class Arena:
         self._visual = vision.compute_visual(sim.world, self.params, sim.noise, sim.vision_rng, sim.due,
                                              out=self._visual)
         body = vision.body_sense(sim.world, self.params)
-        return {(b, p): vision.percept_message(sim.world, self._visual, body, b, p,
-                                               PLAY_MODES[sim.world.play_mode[b]])
-                for b in worlds for p in players}
+        return {(b, p): percept for b in worlds
+                for p, percept in zip(players, vision.percept_messages(
+                    sim.world, self._visual, body, b, PLAY_MODES[sim.world.play_mode[b]], players=players))}
 
     def observe(self, players: list[int], worlds=None) -> None:
         """Update the world models of the given player indices from this cycle's percepts."""
