@@ -5,6 +5,7 @@ commands are relative to the body, as the server wants them.
 """
 from __future__ import annotations
 
+import bisect
 import functools
 import math
 
@@ -45,20 +46,23 @@ def cycles_to_reach(wm, x: float, y: float, margin: float = 0.0) -> int:
         return 0
     turn = 1 if abs(direction) > TURN_TOLERANCE else 0
     reach = _dash_reach(wm.params, round(wm.me.effort, 2))
-    for t, r in enumerate(reach):
-        if r >= need:
-            return t + turn
-    return len(reach) + turn
+    return bisect.bisect_left(reach, need) + turn      # reach never decreases
 
 
 def interception_point(wm, horizon: int = 60) -> tuple[float, float, int]:
     """The analytic best: the first ball position (by the model's ball velocity) the player can reach in
-    time, and when. Falls back to where the ball stops."""
+    time, and when (horizon at most the 120 cycles of the reach table). Falls back to where the ball stops."""
     b = wm.ball
     p = wm.params
+    margin = p.kickable_distance * 0.8
+    reach = _dash_reach(p, round(wm.me.effort, 2))
     for t in range(1, horizon + 1):
         bx, by = ball_after(b.x, b.y, b.vx, b.vy, t, p.ball_decay)
-        if cycles_to_reach(wm, bx, by, margin=p.kickable_distance * 0.8) <= t:
+        # cycles_to_reach(wm, bx, by, margin) <= t, without searching the reach table for the exact count
+        dist, direction = wm.relative(bx, by)
+        need = dist - margin
+        turn = 1 if abs(direction) > TURN_TOLERANCE else 0
+        if need <= 0 or reach[t - turn] >= need:
             return bx, by, t
     bx, by = ball_after(b.x, b.y, b.vx, b.vy, horizon, p.ball_decay)
     return bx, by, horizon
