@@ -92,6 +92,11 @@ What limits the error (measured for issue 4 on 600 configurations x 12 play-outs
   reward, Huber loss) and passing where it is positive, instead of classifying, did not help either (the 17
   inputs, another test set of 1500: 14.1-14.2% against 14.3-14.7%; with the ties in the training set too,
   14.7-16.1%).
+- nor is it the back-prop net: other learners on the same 5315 training examples and test set (tenth
+  session; scikit-learn in a throw-away venv, not a dependency) err as much. Gradient-boosted trees: the 17
+  inputs 11.9%, the placement 12.2%, both 12.0%; a random forest (500 trees): 11.9 / 12.9 / 11.7%; 15
+  nearest neighbours (standardised): 14.1 / 13.7 / 12.7%. So about 12% is what some thousands of
+  configurations teach any of these learners, against the labels' floor of 3.4-6.1%.
 
 Evaluation (`il eval dribble-pass`): fresh configurations (a random stream no training run uses, whatever
 the seed), both decisions played out on
