@@ -112,6 +112,8 @@ def test_a_short_3v3_match_with_an_external_layer_keeps_the_rules(tmp_path):
     assert any(d.get('skill') for k, d in last.items() if k.startswith('left/'))
     assert all(d.get('command', 'absent') != 'absent' for k, d in last.items())
     assert 'all 15 nodes up' in out
+    # each process's ROS log file is kept beside its node log, not added to ~/.ros/log
+    assert len(list((tmp_path / 'match.run' / 'logs' / 'ros').glob('*.log'))) == 15
 
 
 def test_the_same_seed_gives_the_same_match(tmp_path):

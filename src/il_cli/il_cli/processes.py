@@ -69,13 +69,17 @@ class ProcessGroup:
     nodes: list[NodeProcess] = field(default_factory=list)
 
     def start(self, name: str, argv: list[str], env: dict | None = None, append: bool = False) -> NodeProcess:
-        """Start a node; append: a restart, whose log goes on after the dead one's (nothing recorded is lost)."""
+        """Start a node; append: a restart, whose log goes on after the dead one's (nothing recorded is lost).
+        Its ROS log files go to log_dir/ros unless ROS_LOG_DIR is set (not one more file per process in
+        ~/.ros/log: what they hold is in the node's own log too)."""
         self.log_dir.mkdir(parents=True, exist_ok=True)
         log_path = self.log_dir / (name.strip('/').replace('/', '.') + '.log')
         node = NodeProcess(name=name, argv=argv, log_path=log_path)
+        env = dict(os.environ if env is None else env)
+        env.setdefault('ROS_LOG_DIR', str(self.log_dir / 'ros'))
         with open(log_path, 'a' if append else 'w') as log:
             node.popen = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                          env=env or os.environ.copy(), start_new_session=True)
+                                          env=env, start_new_session=True)
         self.nodes.append(node)
         return node
 
