@@ -96,7 +96,10 @@ What limits the error (measured for issue 4 on 600 configurations x 12 play-outs
   session; scikit-learn in a throw-away venv, not a dependency) err as much. Gradient-boosted trees: the 17
   inputs 11.9%, the placement 12.2%, both 12.0%; a random forest (500 trees): 11.9 / 12.9 / 11.7%; 15
   nearest neighbours (standardised): 14.1 / 13.7 / 12.7%. So about 12% is what some thousands of
-  configurations teach any of these learners, against the labels' floor of 3.4-6.1%.
+  configurations teach any of these learners, against the labels' floor of 3.4-6.1%. Analytic "runway"
+  inputs (how far the learner, and the max-min receiver, could dribble towards the goal before the nearest
+  opponent could be there first, at dribble speeds 0.4-0.8 of an opponent's) did not lower it either (the
+  boosted trees with them: 12.1-12.7%; those three numbers alone: 14.6-15.6%).
 
 Evaluation (`il eval dribble-pass`): fresh configurations (a random stream no training run uses, whatever
 the seed), both decisions played out on
