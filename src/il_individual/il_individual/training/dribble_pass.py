@@ -99,7 +99,10 @@ What limits the error (measured for issue 4 on 600 configurations x 12 play-outs
   configurations teach any of these learners, against the labels' floor of 3.4-6.1%. Analytic "runway"
   inputs (how far the learner, and the max-min receiver, could dribble towards the goal before the nearest
   opponent could be there first, at dribble speeds 0.4-0.8 of an opponent's) did not lower it either (the
-  boosted trees with them: 12.1-12.7%; those three numbers alone: 14.6-15.6%).
+  boosted trees with them: 12.1-12.7%; those three numbers alone: 14.6-15.6%). And more data lowers it
+  by about half a point a doubling: a random forest on both input sets errs 13.3 / 12.9 / 12.3 / 11.8% with
+  660 / 1330 / 2650 / 5315 training examples (means of three draws), so at this rate 5% would take some
+  2^14 times the data.
 
 Evaluation (`il eval dribble-pass`): fresh configurations (a random stream no training run uses, whatever
 the seed), both decisions played out on
