@@ -76,7 +76,7 @@ class ProcessGroup:
         log_path = self.log_dir / (name.strip('/').replace('/', '.') + '.log')
         node = NodeProcess(name=name, argv=argv, log_path=log_path)
         env = dict(os.environ if env is None else env)
-        env.setdefault('ROS_LOG_DIR', str(self.log_dir / 'ros'))
+        env.setdefault('ROS_LOG_DIR', str((self.log_dir / 'ros').resolve()))
         with open(log_path, 'a' if append else 'w') as log:
             node.popen = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                           env=env, start_new_session=True)
