@@ -8,6 +8,7 @@ import os
 import time
 
 import pytest
+import shm
 
 from il_msgs_py import contract
 
@@ -21,6 +22,15 @@ os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(contract.FASTDDS_PRO
 _DOMAINS = [d for d in contract.SAFE_DOMAINS if str(d) != os.environ.get('ROS_DOMAIN_ID')]
 _START = (os.getpid() % 8) * 14
 _taken = itertools.count()
+_SESSION_START = time.time()
+
+
+def pytest_terminal_summary(terminalreporter):
+    """Remove the Fast DDS shared-memory files of this session's processes that died without closing them
+    (the fault tests SIGKILL nodes): tests/shm.py."""
+    removed = shm.remove_unused(since=_SESSION_START) if shm.SHM.is_dir() else []
+    if removed:
+        terminalreporter.write_line(f'removed {len(removed)} unused Fast DDS shared-memory segments and ports')
 
 
 def fresh_domain() -> int:
