@@ -125,8 +125,6 @@ from pathlib import Path
 
 import numpy as np
 
-from il_msgs_py.contract import PLAY_MODES
-from il_sim.core import vision
 from il_sim.core.params import NoiseConfig
 from il_sim.core.state import PLAY_MODE
 from il_skills import nets as skill_nets
@@ -339,20 +337,6 @@ def fork_worlds(arena: Arena, worlds: list[int]) -> Arena:
     return fork(arena, worlds)
 
 
-def observe_some(arena: Arena, players: dict[int, list[int]]) -> None:
-    """Arena.observe for a different set of players in each world (world -> player indices): the visual
-    percepts of the whole batch are computed as always (the same random draws whoever looks at them)."""
-    sim = arena.sim
-    arena._visual = vision.compute_visual(sim.world, arena.params, sim.noise, sim.vision_rng, sim.due,
-                                          out=arena._visual)
-    body = vision.body_sense(sim.world, arena.params)
-    for b, ps in players.items():
-        percepts = vision.percept_messages(sim.world, arena._visual, body, b, PLAY_MODES[sim.world.play_mode[b]],
-                                           players=ps)
-        for p, percept in zip(ps, percepts):
-            arena.models[b][p].update(percept, arena.last[b][p])
-
-
 def play_out(arena: Arena, decisions: np.ndarray, receivers: np.ndarray, skills, horizon: int,
              support: str = 'hold', watch_radius: float = WATCH_RADIUS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Play world b out with decisions[b] (DRIBBLE / PASS to player index receivers[b]) as the module
@@ -394,7 +378,7 @@ def play_out(arena: Arena, decisions: np.ndarray, receivers: np.ndarray, skills,
         if len(live) == 0:
             break
         if t > 0:
-            observe_some(arena, {int(b): list(np.flatnonzero(watching[b])) for b in live})
+            arena.observe({int(b): list(np.flatnonzero(watching[b])) for b in live})
         cmds = {}
         for b in live:
             models = arena.models[b]

@@ -52,19 +52,22 @@ class Arena:
                        for _ in range(self.batch)]
         self.last = [[None] * self.n_players for _ in range(self.batch)]
 
-    def percepts(self, players: list[int], worlds=None) -> dict:
-        """This cycle's percept of each given player index in each world: {(world, player): percept}."""
+    def percepts(self, players: list[int] | dict[int, list[int]], worlds=None) -> dict:
+        """This cycle's percept of each given player index in each world (all, or `worlds`), or of a different
+        set of players in each world (players: {world: player indices}): {(world, player): percept}. The
+        visuals of the whole batch are computed either way (the same random draws whoever looks at them)."""
         sim = self.sim
-        worlds = range(self.batch) if worlds is None else worlds
+        if not isinstance(players, dict):
+            players = {b: players for b in (range(self.batch) if worlds is None else worlds)}
         self._visual = vision.compute_visual(sim.world, self.params, sim.noise, sim.vision_rng, sim.due,
                                              out=self._visual)
         body = vision.body_sense(sim.world, self.params)
-        return {(b, p): percept for b in worlds
-                for p, percept in zip(players, vision.percept_messages(
-                    sim.world, self._visual, body, b, PLAY_MODES[sim.world.play_mode[b]], players=players))}
+        return {(b, p): percept for b, ps in players.items()
+                for p, percept in zip(ps, vision.percept_messages(
+                    sim.world, self._visual, body, b, PLAY_MODES[sim.world.play_mode[b]], players=ps))}
 
-    def observe(self, players: list[int], worlds=None) -> None:
-        """Update the world models of the given player indices from this cycle's percepts."""
+    def observe(self, players: list[int] | dict[int, list[int]], worlds=None) -> None:
+        """Update the world models of the given player indices (as for `percepts`) from this cycle's percepts."""
         for (b, p), percept in self.percepts(players, worlds).items():
             self.models[b][p].update(percept, self.last[b][p])
 
