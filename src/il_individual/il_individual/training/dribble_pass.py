@@ -103,6 +103,22 @@ What limits the error (measured for issue 4 on 600 configurations x 12 play-outs
   by about half a point a doubling: a random forest on both input sets errs 13.3 / 12.9 / 12.3 / 11.8% with
   660 / 1330 / 2650 / 5315 training examples (means of three draws), so at this rate 5% would take some
   2^14 times the data.
+- why (eleventh session): a label changes when the other players move by less than a metre. The same
+  1000 configurations (seeds 30, 31) placed again with every teammate and opponent moved by a normal offset
+  of sigma per coordinate, the learner, its body and the ball kept: over the configurations kept both times
+  the two labels disagree 7.0% of the time with sigma 0 (the relabel above), 8.4% with 0.25 m, 11.5% with
+  0.5 m and 13.3% with 1 m (against the first labels with the second's ties signed: 13.1 / 15.4 / 16.9 /
+  19.6%). So even the exact label of a configuration whose eight other players stand ~0.6 m away
+  predicts this one's about as badly as the learners do, and examples that close together in a
+  16-dimensional placement are out of reach. The learner's own model puts the other players a median
+  0.17 / 0.38 / 0.56 m from where they are at 0-10 / 10-20 / 20-40 m (300 warmed-up configurations).
+- nor do shorter play-outs help (eleventh session; 3000 configurations, seed 0, the shipped settings but
+  `--horizon`): 10 and 20 cycles instead of 40 give 12.1 and 12.8% held-out error (boosted trees on the same
+  inputs 11.9-13.0 and 11.8%), although at 10 cycles the labels are nearly noise-free (split-half agreement
+  0.987). There the dribble's reward is what the inputs miss (cross-validated R^2 of boosted trees 0.22 for
+  the dribble's 10-cycle reward, 0.86 for the pass's; 0.34-0.41 with the learner's own position, body and
+  team-frame goal direction added, error 11.5%); the learner's model of the ball (0.5 m ahead, at rest in
+  every configuration) adds nothing.
 
 Evaluation (`il eval dribble-pass`): fresh configurations (a random stream no training run uses, whatever
 the seed), both decisions played out on
