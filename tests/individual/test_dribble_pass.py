@@ -10,6 +10,7 @@ from fake_world import FakeWorld, Me, Thing
 from il_individual import dribble_pass as dp
 from il_skills import nets
 from il_skills import viewcone
+from il_skills.skills import dribble
 
 SKILLS = ('intercept', 'pass', 'dribble', 'anticipate')
 
@@ -44,12 +45,23 @@ def small(**kw):
 
 # -- features ------------------------------------------------------------------------------------------
 
+def dribble_stepping(action_deg: float) -> dribble.Dribble:
+    """A dribble skill whose Q-table picks the step action_deg off the goal direction in every state."""
+    q = np.zeros((dribble.N_STATES, len(dribble.ACTIONS)), np.float32)
+    q[:, dribble.ACTIONS.index(action_deg)] = 1.0
+    return dribble.Dribble(nets.QTable(q, np.zeros_like(q, dtype=np.int64), {}))
+
+
+STRAIGHT = dribble_stepping(0.0)      # steps straight at the goal centre
+
+
+
 def test_features_are_the_learners_own_viewcone_and_the_goal_direction():
     wm = FakeWorld(me=Me(x=0.0, y=0.0, body=0.0), ball=Thing(0.5, 0.0),
                    teammates=[Thing(10.0, 1.0, unum=7), Thing(-10.0, 0.0, unum=8)],
                    opponents=[Thing(10.0, 10.0 * math.tan(math.radians(20.0)), unum=4),
                               Thing(8.0, -8.0 * math.tan(math.radians(40.0)), unum=5, conf=0.1)])
-    x = dp.features(wm)
+    x = dp.features(wm, STRAIGHT)
     assert x.shape == (len(dp.FEATURES),) and x.dtype == np.float32
     arcs = x[:viewcone.N_ARCS]
     # teammate at +5.7 deg: arc 3; opponent at +20 deg: arc 4; the one behind and the unsure opponent don't count
@@ -59,7 +71,7 @@ def test_features_are_the_learners_own_viewcone_and_the_goal_direction():
     # turned to face up the left touchline, the goal is 90 degrees to the right of the body: the mirror form
     # (arcs reversed, direction negated) sees it 90 degrees to the left
     wm.me = Me(x=0.0, y=0.0, body=90.0)
-    x = dp.features(wm)
+    x = dp.features(wm, STRAIGHT)
     assert x[6] == pytest.approx(1.0) and x[7] == pytest.approx(0.0, abs=1e-6)
 
 
@@ -67,8 +79,8 @@ def test_added_features_come_from_the_learners_own_model():
     wm = FakeWorld(me=Me(x=0.0, y=0.0, body=0.0), ball=Thing(0.5, 0.0),
                    teammates=[Thing(10.0, 3.0, unum=7)],
                    opponents=[Thing(4.0, 4.0, unum=4), Thing(13.0, 3.0, unum=5), Thing(-3.0, 0.0, unum=6, conf=0.1)])
-    f = dict(zip(dp.FEATURES, dp.features(wm, 0.8, wm.teammates[0])))
-    assert len(dp.FEATURES) == 17 and dp.FEATURES[:8] == dp.PAPER_FEATURES
+    f = dict(zip(dp.FEATURES, dp.features(wm, STRAIGHT, 0.8, wm.teammates[0])))
+    assert len(dp.FEATURES) == 19 and dp.FEATURES[:8] == dp.PAPER_FEATURES
     assert f['pass_success'] == pytest.approx(0.8)
     assert f['rec_adv'] == pytest.approx(10.0) and f['rec_side'] == pytest.approx(3.0)
     assert f['rec_opp'] == pytest.approx(3.0)                      # the opponent 3 m behind the receiver
@@ -78,9 +90,9 @@ def test_added_features_come_from_the_learners_own_model():
     assert f['ahead_dist'] == pytest.approx(math.hypot(4, 4), rel=1e-5)
     assert f['goal_dist'] == dp.FAR                                # 52.5 m away: capped
     wm.me = Me(x=30.0, y=0.0, body=0.0)
-    assert dict(zip(dp.FEATURES, dp.features(wm)))['goal_dist'] == pytest.approx(22.5)
+    assert dict(zip(dp.FEATURES, dp.features(wm, STRAIGHT)))['goal_dist'] == pytest.approx(22.5)
     # no receiver (no pass possible) and nobody known: the defaults
-    empty = dict(zip(dp.FEATURES, dp.features(FakeWorld(me=Me(), ball=Thing(0.5, 0.0)))))
+    empty = dict(zip(dp.FEATURES, dp.features(FakeWorld(me=Me(), ball=Thing(0.5, 0.0)), STRAIGHT)))
     assert empty['rec_adv'] == 0.0 and empty['rec_opp'] == dp.FAR and empty['opp_dist'] == dp.FAR
 
 
@@ -94,15 +106,34 @@ def test_a_situation_and_its_mirror_image_have_the_same_features():
         flip = lambda t: Thing(t.x, -t.y, unum=t.unum)  # noqa: E731
         mirrored = FakeWorld(me=Me(x=me.x, y=-me.y, body=-me.body), ball=flip(wm.ball),
                              teammates=[flip(t) for t in mates], opponents=[flip(t) for t in opps])
-        np.testing.assert_allclose(dp.features(wm, 0.6, mates[0]), dp.features(mirrored, 0.6, flip(mates[0])),
-                                   atol=1e-4)
-        assert dp.features(wm)[6] >= 0.0
+        np.testing.assert_allclose(dp.features(wm, STRAIGHT, 0.6, mates[0]),
+                                   dp.features(mirrored, STRAIGHT, 0.6, flip(mates[0])), atol=1e-4)
+        assert dp.features(wm, STRAIGHT)[6] >= 0.0
+
+
+def test_the_dribble_features_are_where_the_dribble_skill_would_step():
+    # from (30, 20) the goal centre lies 32 degrees right of straight up the field (team frame -32)
+    wm = FakeWorld(me=Me(x=30.0, y=20.0, body=0.0), ball=Thing(30.5, 20.0), opponents=[Thing(35.0, 15.0, unum=2)])
+    goal = math.degrees(math.atan2(-20.0, 22.5))
+    for action in dribble.ACTIONS:
+        f = dict(zip(dp.FEATURES, dp.features(wm, dribble_stepping(action))))
+        # the goal is to the right of the body: the mirror form negates sideways quantities
+        assert f['drib_cos'] == pytest.approx(math.cos(math.radians(goal + action)), abs=1e-5)
+        assert f['drib_sin'] == pytest.approx(-math.sin(math.radians(goal + action)), abs=1e-5)
+    # stepping 90 degrees left of the goal direction from there goes mostly up the field; 90 right, back
+    up = dict(zip(dp.FEATURES, dp.features(wm, dribble_stepping(90.0))))['drib_cos']
+    back = dict(zip(dp.FEATURES, dp.features(wm, dribble_stepping(-90.0))))['drib_cos']
+    assert up > 0.5 and back < -0.5
+    # the shipped skill's own choice is what the shipped choice reads
+    skill = dribble.load()
+    f = dict(zip(dp.FEATURES, dp.features(wm, skill)))
+    assert f['drib_cos'] == pytest.approx(math.cos(math.radians(skill.next_heading(wm))), abs=1e-5)
 
 
 def test_closest_player_in_an_arc_decides_its_weight():
     wm = FakeWorld(me=Me(body=0.0), ball=Thing(0.5, 0.0), teammates=[Thing(20.0, -1.0, unum=7)],
                    opponents=[Thing(8.0, -0.5, unum=3)])
-    assert dp.features(wm)[2] == viewcone.OPPONENT        # the opponent in front of the teammate hides it
+    assert dp.features(wm, STRAIGHT)[2] == viewcone.OPPONENT   # the opponent in front of the teammate hides it
 
 
 # -- labels on copied states ---------------------------------------------------------------------------
@@ -259,5 +290,5 @@ def test_missing_or_corrupt_weights_raise_naming_the_file(tmp_path):
     wrong = nets.MLP([np.zeros((3, 1), np.float32)], [np.zeros(1, np.float32)], np.zeros(3, np.float32),
                      np.ones(3, np.float32), 'tanh', 'sigmoid', {})
     wrong.save(tmp_path / 'dribble_pass.npz')
-    with pytest.raises(nets.WeightsError, match='17 and 1 sigmoid'):
+    with pytest.raises(nets.WeightsError, match='19 and 1 sigmoid'):
         dp.load(tmp_path)

@@ -9,7 +9,7 @@ itself does not count (it is the passer). Players come from the learner's own wo
 the teammates and opponents the pass skill counts as known (il_skills.skills.passing.known: conf >= 0.3) and,
 to be safe, tracked players whose team it could not tell (as the anticipate skill counts them).
 
-The net's inputs (FEATURES, 17), all from the learner's own world model, in the mirror form: a situation and its
+The net's inputs (FEATURES, 19), all from the learner's own world model, in the mirror form: a situation and its
 left-right mirror image (y -> -y: the field and the goal are symmetric about the x axis) are the same problem,
 so when the goal lies to the right of the body (direction < 0) the arcs are read in reverse order (arc k <->
 arc 5 - k), the direction negated and every signed sideways quantity below negated; the net always sees
@@ -17,7 +17,7 @@ goal_sin >= 0 and never has to learn the symmetry.
 
 - the paper's inputs (8): the six arc weights and the direction of the opponents' goal centre relative to the
   body as (sin, cos);
-- added (9), because the paper's inputs cannot carry the decision in this simulator: the viewcone tells in
+- added (11), because the paper's inputs cannot carry the decision in this simulator: the viewcone tells in
   which 15-degree arc the closest player is and of which team, but not how far away it is, and the play-outs
   are decided by distances (how far up the field the receiver stands, how near the closest opponent is). With
   the arcs and the goal direction alone the held-out error stays near 20% however clean the labels are (see
@@ -27,9 +27,16 @@ goal_sin >= 0 and never has to learn the symmetry.
   team frame), its sideways offset (rec_side, mirror-signed) and the distance from it to the opponent nearest
   to it (rec_opp); the closest opponent's distance (opp_dist) and direction relative to the goal direction
   (opp_sin mirror-signed, opp_cos: the dribble skill's own state variables), the distance of the closest
-  opponent within 45 degrees of the goal direction (ahead_dist) and the distance to the goal centre
-  (goal_dist). Distances in m, capped at FAR (40 m: farther, the goal line does not limit a play-out of the
-  training's horizon, and an opponent that far does not take part).
+  opponent within 45 degrees of the goal direction (ahead_dist), the distance to the goal centre
+  (goal_dist), and where the dribble would go: the team-frame direction of the dribble skill's next step
+  from here (il_skills.skills.dribble: its Q-table's greedy action, up to 90 degrees either side of the goal
+  direction) as drib_cos (how much of it is advance) and drib_sin (mirror-signed). Distances in m, capped at
+  FAR (40 m: farther, the goal line does not limit a play-out of the training's horizon, and an opponent that
+  far does not take part). The dribble's direction is what decides its reward most (eleventh session, on the
+  shipped training's 3000 configurations: boosted trees explain R^2 0.38 of the dribble's reward without it,
+  0.72 with it; at a 10-cycle horizon 0.22 against 0.97), and it is not a function of where the others stand
+  that a net could learn from a few thousand examples: it is a learned table's argmax. So the choice reads it
+  from the dribble skill it would hand the ball to (LearnedChoice holds that skill).
 
 The max-min receiver is the pass skill's (il_skills.skills.passing) among `pass_candidates` (the known
 teammates more than RECEIVER_MIN_DIST m away): il_individual.strategy finds it and its P(success) with
@@ -57,7 +64,7 @@ FILE = 'dribble_pass'                    # weights/<FILE>.npz
 WEIGHTS_DIR = Path(__file__).resolve().parent / 'weights'
 PAPER_FEATURES = tuple(f'arc{k}' for k in range(viewcone.N_ARCS)) + ('goal_sin', 'goal_cos')
 ADDED_FEATURES = ('pass_success', 'rec_adv', 'rec_side', 'rec_opp', 'opp_dist', 'opp_sin', 'opp_cos', 'ahead_dist',
-                  'goal_dist')
+                  'goal_dist', 'drib_cos', 'drib_sin')
 FEATURES = PAPER_FEATURES + ADDED_FEATURES
 THRESHOLD = 0.5
 FAR = 40.0                               # m: distances are capped here (also: nobody known)
@@ -75,7 +82,8 @@ META = {
     'added': 'pass_success (max-min P(success) of the best pass), rec_adv / rec_side (the max-min receiver\'s '
              'offset towards the goal / sideways, m), rec_opp (receiver to its nearest opponent, m), opp_dist / '
              'opp_sin / opp_cos (the closest opponent, direction relative to the goal direction), ahead_dist '
-             '(closest opponent within 45 deg of the goal direction, m), goal_dist (m); distances capped at 40; '
+             '(closest opponent within 45 deg of the goal direction, m), goal_dist (m), drib_cos / drib_sin (the '
+             'team-frame direction of the dribble skill\'s next step, its greedy action); distances capped at 40; '
              'all from the learner\'s own world model',
     'output': 'sigmoid: P(passing to the max-min receiver gives a higher reward than dribbling)',
 }
@@ -118,9 +126,10 @@ def _wrap(a: float) -> float:
     return (a + 180.0) % 360.0 - 180.0
 
 
-def features(wm, pass_success: float = 0.0, receiver=None) -> np.ndarray:
-    """The net's 17 inputs (FEATURES; see the module docstring): arc weights 0..5, (sin, cos) of the goal
-    direction relative to the body, then the added ones; receiver: the pass skill's max-min receiver (a
+def features(wm, dribble, pass_success: float = 0.0, receiver=None) -> np.ndarray:
+    """The net's 19 inputs (FEATURES; see the module docstring): arc weights 0..5, (sin, cos) of the goal
+    direction relative to the body, then the added ones; dribble: the dribble skill the ball would be dribbled
+    with (il_skills.skills.dribble.Dribble: its next_heading); receiver: the pass skill's max-min receiver (a
     tracked teammate, or None: no pass possible), all in the mirror form."""
     arcs, g = list(cone(wm).arcs), goal_direction(wm)
     side = 1.0
@@ -145,25 +154,28 @@ def features(wm, pass_success: float = 0.0, receiver=None) -> np.ndarray:
         if abs(rel) <= AHEAD:
             ahead = min(ahead, d)
     o = math.radians(side * opp_dir)
+    h = math.radians(dribble.next_heading(wm))
     cap = lambda v: min(float(v), FAR)  # noqa: E731
     return np.array([*arcs, math.sin(a), math.cos(a),
                      float(pass_success), rec_adv, rec_side, cap(rec_opp),
-                     cap(opp_dist), math.sin(o), math.cos(o), cap(ahead), cap(math.hypot(gx - mx, gy - my))],
+                     cap(opp_dist), math.sin(o), math.cos(o), cap(ahead), cap(math.hypot(gx - mx, gy - my)),
+                     math.cos(h), side * math.sin(h)],
                     np.float32)
 
 
 
 class LearnedChoice:
-    """The individual-strategy layer's dribble-or-pass choice by the learned net."""
+    """The individual-strategy layer's dribble-or-pass choice by the learned net; dribble: the dribble skill
+    the player dribbles with (its next step is one of the net's inputs)."""
 
     name = 'learned'
 
-    def __init__(self, net: nets.MLP):
+    def __init__(self, net: nets.MLP, dribble):
         if net.n_inputs != len(FEATURES) or net.weights[-1].shape[1] != 1 or net.output != 'sigmoid':
             raise nets.WeightsError(f'dribble-pass net takes {net.n_inputs} inputs with {net.weights[-1].shape[1]} '
                                     f'{net.output} outputs, expected {len(FEATURES)} and 1 sigmoid; '
                                     f'{nets.recreate_hint(NAME)}')
-        self.net = net
+        self.net, self.dribble = net, dribble
 
     def p_pass_better(self, x: np.ndarray) -> np.ndarray:
         """P(pass is better) for rows of features."""
@@ -172,12 +184,17 @@ class LearnedChoice:
     def choose(self, wm, pass_success: float, receiver) -> tuple[str, float]:
         """('pass' or 'dribble', P(pass is better)); pass_success and receiver: the max-min P(success) of the
         best pass and its receiver, as il_individual.strategy found them with the pass skill."""
-        p = float(self.p_pass_better(features(wm, pass_success, receiver))[0])
+        p = float(self.p_pass_better(features(wm, self.dribble, pass_success, receiver))[0])
         return ('pass' if p >= THRESHOLD else 'dribble'), p
 
 
-def load(weights_dir: Path | None = None) -> LearnedChoice:
+def load(weights_dir: Path | None = None, dribble=None) -> LearnedChoice:
     """The learned choice from <weights_dir or il_individual/weights>/dribble_pass.npz (WeightsError naming the
-    file and `il train dribble-pass` when it is missing or corrupt)."""
+    file and `il train dribble-pass` when it is missing or corrupt); dribble: the player's dribble skill (default:
+    il_skills' shipped one, the skill the shipped net was trained with)."""
     d = WEIGHTS_DIR if weights_dir is None else Path(weights_dir)
-    return LearnedChoice(nets.MLP.load(d / f'{FILE}.npz', NAME))
+    net = nets.MLP.load(d / f'{FILE}.npz', NAME)
+    if dribble is None:
+        from il_skills.skills import dribble as dribble_skill
+        dribble = dribble_skill.load()
+    return LearnedChoice(net, dribble)

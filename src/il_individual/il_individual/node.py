@@ -56,10 +56,12 @@ def heard_formation(heard, side: str, names) -> str | None:
     return None
 
 
-def make_choice(policy: str, weights_dir: Path | None, rng: random.Random):
+def make_choice(policy: str, weights_dir: Path | None, rng: random.Random, dribble):
+    """The dribble-or-pass choice of `policy`; dribble: the player's dribble skill (the learned net reads where
+    it would go)."""
     if policy == 'learned':
         from .dribble_pass import load
-        return load(weights_dir)
+        return load(weights_dir, dribble)
     if policy == 'scripted':
         return ScriptedChoice()
     if policy == 'random':
@@ -88,7 +90,8 @@ class IndividualNode(Node):
         self.formation = g('formation')
         weights = Path(g('weights_dir')) if g('weights_dir') else None
         rng = random.Random(int(g('seed')) * 100 + self.unum + (50 if self.side == 'right' else 0))
-        self.individual = Individual(make_choice(self.policy, weights, rng), registry(weights), rng,
+        skills = registry(weights)
+        self.individual = Individual(make_choice(self.policy, weights, rng, skills['dribble']), skills, rng,
                                      randomize=self.policy == 'random')
         self.wm = WorldModel(self.side, self.unum)
         self.taken = None           # (captain, decided) of the last strategy taken from the topic

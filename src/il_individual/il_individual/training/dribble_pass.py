@@ -119,6 +119,17 @@ What limits the error (measured for issue 4 on 600 configurations x 12 play-outs
   the dribble's 10-cycle reward, 0.86 for the pass's; 0.34-0.41 with the learner's own position, body and
   team-frame goal direction added, error 11.5%); the learner's model of the ball (0.5 m ahead, at rest in
   every configuration) adds nothing.
+- what the 17 inputs missed (eleventh session): where the dribble goes. The dribble skill steps up to 90
+  degrees either side of the goal direction, by its Q-table's greedy action in its own discretised state (in
+  37% of configurations a sideways step of 90 degrees); a net cannot learn that argmax from a few thousand
+  examples, but the learner can ask its own dribble skill. With the direction of that step (drib_cos,
+  drib_sin) added, boosted trees explain R^2 0.97 of the dribble's 10-cycle reward instead of 0.22 (error
+  5.6% instead of 11.8%), and at the shipped 40 cycles 0.72 instead of 0.38; the shipped net (16 hidden
+  units, the same 3000 configurations) errs 9.8% held out instead of 13.0%, 9.6% instead of 13.4% on `il eval
+  dribble-pass --seed 1 --episodes 1000`'s fresh ones (on seed 1's configurations,
+  12.1% instead of 16.6%). Also adding the receiver's likely dribble step (the dribble skill's choice in the
+  receiver's state, from the learner's model) gave 10.7% on seed 1 with 16 hidden units: not shipped, one
+  seed, within the noise of the held-out split.
 
 Evaluation (`il eval dribble-pass`): fresh configurations (a random stream no training run uses, whatever
 the seed), both decisions played out on
@@ -328,7 +339,7 @@ def receiver_of(wm, skills):
 
 def prepare(cfg, rng, B: int, skills, situations: list[Situation] | None = None):
     """B configurations (new ones, or these B situations placed again) placed and warmed up: (arena,
-    situations, features (B, 17), receivers (B,) player index or -1 where the configuration is skipped)."""
+    situations, features (B, len(FEATURES)), receivers (B,) player index or -1 where the configuration is skipped)."""
     arena = Arena(B, 1 + N_MATES, N_OPPS, seed=int(rng.integers(2 ** 31)), noise=NoiseConfig())
     sits = [sample_situation(rng, arena.params, cfg) for _ in range(B)] if situations is None else situations
     place(arena, sits, rng)
@@ -341,7 +352,7 @@ def prepare(cfg, rng, B: int, skills, situations: list[Situation] | None = None)
         if r is None:
             continue
         receivers[b] = arena.unums.index(r.unum)      # left unums come first: the player index
-        feats[b] = runtime.features(wm, success, r)
+        feats[b] = runtime.features(wm, skills['dribble'], success, r)
     return arena, sits, feats, receivers
 
 
@@ -457,7 +468,7 @@ def label_batch(cfg, rng, B: int, skills, repeats: int | None = None,
     its simulator do (kick and turn noise are drawn for the players that kick or turn), so this is what makes
     a decision's scores exactly those of re-running the batch from scratch with that decision.
     situations: B configurations to place again instead of new ones.
-    Returns, for the n configurations not skipped: x (n, 17), gain / cycles / end (n, repeats, 2) with
+    Returns, for the n configurations not skipped: x (n, len(FEATURES)), gain / cycles / end (n, repeats, 2) with
     [.., 0] dribble and [.., 1] pass, their situations; and the count skipped."""
     K = cfg.repeats if repeats is None else int(repeats)
     arena, sits, feats, receivers = prepare(cfg, rng, B, skills, situations)

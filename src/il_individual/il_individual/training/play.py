@@ -33,14 +33,15 @@ class TeamSpec:
 def make_individual(spec: TeamSpec, side: str) -> Individual:
     rng = random.Random(spec.seed * 2 + (side == 'right'))
     choice = spec.choice
+    skills = registry(spec.weights_dir)
     if choice == 'learned':
         from ..dribble_pass import load
-        choice = load(spec.weights_dir)
+        choice = load(spec.weights_dir, skills['dribble'])
     elif choice == 'scripted':
         choice = ScriptedChoice()
     elif choice == 'random':
         choice = RandomChoice(rng)
-    return Individual(choice, registry(spec.weights_dir), rng, randomize=spec.randomize)
+    return Individual(choice, skills, rng, randomize=spec.randomize)
 
 
 class TeamPlay:

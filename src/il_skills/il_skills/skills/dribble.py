@@ -107,9 +107,14 @@ def controlled(wm) -> bool:
     return r is not None and r[0] <= wm.params.kickable_distance - KICK_MARGIN
 
 
+def heading(wm, action: int) -> float:
+    """Team-frame direction (degrees) of dribble step `action`: ACTIONS[action] off the goal direction."""
+    return goal_direction(wm) + ACTIONS[action]
+
+
 def kick(wm, action: int) -> Command:
-    """The soft kick of a dribble step in direction ACTIONS[action] (relative to the goal direction)."""
-    a = math.radians(goal_direction(wm) + ACTIONS[action])
+    """The soft kick of a dribble step in direction heading(wm, action)."""
+    a = math.radians(heading(wm, action))
     b = wm.ball
     tx, ty = b.x + KICK_DIST * math.cos(a), b.y + KICK_DIST * math.sin(a)
     return Command(cycle=wm.cycle, body=motion.kick_to(wm, tx, ty, end_speed=KICK_END_SPEED))
@@ -138,6 +143,10 @@ class Dribble:
 
     def choose(self, wm) -> int:
         return self.table.best(state(wm))
+
+    def next_heading(self, wm) -> float:
+        """Team-frame direction (degrees) of the step this dribble would take from here."""
+        return heading(wm, self.choose(wm))
 
     def act(self, wm, args: dict) -> Command:
         if not isinstance(args, dict):
