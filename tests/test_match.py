@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 from conftest import fresh_domain
 from match_logs import first_difference, ground_truth
+from proctree import alive, descendants
 
 pytestmark = [pytest.mark.node, pytest.mark.slow, pytest.mark.timeout(300)]
 HERE = Path(__file__).resolve().parent
@@ -43,33 +44,12 @@ def no_match_left_running():
                 proc.communicate()
 
 
-def descendants(pid: int) -> set[int]:
-    children = {}
-    for d in Path('/proc').iterdir():
-        if d.name.isdigit():
-            try:
-                ppid = int((d / 'stat').read_text().rsplit(')', 1)[1].split()[1])
-            except (OSError, IndexError, ValueError):
-                continue
-            children.setdefault(ppid, []).append(int(d.name))
-    out, todo = set(), [pid]
-    while todo:
-        for c in children.get(todo.pop(), []):
-            out.add(c)
-            todo.append(c)
-    return out
-
-
 def node_pid(proc, module: str, namespace: str) -> int:
     """The PID of the match's node process running `module` in `namespace`."""
     def cmdline(p):
         return Path(f'/proc/{p}/cmdline').read_bytes()
     return next(p for p in descendants(proc.pid)
                 if module.encode() in cmdline(p) and f'__ns:={namespace}'.encode() in cmdline(p))
-
-
-def alive(pids) -> set[int]:
-    return {p for p in pids if Path(f'/proc/{p}').exists() and 'Z' not in Path(f'/proc/{p}/stat').read_text().split()[2]}
 
 
 def read_until(proc, needle: str, timeout: float = 120.0) -> list[str]:

@@ -1,13 +1,16 @@
 """`il tournament`: matches at once, each in a domain of its own that keeps its DDS ports out of the
-ephemeral range, and a results table that counts every match."""
+ephemeral range, a results table that counts every match, and Ctrl-C leaving no match behind."""
 import json
 import os
 import re
+import signal
 import subprocess
 import sys
+import time
 
 import pytest
 from conftest import fresh_domain
+from proctree import alive, descendants
 
 from il_msgs_py import contract
 
@@ -31,6 +34,34 @@ def test_two_matches_at_once_in_domains_of_their_own(tmp_path):
     assert own not in domains and set(domains) <= set(contract.SAFE_DOMAINS)
     for seed in (0, 1):
         assert (tmp_path / 'random-vs-chase' / f'seed{seed}.jsonl').stat().st_size > 0
+
+
+def test_ctrl_c_stops_the_running_match_and_every_node_it_started(tmp_path):
+    env = dict(os.environ, ROS_DOMAIN_ID=str(fresh_domain()), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    proc = subprocess.Popen([sys.executable, '-m', 'il_cli.main', 'tournament', '--pairings', 'random:chase',
+                             '--matches', '2', '--players', '1', '--half-time', '3000', '--json',
+                             '--out', str(tmp_path)], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True)
+    try:
+        out = tmp_path / 'random-vs-chase' / 'seed0.out'
+        deadline = time.monotonic() + 120
+        while not (out.is_file() and 'all ' in out.read_text(errors='replace')):
+            assert time.monotonic() < deadline and proc.poll() is None, 'the first match never came up'
+            time.sleep(0.2)
+        started = descendants(proc.pid)
+        assert len(alive(started)) >= 6                # il match, the sim, 2 x (skills, individual), a captain...
+        os.killpg(proc.pid, signal.SIGINT)              # what the terminal does on Ctrl-C
+        stdout, stderr = proc.communicate(timeout=90)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 130, stderr
+    assert 'interrupted: stopped 1 running match(es); 0 of 2 had finished' in stderr
+    assert json.loads(stdout.strip().splitlines()[-1]) == {}       # the table of what had finished: nothing
+    assert 'seed 1' not in stderr                                    # the second match never started
+    time.sleep(0.5)
+    assert alive(started) == set()
 
 
 def test_the_score_is_read_from_the_match_output_even_after_a_failed_teardown():

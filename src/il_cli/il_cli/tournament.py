@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -100,8 +101,39 @@ def run(args) -> int:
     progress = sys.stderr if args.json else sys.stdout
     results, running, start = [], [], time.monotonic()
     pending = list(jobs)
+    try:
+        play(pending, running, results, len(jobs), args.jobs, progress, start)
+    except KeyboardInterrupt:
+        # each match runs in a session of its own, so a terminal's Ctrl-C reaches this process alone: pass it on
+        # once to each running match (il match then stops every node it started; a second SIGINT while it does
+        # could cut that short) and wait for them; the finished matches still make the table
+        for job in running:
+            job['proc'].send_signal(signal.SIGINT)
+        for job in running:
+            job['proc'].wait()
+        print(f'interrupted: stopped {len(running)} running match(es); {len(results)} of {len(jobs)} had finished',
+              file=progress, flush=True)
+        interrupted = True
+    else:
+        interrupted = False
+    t = table(results)
+    if args.json:
+        print(json.dumps(t, sort_keys=True))
+    else:
+        print(f"{'pairing':24s} {'W':>3s} {'D':>3s} {'L':>3s} {'GF':>4s} {'GA':>4s}  goal diff (95% interval)")
+        for key, r in t.items():
+            lo, hi = r['goal_diff_interval']
+            print(f"{key:24s} {r['wins']:3d} {r['draws']:3d} {r['losses']:3d} {r['goals_for']:4d} "
+                  f"{r['goals_against']:4d}  {r['goal_diff_mean']:+.2f} [{lo:+.2f}, {hi:+.2f}]"
+                  + (f"  ({r['failed']} failed)" if r['failed'] else ''))
+    return 130 if interrupted else 0
+
+
+def play(pending: list, running: list, results: list, total: int, at_once: int, progress, start: float) -> None:
+    """Start pending matches, at most `at_once` at a time, each in a domain of its own, until all have
+    finished; `running` and `results` are kept up to date (the caller stops what is running on Ctrl-C)."""
     while pending or running:
-        while pending and len(running) < args.jobs:
+        while pending and len(running) < at_once:
             job = pending.pop(0)
             job['log'].parent.mkdir(parents=True, exist_ok=True)
             taken = {os.environ.get('ROS_DOMAIN_ID')} | {j['domain'] for j in running}
@@ -109,7 +141,7 @@ def run(args) -> int:
             # its output to a file, not a pipe read at the end: a long match's progress lines would fill a pipe
             with open(job['out'], 'w') as out:
                 job['proc'] = subprocess.Popen(job['argv'], env=dict(os.environ, ROS_DOMAIN_ID=job['domain']),
-                                               stdout=out, stderr=subprocess.STDOUT)
+                                               stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
             running.append(job)
             print(f"started {job['left']} v {job['right']} seed {job['seed']} on ROS_DOMAIN_ID={job['domain']}",
                   file=progress, flush=True)
@@ -127,17 +159,6 @@ def run(args) -> int:
                 outcome = '%d:%d' % tuple(score)
                 if code:        # played to the end all the same: ROS's teardown after the result failed
                     outcome += f'  (il match exited with code {code} after the match {see})'
-            print(f"[{len(results)}/{len(jobs)}] {job['left']} v {job['right']} seed {job['seed']}: {outcome}"
+            print(f"[{len(results)}/{total}] {job['left']} v {job['right']} seed {job['seed']}: {outcome}"
                   f"  ({time.monotonic() - start:.0f} s)", file=progress, flush=True)
         time.sleep(0.2)
-    t = table(results)
-    if args.json:
-        print(json.dumps(t, sort_keys=True))
-    else:
-        print(f"{'pairing':24s} {'W':>3s} {'D':>3s} {'L':>3s} {'GF':>4s} {'GA':>4s}  goal diff (95% interval)")
-        for key, r in t.items():
-            lo, hi = r['goal_diff_interval']
-            print(f"{key:24s} {r['wins']:3d} {r['draws']:3d} {r['losses']:3d} {r['goals_for']:4d} "
-                  f"{r['goals_against']:4d}  {r['goal_diff_mean']:+.2f} [{lo:+.2f}, {hi:+.2f}]"
-                  + (f"  ({r['failed']} failed)" if r['failed'] else ''))
-    return 0
