@@ -99,10 +99,9 @@ def run(args) -> int:
             jobs.append({'left': left, 'right': right, 'seed': seed, 'argv': argv, 'log': log,
                          'out': log.with_suffix('.out')})
     progress = sys.stderr if args.json else sys.stdout
-    results, running, start = [], [], time.monotonic()
-    pending = list(jobs)
+    results, running = [], []
     try:
-        play(pending, running, results, len(jobs), args.jobs, progress, start)
+        play(list(jobs), running, results, args.jobs, progress)
     except KeyboardInterrupt:
         # each match runs in a session of its own, so a terminal's Ctrl-C reaches this process alone: pass it on
         # once to each running match (il match then stops every node it started; a second SIGINT while it does
@@ -129,9 +128,10 @@ def run(args) -> int:
     return 130 if interrupted else 0
 
 
-def play(pending: list, running: list, results: list, total: int, at_once: int, progress, start: float) -> None:
-    """Start pending matches, at most `at_once` at a time, each in a domain of its own, until all have
+def play(pending: list, running: list, results: list, at_once: int, progress) -> None:
+    """Start the pending matches, at most `at_once` at a time, each in a domain of its own, until all have
     finished; `running` and `results` are kept up to date (the caller stops what is running on Ctrl-C)."""
+    total, start = len(pending), time.monotonic()
     while pending or running:
         while pending and len(running) < at_once:
             job = pending.pop(0)

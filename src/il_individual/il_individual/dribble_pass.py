@@ -47,7 +47,7 @@ Its output (sigmoid): P(pass is better), the probability that passing to the pas
 gains more reward than dribbling, where reward = distance gained - 0.01 x time consumed (the labels:
 il_individual.training.dribble_pass). `LearnedChoice.choose` passes when it is at least 0.5.
 
-Runtime code: numpy, il_skills (viewcone, nets) only; no torch.
+Runtime code: numpy, il_skills (viewcone, nets, the dribble skill) only; no torch.
 """
 from __future__ import annotations
 
@@ -57,6 +57,7 @@ from pathlib import Path
 import numpy as np
 
 from il_skills import nets, viewcone
+from il_skills.skills import dribble as dribble_skill
 from il_skills.skills.passing import known
 
 NAME = 'dribble-pass'                    # the policy's name (il train / il eval dribble-pass)
@@ -138,7 +139,7 @@ def features(wm, dribble, pass_success: float = 0.0, receiver=None) -> np.ndarra
     a = math.radians(g)
     mx, my = wm.me.x, wm.me.y
     gx, gy = wm.opponent_goal
-    goal_abs = math.degrees(math.atan2(gy - my, gx - mx))        # team-frame direction to the goal
+    goal_abs = dribble_skill.goal_direction(wm)                   # team-frame direction to the goal
     opps = [(t.x, t.y) for t in _opponents(wm)]
     if receiver is not None:
         rec_adv, rec_side = receiver.x - mx, side * (receiver.y - my)
@@ -194,7 +195,4 @@ def load(weights_dir: Path | None = None, dribble=None) -> LearnedChoice:
     il_skills' shipped one, the skill the shipped net was trained with)."""
     d = WEIGHTS_DIR if weights_dir is None else Path(weights_dir)
     net = nets.MLP.load(d / f'{FILE}.npz', NAME)
-    if dribble is None:
-        from il_skills.skills import dribble as dribble_skill
-        dribble = dribble_skill.load()
-    return LearnedChoice(net, dribble)
+    return LearnedChoice(net, dribble_skill.load() if dribble is None else dribble)
