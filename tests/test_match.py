@@ -112,15 +112,21 @@ def test_the_same_seed_gives_the_same_match(tmp_path):
     assert moved
 
 
-def test_ctrl_c_stops_every_process_it_started():
-    proc = il('--players', '2', '--half-time', '3000', env_domain=fresh_domain())
+def test_ctrl_c_stops_every_process_it_started_and_says_the_match_was_interrupted():
+    proc = il('--players', '2', '--half-time', '3000', '--json', env_domain=fresh_domain())
     read_until(proc, 'all ')
     started = descendants(proc.pid)
     assert len(alive(started)) >= 8                 # sim, 4 skills, 4 individual, 2 captains (+ their threads)
+    read_until(proc, 'play_on')                     # a progress line of the match under way
     os.killpg(proc.pid, signal.SIGINT)              # what the terminal does on Ctrl-C
-    proc.communicate(timeout=60)
+    out, _ = proc.communicate(timeout=60)
     time.sleep(0.5)
     assert alive(started) == set()
+    # not to be taken for a result: its own exit code and score line, and the JSON says so
+    assert proc.returncode == 130, out
+    assert 'interrupted: score ' in out and 'final score' not in out, out
+    result = json.loads(out.strip().splitlines()[-1])
+    assert result['interrupted'] is True and 0 < result['cycles'] < 6000, out
 
 
 def test_a_node_killed_mid_match_is_reported_and_the_match_finishes():

@@ -64,12 +64,13 @@ def test_ctrl_c_stops_the_running_match_and_every_node_it_started(tmp_path):
     assert alive(started) == set()
 
 
-def test_the_score_is_read_from_the_match_output_even_after_a_failed_teardown():
+def test_the_score_is_read_from_the_match_output_even_after_a_failed_teardown_but_not_if_interrupted():
     from il_cli.tournament import final_score
-    result = '{"score": [2, 0], "cycles": 600, "log": "x.jsonl", "inputs_without_messages": {}}'
+    result = '{"score": [2, 0], "cycles": 600, "log": "x.jsonl", "interrupted": false, "inputs_without_messages": {}}'
     assert final_score(f'cycle   598  half 2  play_on  score 2:0\n{result}\n') == [2, 0]
     # il match's watchdog ended a hang in ROS's teardown after the result: still played to the end
     assert final_score(f'{result}\nTimeout (0:00:20)!\nThread 0x7f29 (most recent call first):\n  File "x"\n') == [2, 0]
     for unfinished in ('', 'waiting for nodes: 45/47 up\nil match: error: nodes not up after 120 s: [...]\n',
-                       '{"score": [1]}', '{"score": "2:0"}', '{"score": [-1, 0]}', '{"cycles": 600}'):
+                       '{"score": [1]}', '{"score": "2:0"}', '{"score": [-1, 0]}', '{"cycles": 600}',
+                       '{"score": [1, 0], "cycles": 310, "interrupted": true}'):
         assert final_score(unfinished) is None, unfinished

@@ -4,7 +4,9 @@ It starts, as separate processes, the simulator node and, for each player of eac
 its individual-strategy node, and each side's captain node, with namespaces /<side>/p<n> and parameters as
 ROS parameters. It waits (by the ROS graph, not by sleeping) until every node is up, shows progress, writes
 the match log, and at the end or on Ctrl-C stops every process it started, by PID. A node that dies is
-reported (exit code, last log lines) and the match goes on without it.
+reported (exit code, last log lines) and the match goes on without it. Exit code 0 for a match played to the
+end; 130 when it was interrupted (Ctrl-C / SIGINT), whose score line then says so (`interrupted: score ...`,
+and `"interrupted": true` with --json).
 
 Each layer of each side is an implementation name or `cmd:<command line>`: an external node that speaks the
 contract (placeholders {side} {unum} {ns} {captain} {key_file} are filled in), so a user swaps one layer
@@ -329,6 +331,7 @@ def run(args) -> int:
                 Command, lambda c, k=key: on_command(k, c)), topic_qos('command'))
     executor = node_main.executor(node)
     sim_process = None
+    was_interrupted = False
     try:
         for name, argv in planned:
             try:
@@ -390,6 +393,7 @@ def run(args) -> int:
             print(f'the simulator exited with code {sim_process.popen.returncode}; last lines:\n'
                   + ''.join(sim_process.tail(10)), flush=True)
     except KeyboardInterrupt:
+        was_interrupted = True
         print('interrupted: stopping every process', flush=True)
     finally:
         group.stop_all()
@@ -402,7 +406,9 @@ def run(args) -> int:
         for name, topics in silent.items():
             print(f'{name} took no valid message on {", ".join(topics)} in {g.cycle} cycles (its own count): '
                   f'its publisher never reached it, or sent nothing valid', flush=True)
-        print(f'final score {g.score_left}:{g.score_right} after {g.cycle} cycles ({g.play_mode}); log {log.path}',
+        # an interrupted match's score is not a result: a line and an exit code (130, as a shell's) of its own
+        head = 'interrupted: score' if was_interrupted else 'final score'
+        print(f'{head} {g.score_left}:{g.score_right} after {g.cycle} cycles ({g.play_mode}); log {log.path}',
               flush=True)
         if args.render:
             from .render import read_log, render
@@ -410,8 +416,8 @@ def run(args) -> int:
                 print(f'wrote {path}', flush=True)
         if args.json:
             print(json.dumps({'score': [g.score_left, g.score_right], 'cycles': g.cycle, 'log': str(log.path),
-                              'inputs_without_messages': silent}), flush=True)
-        return 0
+                              'interrupted': was_interrupted, 'inputs_without_messages': silent}), flush=True)
+        return 130 if was_interrupted else 0
     finally:
         # faulthandler's watchdog is a C thread: it fires even while the main thread holds the GIL in C++
         faulthandler.dump_traceback_later(ROS_SHUTDOWN_TIMEOUT_S, exit=True)

@@ -49,12 +49,16 @@ def pairings(text: str) -> list[tuple[str, str]]:
 def final_score(output: str) -> list[int] | None:
     """The score from the output of `il match --json`: its last JSON line, printed once the match is over
     (before ROS's teardown, which on rare occasions hangs in rclpy's logging shutdown and is then ended by
-    il match's watchdog, exit code 1, its traceback after that line); None when the match did not finish."""
+    il match's watchdog, exit code 1, its traceback after that line); None when the match did not finish
+    (also when it was interrupted: its line says so)."""
     for line in reversed(output.splitlines()):
         try:
-            score = json.loads(line)['score']
+            result = json.loads(line)
+            score = result['score']
         except (ValueError, KeyError, TypeError):
             continue
+        if result.get('interrupted'):
+            return None
         if isinstance(score, list) and len(score) == 2 and all(isinstance(g, int) and g >= 0 for g in score):
             return score
     return None
