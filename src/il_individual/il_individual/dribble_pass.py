@@ -56,7 +56,7 @@ from pathlib import Path
 
 import numpy as np
 
-from il_skills import nets, viewcone
+from il_skills import motion, nets, viewcone
 from il_skills.skills import dribble as dribble_skill
 from il_skills.skills.passing import known
 
@@ -123,10 +123,6 @@ def best_pass(wm, pass_skill, mates: list, opponents: list) -> tuple:
     return receiver, float(S.min(axis=1).max())
 
 
-def _wrap(a: float) -> float:
-    return (a + 180.0) % 360.0 - 180.0
-
-
 def features(wm, dribble, pass_success: float = 0.0, receiver=None) -> np.ndarray:
     """The net's 19 inputs (FEATURES; see the module docstring): arc weights 0..5, (sin, cos) of the goal
     direction relative to the body, then the added ones; dribble: the dribble skill the ball would be dribbled
@@ -149,7 +145,7 @@ def features(wm, dribble, pass_success: float = 0.0, receiver=None) -> np.ndarra
     opp_dist, opp_dir, ahead = FAR, 0.0, FAR
     for ox, oy in opps:
         d = math.hypot(ox - mx, oy - my)
-        rel = _wrap(math.degrees(math.atan2(oy - my, ox - mx)) - goal_abs)
+        rel = motion.normalize(math.degrees(math.atan2(oy - my, ox - mx)) - goal_abs)
         if d < opp_dist:
             opp_dist, opp_dir = d, rel
         if abs(rel) <= AHEAD:

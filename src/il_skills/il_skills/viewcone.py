@@ -37,6 +37,8 @@ from typing import Iterable
 
 import numpy as np
 
+from .motion import normalize
+
 N_ARCS = 6
 ARC_WIDTH = 15.0
 HALF_WIDTH = N_ARCS * ARC_WIDTH / 2.0       # 45 degrees each side of the centre
@@ -55,13 +57,9 @@ OUTSIDE_REWARD = -1.0
 Point = tuple[float, float]
 
 
-def _norm(a: float) -> float:
-    return (a + 180.0) % 360.0 - 180.0
-
-
 def arc_of(direction: float) -> int:
     """The arc (0..5) of a direction relative to the cone's centre (degrees), OUTSIDE beyond +-45."""
-    d = _norm(direction)
+    d = normalize(direction)
     if d < -HALF_WIDTH or d > HALF_WIDTH:
         return OUTSIDE
     return min(int((d + HALF_WIDTH) // ARC_WIDTH), N_ARCS - 1)
@@ -70,7 +68,7 @@ def arc_of(direction: float) -> int:
 def to_passer(passer: Point, facing: float, point: Point) -> tuple[float, float]:
     """(distance from the passer, direction relative to the cone's centre) of a team-frame point."""
     dx, dy = point[0] - passer[0], point[1] - passer[1]
-    return math.hypot(dx, dy), _norm(math.degrees(math.atan2(dy, dx)) - facing)
+    return math.hypot(dx, dy), normalize(math.degrees(math.atan2(dy, dx)) - facing)
 
 
 @dataclass(frozen=True)

@@ -63,10 +63,6 @@ META = {
 }
 
 
-def _norm(a: float) -> float:
-    return (a + 180.0) % 360.0 - 180.0
-
-
 def find_passer(wm, unum: int | None = None):
     """The teammate with the ball (see the module docstring), or None."""
     mates = wm.teammates
@@ -127,7 +123,7 @@ def _neck(wm, body, target_dir_body: float) -> float | None:
     d = target_dir_body
     if isinstance(body, Turn):
         speed = math.hypot(wm.me.vx, wm.me.vy)
-        d = _norm(d - max(p.minmoment, min(p.maxmoment, body.moment)) / (1.0 + p.inertia_moment * speed))
+        d = motion.normalize(d - max(p.minmoment, min(p.maxmoment, body.moment)) / (1.0 + p.inertia_moment * speed))
     neck = min(max(d, p.minneckang), p.maxneckang) - wm.me.neck
     return neck if abs(neck) > 1.0 else None
 

@@ -58,10 +58,6 @@ META = {
 }
 
 
-def _norm(a: float) -> float:
-    return (a + 180.0) % 360.0 - 180.0
-
-
 def goal_direction(wm) -> float:
     gx, gy = wm.opponent_goal
     return math.degrees(math.atan2(gy - wm.me.y, gx - wm.me.x))
@@ -83,7 +79,7 @@ def features(wm) -> np.ndarray:
     if o is None:
         return np.array([g, np.inf, 0.0], np.float32)
     dx, dy = o.x - wm.me.x, o.y - wm.me.y
-    return np.array([g, math.hypot(dx, dy), _norm(math.degrees(math.atan2(dy, dx)) - g)], np.float32)
+    return np.array([g, math.hypot(dx, dy), motion.normalize(math.degrees(math.atan2(dy, dx)) - g)], np.float32)
 
 
 def discretise(goal_dir: float, dist: float, direction: float) -> int:
@@ -92,7 +88,7 @@ def discretise(goal_dir: float, dist: float, direction: float) -> int:
     if not math.isfinite(dist):
         rb = N_DIR // 2
     else:
-        d = _norm(direction)
+        d = motion.normalize(direction)
         rb = int(np.searchsorted(DIR_EDGES, d, side='right')) % N_DIR   # > 135 wraps to bin 0 with < -135
     return (gb * N_DIST + db) * N_DIR + rb
 
