@@ -238,6 +238,18 @@ def test_relabel_agreement_and_the_error_floor_it_implies():
     assert r['error_floor_upper'] == q
 
 
+def test_label_clarity_bins_the_error_by_how_clearly_the_play_outs_tell_the_better_decision():
+    from il_individual.training import dribble_pass as tr
+    # two repeats; reward = gain; pass - dribble margins 1, 5, 30, -0.5 with the standard errors they get
+    gain = np.array([[[0, 0], [0, 2]], [[0, 4], [0, 6]], [[0, 30], [0, 30]], [[1, 0], [0, 0]]], float)
+    L = tr.label_stats({'gain': gain, 'cycles': np.zeros_like(gain, int)}, time_cost=0.0)
+    z = tr.clarity(L)
+    # SE of a pair (a, b) is |a - b| / 2: margin 1 over SE 1, 5 over 1, 30 over 0 (inf), 0.5 over 0.5
+    np.testing.assert_allclose(z, [1.0, 5.0, np.inf, 1.0])
+    bins = tr.by_label_clarity(z, np.array([True, False, False, True]))
+    assert bins == {'1-2': {'n': 2, 'error': 1.0}, '5+': {'n': 2, 'error': 0.0}}
+
+
 # -- a tiny training run -------------------------------------------------------------------------------
 
 def test_tiny_training_learns_and_beats_random(training):
@@ -253,6 +265,10 @@ def test_tiny_training_learns_and_beats_random(training):
     result = tr.evaluate(seed=8, episodes=60, weights_dir=cfg.out)
     assert result['learned']['reward']['mean'] > result['random']['reward']['mean']
     assert result['eval_error'] < 0.3
+    for split in (result['eval_error_by_label_clarity'], metrics['holdout_by_label_clarity']):
+        assert split and all(0.0 <= b['error'] <= 1.0 for b in split.values())
+    assert sum(b['n'] for b in result['eval_error_by_label_clarity'].values()) == result['eval_labelled']
+    assert sum(b['n'] for b in metrics['holdout_by_label_clarity'].values()) == d['holdout']
     assert 0.0 < result['eval_used_fraction'] <= 1.0
     assert result['relabel']['compared'] > 0 and 0.5 <= result['relabel']['agreement'] <= 1.0
     again = tr.evaluate(seed=8, episodes=60, weights_dir=cfg.out)

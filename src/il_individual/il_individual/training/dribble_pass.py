@@ -130,14 +130,33 @@ What limits the error (measured for issue 4 on 600 configurations x 12 play-outs
   12.1% instead of 16.6%). Also adding the receiver's likely dribble step (the dribble skill's choice in the
   receiver's state, from the learner's model) gave 10.7% on seed 1 with 16 hidden units: not shipped, one
   seed, within the noise of the held-out split.
+- what is left with the 19 inputs (twelfth session; three sets of 3000 configurations, seeds 0, 40 and 41,
+  the shipped settings; a net of 16 hidden units trained on one set's kept configurations and tested on
+  another's, every ordered pair, two net seeds): 11.0% (seed 0's held-out split, 9.8%, is a lucky one).
+  More inputs of the same kind, each asked of the learner's own skills and model, move it by half a point at
+  most: the dribble skill's Q-values in its state (the largest, and its gap to the next) 11.2%; a rollout of
+  the dribble skill on the learner's model (steps of 0.6 m a cycle, the action chosen again every 5 cycles,
+  the known opponents closing in at 0.9 m a cycle: how far it gets before one is within 1.2 m, and when)
+  11.2%; the receiver's dribble step 10.7%, its Q-value 11.1%, its rollout after the pass's flight 11.2%,
+  the pass's length 10.9%; all of these together 10.5%. Nor do other targets: labels softened by the
+  play-outs' own uncertainty (P(margin > 0) from the means and standard errors), with or without the ties,
+  10.8%; the ties signed and kept 10.7%; examples weighted by |margin| 10.9%; the mean of 5 nets 11.1%.
+  Twice the examples (two sets, tested on the third) give 10.2 / 10.6 / 11.7% against 10.7 / 11.3 / 11.9%
+  (16 hidden units; 32 about the same, 64 and 32 x 32 worse): half a point a doubling, as with 17 inputs.
+- where the errors are (twelfth session; trained on seed 0's set, tested on seed 40's 2270 kept ones; the
+  metrics' holdout_by_label_clarity and the evaluation's eval_error_by_label_clarity): by clarity, |margin|
+  / (SE pass + SE dribble), the quantity the tie rule cuts at 1: 25.8% at 1-1.5, 20.0% at 1.5-2, 10.9% at
+  2-3, 5.2% at 3-5, 3.3% from 5 up; by |margin|: 21% under 8 m, 9.3% at 8-16 m, 1.8% over 16 m; where the
+  net is sure (P(pass better) under 0.1 or over 0.9: 69% of them) 3.7%. The errors are the close calls,
+  whose labels a replay often turns and whose two decisions gain about as much.
 
 Evaluation (`il eval dribble-pass`): fresh configurations (a random stream no training run uses, whatever
 the seed), both decisions played out on
 copies of each as above; the learned choice, always-dribble, always-pass, a random choice and the oracle
 (the better one in hindsight) read off the same play-outs: the distance gained per possession and the
 possession length (cycles until the opponents have the ball, or the limit) with 95% intervals over the
-configurations, the reward, and the net's error on these situations (ties dropped as in training)
-beside its held-out error from training. Then every configuration is placed again and labelled again, with
+configurations, the reward, and the net's error on these situations (ties dropped as in training; also split
+by clarity(): how clearly the play-outs tell the better decision) beside its held-out error from training. Then every configuration is placed again and labelled again, with
 noise of its own (`relabel`): how often the two labels agree tells how much of a label is set by what the
 learner cannot see, and so the error that even a choice knowing the placement exactly would make against
 these labels (relabel_agreement's `error_floor`).
@@ -665,6 +684,7 @@ def train(cfg: Config) -> dict:
         'best_epoch_holdout_error': float(curve['holdout_error'][best]), 'best_iterations': iterations[best],
         'majority_error': float(min(y.mean(), 1 - y.mean())) if len(y) else None,
         'holdout_by_goal_direction': by_goal_direction(x[hold], y[hold], wrong),
+        'holdout_by_label_clarity': by_label_clarity(clarity(L)[keep][hold], wrong),
         'iterations': iterations[-1], 'paper': dict(PAPER),
         'data_seconds': round(t_data, 1), 'train_seconds': round(t_train, 1),
     }
@@ -683,6 +703,27 @@ def train(cfg: Config) -> dict:
         metrics['eval_seconds'] = round(time.time() - t2, 1)
     write_metrics(cfg.out / f'{FILE}.metrics.json', metrics)
     return metrics
+
+
+def clarity(L: dict) -> np.ndarray:
+    """Per configuration, how clearly its play-outs tell the better decision: |mean pass - mean dribble| /
+    (SE pass + SE dribble), the quantity the tie rule compares with tie_z (inf where both SE are 0)."""
+    se = L['se'].sum(axis=1)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        return np.where(se > 0, np.abs(L['margin']) / se, np.inf)
+
+
+def by_label_clarity(z: np.ndarray, wrong: np.ndarray) -> dict:
+    """The error split by clarity(): count and the choice's error per bin. A label just past the tie rule is
+    often the other decision's on a replay (the play-outs' noise), and the decisions' expected rewards differ
+    little there; a clear one is the placement's own."""
+    out = {}
+    for lo, hi in ((0, 1), (1, 2), (2, 3), (3, 5), (5, math.inf)):
+        s = (z >= lo) & (z < hi) if math.isfinite(hi) else z >= lo
+        if s.any():
+            out[f'{lo}-{hi}' if math.isfinite(hi) else f'{lo}+'] = {'n': int(s.sum()),
+                                                                     'error': round(float(wrong[s].mean()), 3)}
+    return out
 
 
 def by_goal_direction(x: np.ndarray, y: np.ndarray, wrong: np.ndarray) -> dict:
@@ -756,6 +797,7 @@ def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = 
         'holdout_error': choice.net.meta.get('holdout_error'),
         'eval_error': round(err, 4), 'eval_error_with_ties': round(float((learned != picks['oracle']).mean()), 4),
         'eval_labelled': int(keep.sum()), 'eval_used_fraction': round(float(keep.mean()), 4) if n else None,
+        'eval_error_by_label_clarity': by_label_clarity(clarity(L)[keep], learned[keep] != picks['oracle'][keep]),
         'replay_agreement': replay_agreement(L['reward_each']),
         'relabel': relabel_agreement(data, again, cfg, learned),
         'paper': dict(PAPER), 'episodes': int(n), 'skipped': int(data['skipped']), 'seed': seed,
