@@ -1,7 +1,8 @@
 """`il report DIR`: one HTML page with every layer's learning curve and evaluation beside the paper's figures.
 
 It collects what the training commands wrote next to the shipped weights (<name>.metrics.json and
-<name>.png of every learned policy) and, when given, a tournament's --json table.
+<name>.png of every learned policy, and <name>.eval.json where an evaluation was saved there, its per-match
+lists left out) and, when given, a tournament's --json table.
 """
 from __future__ import annotations
 
@@ -38,6 +39,13 @@ def _weights_dirs():
         yield layer, Path(mod.__file__).resolve().parent / 'weights'
 
 
+def _summary(value):
+    """value without its per-match lists (per_match_*: one number a match, hundreds of them)."""
+    if isinstance(value, dict):
+        return {k: _summary(v) for k, v in value.items() if not k.startswith('per_match')}
+    return value
+
+
 def run(args) -> int:
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
@@ -62,9 +70,14 @@ def run(args) -> int:
             if png.is_file():
                 shutil.copy(png, out / f'{layer.split()[0]}-{name}.png')
                 parts.append(f'<img src="{layer.split()[0]}-{name}.png" width="700">')
-            shown = {k: v for k, v in data.items() if k in ('evaluation', 'holdout_error', 'epochs_to_stop',
-                                                             'dataset', 'train_seconds', 'samples')}
+            shown = {k: v for k, v in data.items() if k in ('evaluation', 'holdout_error', 'holdout_by_label_clarity',
+                                                             'epochs_to_stop', 'dataset', 'train_seconds', 'samples')}
             parts.append('<pre>' + html.escape(json.dumps(shown or data, indent=1, sort_keys=True)) + '</pre>')
+            saved = directory / f'{name}.eval.json'
+            if saved.is_file():
+                parts.append(f'<h4>evaluation saved with the weights ({html.escape(saved.name)})</h4><pre>'
+                             + html.escape(json.dumps(_summary(json.loads(saved.read_text())), indent=1,
+                                                      sort_keys=True)) + '</pre>')
     if args.tournament:
         parts.append('<h2>tournament</h2><pre>' + html.escape(
             json.dumps(json.loads(args.tournament.read_text()), indent=1, sort_keys=True)) + '</pre>')
