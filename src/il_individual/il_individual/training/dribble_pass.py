@@ -148,7 +148,10 @@ What limits the error (measured for issue 4 on 600 configurations x 12 play-outs
   / (SE pass + SE dribble), the quantity the tie rule cuts at 1: 25.8% at 1-1.5, 20.0% at 1.5-2, 10.9% at
   2-3, 5.2% at 3-5, 3.3% from 5 up; by |margin|: 21% under 8 m, 9.3% at 8-16 m, 1.8% over 16 m; where the
   net is sure (P(pass better) under 0.1 or over 0.9: 69% of them) 3.7%. The errors are the close calls,
-  whose labels a replay often turns and whose two decisions gain about as much.
+  whose labels a replay often turns and whose two decisions gain about as much. Across the three sets
+  (every ordered pair, one net seed): 11.4% on the kept labels (clarity >= 1, 76% of those labelled), 7.1%
+  on those of clarity >= 2 (55%), 4.9% on those of clarity >= 3 (39%); training on the clearer labels only
+  does not help (11.2 / 7.0 / 4.9% with clarity >= 2 in training, 11.5 / 7.3 / 5.3% with >= 3).
 
 Evaluation (`il eval dribble-pass`): fresh configurations (a random stream no training run uses, whatever
 the seed), both decisions played out on
