@@ -154,12 +154,12 @@ What limits the error (measured for issue 4 on 600 configurations x 12 play-outs
   does not help (11.2 / 7.0 / 4.9% with clarity >= 2 in training, 11.5 / 7.3 / 5.3% with >= 3).
 
 Evaluation (`il eval dribble-pass`): fresh configurations (a random stream no training run uses, whatever
-the seed), both decisions played out on
-copies of each as above; the learned choice, always-dribble, always-pass, a random choice and the oracle
-(the better one in hindsight) read off the same play-outs: the distance gained per possession and the
-possession length (cycles until the opponents have the ball, or the limit) with 95% intervals over the
-configurations, the reward, and the net's error on these situations (ties dropped as in training; also split
-by clarity(): how clearly the play-outs tell the better decision) beside its held-out error from training. Then every configuration is placed again and labelled again, with
+the seed), both decisions played out on copies of each as above; the learned choice, always-dribble,
+always-pass, a random choice and the oracle (the better one in hindsight) read off the same play-outs: the
+distance gained per possession and the possession length (cycles until the opponents have the ball, or the
+limit) with 95% intervals over the configurations, the reward, and the net's error on these situations
+(ties dropped as in training; also split by clarity(): how clearly the play-outs tell the better decision)
+beside its held-out error from training. Then every configuration is placed again and labelled again, with
 noise of its own (`relabel`): how often the two labels agree tells how much of a label is set by what the
 learner cannot see, and so the error that even a choice knowing the placement exactly would make against
 these labels (relabel_agreement's `error_floor`).
