@@ -3,7 +3,8 @@
 Each policy's module (TRAINERS) provides, CleanRL-style, a `Config` dataclass of hyper-parameters (each
 field documented by a comment on its line, offered here as --flag), `train(cfg) -> dict` (writes the weights,
 a metrics JSON and a learning-curve PNG into cfg.out, shows a progress bar) and `evaluate(seed, episodes,
-weights_dir) -> dict` (the comparison the issue asks for; --json prints it on one line).
+weights_dir) -> dict` (the comparison the issue asks for; --json prints it on one line, else `readable`
+prints it as indented lines).
 """
 from __future__ import annotations
 
@@ -86,6 +87,25 @@ def run_eval(args) -> int:
     if args.json:
         print(json.dumps(result, sort_keys=True))
     else:
-        for key, value in result.items():
-            print(f'{key:>12}: {value}')
+        print('\n'.join(readable(result)))
     return 0
+
+
+def readable(result: dict, indent: int = 0) -> list[str]:
+    """An evaluation's result as indented lines for a person (--json has it whole): a nested dict under its
+    key, a mean with its interval as `mean [low, high]`, a list of more than 8 numbers (per-match figures)
+    as its count and range."""
+    lines, pad = [], ' ' * indent
+    for key, value in result.items():
+        if isinstance(value, dict) and set(value) == {'mean', 'interval'}:
+            lo, hi = value['interval']
+            lines.append(f'{pad}{key}: {value["mean"]} [{lo}, {hi}]')
+        elif isinstance(value, dict) and value:
+            lines.append(f'{pad}{key}:')
+            lines.extend(readable(value, indent + 2))
+        elif (isinstance(value, list) and len(value) > 8
+              and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
+            lines.append(f'{pad}{key}: {len(value)} values from {min(value)} to {max(value)}')
+        else:
+            lines.append(f'{pad}{key}: {value}')
+    return lines
