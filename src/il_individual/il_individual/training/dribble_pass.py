@@ -152,6 +152,14 @@ What limits the error (measured for issue 4 on 600 configurations x 12 play-outs
   (every ordered pair, one net seed): 11.4% on the kept labels (clarity >= 1, 76% of those labelled), 7.1%
   on those of clarity >= 2 (55%), 4.9% on those of clarity >= 3 (39%); training on the clearer labels only
   does not help (11.2 / 7.0 / 4.9% with clarity >= 2 in training, 11.5 / 7.3 / 5.3% with >= 3).
+- nor more play-outs per decision (twelfth session; 600 fresh configurations, seeds 50 and 51, 20 play-outs
+  of each decision instead of 5; the shipped net): labelled from 5 of them (three disjoint fives), a kept
+  configuration gets the 20 play-outs' label 99.5-100% of the time, so a kept label is not the play-outs'
+  noise; the 5-play-out labels keep 74.5-76.8% and the net errs 9.3-10.7% on them, the 20-play-out labels
+  keep 84.5% (fewer ties, the added ones close calls) and it errs 11.2%: 27.6% at clarity 1-2, 29.2% at
+  2-3, 11.9% at 3-5, 1.6% from 5 up. What the net misses is what decides the close calls, not labels the
+  play-outs got wrong (the relabel's disagreements come from the placement's other noise: faces, view
+  phases, world models).
 
 Evaluation (`il eval dribble-pass`): fresh configurations (a random stream no training run uses, whatever
 the seed), both decisions played out on copies of each as above; the learned choice, always-dribble,
