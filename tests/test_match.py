@@ -129,6 +129,19 @@ def test_ctrl_c_stops_every_process_it_started_and_says_the_match_was_interrupte
     assert result['interrupted'] is True and 0 < result['cycles'] < 6000, out
 
 
+def test_ctrl_c_while_the_nodes_start_is_an_interruption_not_an_error():
+    proc = il('--players', '2', env_domain=fresh_domain())
+    read_until(proc, 'started ')                    # the processes are starting
+    started = descendants(proc.pid)
+    os.killpg(proc.pid, signal.SIGINT)
+    out, _ = proc.communicate(timeout=60)
+    time.sleep(0.5)
+    assert alive(started) == set()
+    assert proc.returncode == 130, out
+    assert 'error' not in out and 'final score' not in out, out
+    assert 'interrupted' in out, out
+
+
 def test_a_node_killed_mid_match_is_reported_and_the_match_finishes():
     proc = il('--players', '2', '--half-time', '120', '--json', env_domain=fresh_domain())
     read_until(proc, 'all ')

@@ -400,6 +400,9 @@ def run(args) -> int:
         log.close()
     try:
         g = state['game']
+        if g is None and was_interrupted:
+            print('interrupted before the simulator had sent a game state: no match was played', flush=True)
+            return 130
         if g is None:
             raise CliError('no game state was received from the simulator')
         silent = inputs_without_messages(group, sides(args))
