@@ -35,9 +35,8 @@ from il_skills.skills import registry
 from il_skills.world_model import WorldModel
 
 from . import formations
-from .strategy import Individual, RandomChoice, ScriptedChoice
+from .strategy import Individual, make_choice
 
-POLICIES = ('learned', 'scripted', 'random')
 
 
 def say_message(formation: str) -> str:
@@ -54,19 +53,6 @@ def heard_formation(heard, side: str, names) -> str | None:
             if len(match) == 1:
                 return match[0]
     return None
-
-
-def make_choice(policy: str, weights_dir: Path | None, rng: random.Random, dribble):
-    """The dribble-or-pass choice of `policy`; dribble: the player's dribble skill (the learned net reads where
-    it would go)."""
-    if policy == 'learned':
-        from .dribble_pass import load
-        return load(weights_dir, dribble)
-    if policy == 'scripted':
-        return ScriptedChoice()
-    if policy == 'random':
-        return RandomChoice(rng)
-    raise ValueError(f'policy must be one of {POLICIES}, got {policy!r}')
 
 
 class IndividualNode(Node):

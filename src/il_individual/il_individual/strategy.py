@@ -197,3 +197,18 @@ class RandomChoice:
 
     def choose(self, wm, pass_success: float, receiver) -> tuple[str, float]:
         return self.rng.choice(('pass', 'dribble')), 0.5
+
+
+POLICIES = ('learned', 'scripted', 'random')
+
+
+def make_choice(policy: str, weights_dir, rng: random.Random, dribble):
+    """The dribble-or-pass choice of `policy` (one of POLICIES; weights_dir: where the learned net is, None:
+    the shipped one); dribble: the player's dribble skill (the learned net reads where it would go)."""
+    if policy == 'learned':
+        return dribble_pass.load(weights_dir, dribble)
+    if policy == 'scripted':
+        return ScriptedChoice()
+    if policy == 'random':
+        return RandomChoice(rng)
+    raise ValueError(f'policy must be one of {POLICIES}, got {policy!r}')

@@ -14,7 +14,7 @@ from il_skills.skills.base import SkillError, hold
 from il_skills.training.arena import Arena
 
 from .. import formations
-from ..strategy import Decision, Individual, RandomChoice, ScriptedChoice
+from ..strategy import Decision, Individual, make_choice
 
 
 @dataclass
@@ -32,15 +32,9 @@ class TeamSpec:
 
 def make_individual(spec: TeamSpec, side: str) -> Individual:
     rng = random.Random(spec.seed * 2 + (side == 'right'))
-    choice = spec.choice
     skills = registry(spec.weights_dir)
-    if choice == 'learned':
-        from ..dribble_pass import load
-        choice = load(spec.weights_dir, skills['dribble'])
-    elif choice == 'scripted':
-        choice = ScriptedChoice()
-    elif choice == 'random':
-        choice = RandomChoice(rng)
+    choice = (make_choice(spec.choice, spec.weights_dir, rng, skills['dribble']) if isinstance(spec.choice, str)
+              else spec.choice)
     return Individual(choice, skills, rng, randomize=spec.randomize)
 
 
