@@ -160,6 +160,12 @@ What limits the error (measured for issue 4 on 600 configurations x 12 play-outs
   2-3, 11.9% at 3-5, 1.6% from 5 up. What the net misses is what decides the close calls, not labels the
   play-outs got wrong (the relabel's disagreements come from the placement's other noise: faces, view
   phases, world models).
+- nor longer play-outs (thirteenth session; two sets of 3000 configurations, seeds 0 and 40, the shipped
+  settings but `--horizon 100`, at which 98% of the play-outs end as the paper's do, with an interception or
+  the ball out, instead of 71% at 40 cycles): held-out 10.4 and 11.0%; trained on one set and tested on the
+  other (both ways, two net seeds) 11.9%, against 11.0% for the same two seeds' sets at 40 cycles. The longer
+  play-outs' labels are noisier (68.5% kept instead of 76%) and no easier where they are clear (clarity >= 2:
+  7.3% on 67% of the kept, against 6.6% on 72%; >= 3: 4.7% on 43%, against 4.4% on 50%).
 
 Evaluation (`il eval dribble-pass`): fresh configurations (a random stream no training run uses, whatever
 the seed), both decisions played out on copies of each as above; the learned choice, always-dribble,
@@ -803,12 +809,13 @@ def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = 
                                    'reward': _mean_ci(L['reward'][rows, learned] - L['reward'][rows, picks[name]])}
                             for name in ('dribble', 'pass', 'random')}
     keep = L['keep']
-    err = float((learned[keep] != picks['oracle'][keep]).mean()) if keep.any() else math.nan
+    wrong = learned[keep] != picks['oracle'][keep]
+    err = float(wrong.mean()) if keep.any() else math.nan
     out.update({
         'holdout_error': choice.net.meta.get('holdout_error'),
         'eval_error': round(err, 4), 'eval_error_with_ties': round(float((learned != picks['oracle']).mean()), 4),
         'eval_labelled': int(keep.sum()), 'eval_used_fraction': round(float(keep.mean()), 4) if n else None,
-        'eval_error_by_label_clarity': by_label_clarity(clarity(L)[keep], learned[keep] != picks['oracle'][keep]),
+        'eval_error_by_label_clarity': by_label_clarity(clarity(L)[keep], wrong),
         'replay_agreement': replay_agreement(L['reward_each']),
         'relabel': relabel_agreement(data, again, cfg, learned),
         'paper': dict(PAPER), 'episodes': int(n), 'skipped': int(data['skipped']), 'seed': seed,
