@@ -31,6 +31,20 @@ def il(*args, timeout=60):
     (['bench', 'sim', '--batches', 'x'], 'invalid'),
     (['bench', 'decisions', '--players', '12'], '--players must be 1..11'),
     (['frobnicate'], 'invalid choice'),
+    (['match', '--seed', '-1'], 'argument --seed: must be 0 or more, got -1'),
+    (['tournament', '--seed', 'x'], "argument --seed: not an integer: 'x'"),
+    (['tournament', '--matches', '0'], '--matches must be at least 1'),
+    (['eval', 'pass', '--seed', '-2'], 'argument --seed: must be 0 or more'),
+    (['eval', 'team', '--matches', '0'], '--matches must be at least 1, got 0'),
+    (['eval', 'dribble-pass', '--episodes', '-3'], '--episodes must be at least 1, got -3'),
+    (['bench', 'sim', '--batches', '0'], '--batches must be batch sizes of at least 1'),
+    (['bench', 'match', '--sizes', '12'], '--sizes must be players a side, 1..11'),
+    (['bench', 'decisions', '--seed', '-1'], 'argument --seed: must be 0 or more'),
+    (['train', 'dribble-pass', '--configurations', '0'], 'configurations (--configurations) must be in [1, inf)'),
+    (['train', 'captain', '--lr', '1'], 'unrecognized arguments: --lr'),
+    (['train', 'captain', '--gamma', 'nan', '--captain', '9'],
+     'gamma (--gamma) must be a finite number, got nan; captain (9) must not be above players (5)'),
+    (['train', 'captain', '--opponents', 'fixed:nowhere'], "opponents: unknown captain 'fixed:nowhere'"),
 ])
 def test_cli_refuses_with_one_clear_line(args, says):
     out = il(*args)

@@ -5,6 +5,8 @@ import json
 import os
 import sys
 
+from .main import CliError, seed_flag
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser('bench', help='benchmarks (speed against a baseline measured in the same run)')
@@ -33,7 +35,7 @@ def add_parser(sub) -> None:
                                           "its world-model update")
     d.add_argument('--players', type=int, default=11, help='players a side (default 11)')
     d.add_argument('--cycles', type=int, default=300, help='cycles played (default 300)')
-    d.add_argument('--seed', type=int, default=0, help='random seed of the match (default 0)')
+    d.add_argument('--seed', type=seed_flag, default=0, help='random seed of the match (default 0)')
     d.add_argument('--json', action='store_true', help='print one JSON line of the result')
     d.set_defaults(run=run_decisions)
 
@@ -52,6 +54,9 @@ def run_sim(args) -> int:
               f"  x{row['ratio']:<8.1f}" + (f"  target {target:,}" if target else ''),
               file=sys.stderr if args.json else sys.stdout, flush=True)
 
+    if (args.batches is not None and min(args.batches, default=0) < 1) or not args.seconds > 0:
+        raise CliError(f'sim: --batches must be batch sizes of at least 1 and --seconds above 0, got '
+                       f'{args.batches}, {args.seconds}')
     results = bench.run(batches=args.batches or bench.BATCHES, seconds=args.seconds, progress=show)
     if args.json:
         print(json.dumps({'results': results}))
@@ -225,6 +230,10 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
 
 
 def run_match(args) -> int:
+    from il_msgs_py.contract import MAX_PLAYERS
+    if not args.sizes or not all(1 <= n <= MAX_PLAYERS for n in args.sizes) or args.cycles < 1:
+        raise CliError(f'match: --sizes must be players a side, 1..{MAX_PLAYERS}, and --cycles at least 1, got '
+                       f'{args.sizes}, {args.cycles}')
     results = []
     out = sys.stderr if args.json else sys.stdout
     for n, mode in [(n, 'sync') for n in args.sizes] + ([(max(args.sizes), 'realtime')] if args.realtime else []):
@@ -249,7 +258,6 @@ def run_match(args) -> int:
 
 def run_messaging(args) -> int:
     from .bench_messaging import measure
-    from .main import CliError
     if args.round_trips < 1 or args.bytes < 0:
         raise CliError('messaging: --round-trips must be at least 1 and --bytes at least 0')
     try:
@@ -272,7 +280,6 @@ def run_messaging(args) -> int:
 
 def run_decisions(args) -> int:
     from .bench_decisions import TARGET_MS, measure
-    from .main import CliError
     if not 1 <= args.players <= 11 or args.cycles < 1:
         raise CliError('decisions: --players must be 1..11 and --cycles at least 1')
     out = sys.stderr if args.json else sys.stdout

@@ -18,6 +18,17 @@ class CliError(Exception):
     """A user error: printed as one line, exit code 2, no traceback."""
 
 
+def seed_flag(text: str) -> int:
+    """argparse type of every --seed: a non-negative integer (numpy's generators take no negative seed)."""
+    try:
+        seed = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'not an integer: {text!r}') from None
+    if seed < 0:
+        raise argparse.ArgumentTypeError(f'must be 0 or more, got {seed}')
+    return seed
+
+
 def ros_environment(discovery_range: str | None) -> None:
     """Keep DDS on loopback by default and give this run a domain of its own."""
     if discovery_range is not None:

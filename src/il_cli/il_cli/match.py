@@ -26,6 +26,7 @@ from pathlib import Path
 
 from il_msgs_py import auth, contract
 
+from .main import CliError, seed_flag
 from .processes import ProcessGroup, python_node
 
 # Built-in teams: an implementation per layer.
@@ -60,7 +61,7 @@ def add_parser(sub) -> None:
     p.add_argument('--cycles', type=int, default=0, help='stop after this many cycles (default: two halves)')
     p.add_argument('--half-time', type=int, default=3000, help='cycles per half (default 3000)')
     p.add_argument('--mode', choices=('sync', 'realtime'), default='sync')
-    p.add_argument('--seed', type=int, default=0)
+    p.add_argument('--seed', type=seed_flag, default=0)
     p.add_argument('--command-timeout', type=float, default=1.0,
                    help="sync mode: the simulator's longest wait for the players' commands, s (default 1)")
     for side, team in (('left', 'learned'), ('right', 'scripted')):
@@ -93,7 +94,6 @@ class Side:
 
 
 def sides(args) -> list[Side]:
-    from .main import CliError
     out = []
     for side in contract.SIDES:
         impl = dict(TEAMS[getattr(args, side)])
@@ -115,7 +115,6 @@ def sides(args) -> list[Side]:
 
 
 def _check(args) -> None:
-    from .main import CliError
     if not 1 <= args.players <= contract.MAX_PLAYERS:
         raise CliError(f'--players must be 1..{contract.MAX_PLAYERS}, got {args.players}')
     if args.cycles < 0 or args.half_time < 1:
@@ -126,7 +125,6 @@ def _check(args) -> None:
 
 def _split(option: str, text: str) -> list[str]:
     """A command line given on the command line, as argv; a broken one is a clear CLI error."""
-    from .main import CliError
     try:
         return shlex.split(text)
     except ValueError as e:
@@ -134,7 +132,6 @@ def _split(option: str, text: str) -> list[str]:
 
 
 def _external(command: str, option: str, **fill) -> list[str]:
-    from .main import CliError
     try:
         text = command[len('cmd:'):].format(**fill)
     except (KeyError, IndexError, ValueError) as e:
@@ -237,7 +234,6 @@ def run(args) -> int:
                                      TeamStrategy, WorldState)
     from il_msgs_py.qos import topic_qos
 
-    from .main import CliError
 
     _check(args)
     run_dir = Path('runs') / f'{datetime.now():%Y%m%d-%H%M%S}-seed{args.seed}'

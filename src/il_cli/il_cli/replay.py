@@ -4,6 +4,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from .main import CliError
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser('replay', help='summarise a match log and render it again')
@@ -17,7 +19,6 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from .main import CliError
     from .render import read_log, render, summary
     if not args.log.is_file():
         raise CliError(f'no match log at {args.log}')

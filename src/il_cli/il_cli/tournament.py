@@ -17,6 +17,7 @@ from pathlib import Path
 
 from il_msgs_py import contract
 
+from .main import CliError, seed_flag
 from .match import TEAMS
 
 
@@ -27,7 +28,7 @@ def add_parser(sub) -> None:
     p.add_argument('--matches', type=int, default=20, help='matches per pairing (default 20)')
     p.add_argument('--players', type=int, default=11)
     p.add_argument('--half-time', type=int, default=3000)
-    p.add_argument('--seed', type=int, default=0)
+    p.add_argument('--seed', type=seed_flag, default=0)
     p.add_argument('--jobs', type=int, default=max(1, (os.cpu_count() or 2) // 2),
                    help='matches at once (default: half the cores)')
     p.add_argument('--out', type=Path, default=Path('runs/tournament'), help='match logs go here')
@@ -36,7 +37,6 @@ def add_parser(sub) -> None:
 
 
 def pairings(text: str) -> list[tuple[str, str]]:
-    from .main import CliError
     out = []
     for item in text.split(','):
         left, sep, right = item.partition(':')
@@ -88,10 +88,12 @@ def table(results: list[dict]) -> dict:
 
 
 def run(args) -> int:
-    from .main import CliError
     if not 1 <= args.jobs < len(contract.SAFE_DOMAINS):
         raise CliError(f'--jobs must be 1..{len(contract.SAFE_DOMAINS) - 1} (a domain for each match at once), '
                        f'got {args.jobs}')
+    if args.matches < 1 or not 1 <= args.players <= contract.MAX_PLAYERS or args.half_time < 1:
+        raise CliError(f'--matches must be at least 1, --players 1..{contract.MAX_PLAYERS} and --half-time at least 1, '
+                       f'got {args.matches}, {args.players}, {args.half_time}')
     jobs = []
     for left, right in pairings(args.pairings):
         for i in range(args.matches):

@@ -14,6 +14,8 @@ import json
 import typing
 from pathlib import Path
 
+from .main import CliError, seed_flag
+
 # policy name -> module with Config, train(cfg), evaluate(seed, episodes, weights_dir)
 TRAINERS = {
     'intercept': 'il_skills.training.intercept',
@@ -47,19 +49,19 @@ def add_parser(sub) -> None:
         # unless it trains): add_help=False lets --help reach that parser
         tsub.add_parser(name, help=f'train {name}', add_help=False).set_defaults(run=run_train, policy=name)
         q = esub.add_parser(name, help=f'evaluate {name}')
-        q.add_argument('--seed', type=int, default=0)
+        q.add_argument('--seed', type=seed_flag, default=0)
         q.add_argument('--episodes', type=int, default=None, help='situations to evaluate (default: the policy\'s)')
         q.add_argument('--weights-dir', type=Path, default=None, help='default: the shipped weights')
         q.add_argument('--json', action='store_true', help='print the result as one JSON line')
-        q.set_defaults(run=run_eval, policy=name)
+        q.set_defaults(run=run_eval, policy=name, episodes_flag='--episodes')
     # `il eval team --matches N`: the issue's name for the captain's evaluation (matches = its episodes)
     q = esub.add_parser('team', help='evaluate the learned captain (same as `il eval captain`)')
-    q.add_argument('--seed', type=int, default=0)
+    q.add_argument('--seed', type=seed_flag, default=0)
     q.add_argument('--matches', '--episodes', dest='episodes', type=int, default=None, metavar='N',
                    help='matches per captain (default: the policy\'s)')
     q.add_argument('--weights-dir', type=Path, default=None, help='default: the shipped weights')
     q.add_argument('--json', action='store_true', help='print the result as one JSON line')
-    q.set_defaults(run=run_eval, policy='captain')
+    q.set_defaults(run=run_eval, policy='captain', episodes_flag='--matches')
 
 
 def _config_parser(name: str, cfg_cls):
@@ -67,23 +69,35 @@ def _config_parser(name: str, cfg_cls):
     p = argparse.ArgumentParser(prog=f'il train {name}', description=(cfg_cls.__doc__ or '').strip())
     hints = typing.get_type_hints(cfg_cls)
     for f in dataclasses.fields(cfg_cls):
+        within, choices = f.metadata.get('within'), f.metadata.get('choices')
+        allowed = f'; in {within}' if within else f'; one of {", ".join(choices)}' if choices else ''
         p.add_argument('--' + f.name.replace('_', '-'), type=_flag_type(hints[f.name]), default=f.default,
-                       help=f.metadata.get('help', '') + f' (default {f.default})')
+                       help=f.metadata.get('help', '') + f' (default {f.default}{allowed})')
     return p
 
 
 def run_train(args) -> int:
     mod = _module(args.policy)
+    from il_skills.training.common import ConfigError     # imported with the policy's module (and torch)
     cfg_parser = _config_parser(args.policy, mod.Config)
-    cfg = mod.Config(**vars(cfg_parser.parse_args(args.extra)))
-    metrics = mod.train(cfg)
+    try:
+        cfg = mod.Config(**vars(cfg_parser.parse_args(args.extra)))
+        metrics = mod.train(cfg)
+    except ConfigError as e:
+        raise CliError(str(e)) from None
     print(json.dumps(metrics, sort_keys=True))
     return 0
 
 
 def run_eval(args) -> int:
+    if args.episodes is not None and args.episodes < 1:
+        raise CliError(f'{args.episodes_flag} must be at least 1, got {args.episodes}')
     mod = _module(args.policy)
-    result = mod.evaluate(seed=args.seed, episodes=args.episodes, weights_dir=args.weights_dir)
+    from il_skills.training.common import ConfigError
+    try:
+        result = mod.evaluate(seed=args.seed, episodes=args.episodes, weights_dir=args.weights_dir)
+    except ConfigError as e:                # the training settings stored in the weights file
+        raise CliError(f'the weights of {args.policy} hold settings out of range: {e}') from None
     if args.json:
         print(json.dumps(result, sort_keys=True))
     else:

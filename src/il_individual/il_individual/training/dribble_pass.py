@@ -193,7 +193,8 @@ from il_sim.core.state import PLAY_MODE
 from il_skills import nets as skill_nets
 from il_skills.skills import base
 from il_skills.training.arena import Arena
-from il_skills.training.common import config_json, hp, progress, seed_everything, write_metrics
+from il_skills.training.common import (Hyperparameters, config_json, hp, ordered, progress, seed_everything,
+                                       write_metrics)
 
 from .. import dribble_pass as runtime
 
@@ -212,43 +213,52 @@ EVAL_STREAM = 0xE7A1             # evaluation placements: default_rng([seed, EVA
 
 
 @dataclass
-class Config:
+class Config(Hyperparameters):
     """Learn dribble vs pass (back-propagation net) from the learner's viewcone and the goal direction."""
 
-    seed: int = hp(0, 'random seed (placements, simulator, training)')
+    seed: int = hp(0, 'random seed (placements, simulator, training)', within='[0, inf)')
     out: Path = hp(runtime.WEIGHTS_DIR, 'where dribble_pass.npz / .metrics.json / .png are written')
     skills_dir: str = hp('', "the basic skills' weights ('' = il_skills' shipped weights)")
-    configurations: int = hp(3000, 'budget: configurations placed and played out both ways')
-    batch: int = hp(100, 'configurations simulated at once (each forked into a dribble and a pass copy)')
-    warmup: int = hp(4, 'cycles every player watches before the decision (world models settle)')
-    horizon: int = hp(40, 'cycle limit of a play-out')
-    time_cost: float = hp(0.01, 'reward = distance gained - time_cost x cycles (the paper: 0.01)')
-    repeats: int = hp(5, 'play-outs of each decision per configuration (its reward: their mean)')
+    configurations: int = hp(3000, 'budget: configurations placed and played out both ways', within='[1, inf)')
+    batch: int = hp(100, 'configurations simulated at once (each forked into a dribble and a pass copy)',
+                    within='[1, inf)')
+    warmup: int = hp(4, 'cycles every player watches before the decision (world models settle)', within='[0, inf)')
+    horizon: int = hp(40, 'cycle limit of a play-out', within='[1, inf)')
+    time_cost: float = hp(0.01, 'reward = distance gained - time_cost x cycles (the paper: 0.01)', within='[0, inf)')
+    repeats: int = hp(5, 'play-outs of each decision per configuration (its reward: their mean)', within='[1, inf)')
     tie_z: float = hp(1.0, 'a configuration is a tie (dropped) when |mean pass - mean dribble| < tie_z x '
-                           '(SE pass + SE dribble); 0: never')
-    tie_margin: float = hp(0.0, 'm: configurations whose two mean rewards differ by less are dropped too')
-    support: str = hp('hold', "teammates without the ball: 'hold' or 'anticipate'")
-    x_min: float = hp(-40.0, 'learner x range, m (team frame)')
-    x_max: float = hp(25.0, 'learner x range, m')
-    y_max: float = hp(25.0, 'learner |y| at most, m')
-    body_spread: float = hp(180.0, "degrees: the learner's body within this of straight up the field")
-    view_spread: float = hp(40.0, "degrees: players placed 'in view' are within this of the learner's body")
-    mates_in_view: int = hp(4, 'teammates placed in view (the rest anywhere around the learner)')
-    opps_in_view: int = hp(4, 'opponents placed in view (the rest anywhere around the learner)')
-    mate_min: float = hp(5.0, 'teammates at least this far from the learner, m')
-    mate_max: float = hp(30.0, 'teammates at most this far, m')
-    opp_min: float = hp(3.0, 'opponents at least this far from the learner, m')
-    opp_max: float = hp(25.0, 'opponents at most this far, m')
-    hidden: int = hp(16, 'units per hidden layer')
-    layers: int = hp(1, 'hidden layers')
-    epochs: int = hp(40, 'training epochs (full passes over the training set)')
-    lr: float = hp(3e-3, 'Adam learning rate')
-    batch_size: int = hp(64, 'minibatch size')
-    weight_decay: float = hp(1e-3, 'Adam weight decay')
-    holdout: float = hp(0.2, 'share of the labelled configurations held out to measure the error')
-    eval_episodes: int = hp(300, 'configurations evaluated after training (0: none): il eval --seed <seed + 1>')
+                           '(SE pass + SE dribble); 0: never', within='[0, inf)')
+    tie_margin: float = hp(0.0, 'm: configurations whose two mean rewards differ by less are dropped too',
+                           within='[0, inf)')
+    support: str = hp('hold', "teammates without the ball: 'hold' or 'anticipate'", choices=('hold', 'anticipate'))
+    x_min: float = hp(-40.0, 'learner x range, m (team frame)', within='[-52.5, 52.5]')
+    x_max: float = hp(25.0, 'learner x range, m', within='[-52.5, 52.5]')
+    y_max: float = hp(25.0, 'learner |y| at most, m', within='[0, 34]')
+    body_spread: float = hp(180.0, "degrees: the learner's body within this of straight up the field",
+                            within='[0, 180]')
+    view_spread: float = hp(40.0, "degrees: players placed 'in view' are within this of the learner's body",
+                            within='[0, 180]')
+    mates_in_view: int = hp(4, 'teammates placed in view (the rest anywhere around the learner)', within='[0, 4]')
+    opps_in_view: int = hp(4, 'opponents placed in view (the rest anywhere around the learner)', within='[0, 4]')
+    mate_min: float = hp(5.0, 'teammates at least this far from the learner, m', within='[0, inf)')
+    mate_max: float = hp(30.0, 'teammates at most this far, m', within='[0, inf)')
+    opp_min: float = hp(3.0, 'opponents at least this far from the learner, m', within='[0, inf)')
+    opp_max: float = hp(25.0, 'opponents at most this far, m', within='[0, inf)')
+    hidden: int = hp(16, 'units per hidden layer', within='[1, inf)')
+    layers: int = hp(1, 'hidden layers', within='[1, inf)')
+    epochs: int = hp(40, 'training epochs (full passes over the training set)', within='[1, inf)')
+    lr: float = hp(3e-3, 'Adam learning rate', within='(0, inf)')
+    batch_size: int = hp(64, 'minibatch size', within='[1, inf)')
+    weight_decay: float = hp(1e-3, 'Adam weight decay', within='[0, inf)')
+    holdout: float = hp(0.2, 'share of the labelled configurations held out to measure the error', within='(0, 1)')
+    eval_episodes: int = hp(300, 'configurations evaluated after training (0: none): il eval --seed <seed + 1>',
+                            within='[0, inf)')
     data: str = hp('', "play-outs file: '' = play out and keep nothing; a path: reuse it when it holds this "
                        "scenario's play-outs (same seed and scenario settings), else play out and save there")
+
+    def relations(self) -> list[str | None]:
+        return [ordered(self, 'x_min', 'x_max'), ordered(self, 'mate_min', 'mate_max'),
+                ordered(self, 'opp_min', 'opp_max')]
 
 
 SCENARIO = ('seed', 'skills_dir', 'configurations', 'batch', 'warmup', 'horizon', 'repeats', 'support', 'x_min',

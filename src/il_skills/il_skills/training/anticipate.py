@@ -53,7 +53,8 @@ from .. import nets, viewcone
 from ..skills import anticipate as skill
 from ..world_model import WorldModel
 from .arena import Arena
-from .common import config_json, hp, plot_curves, progress, rounded, seed_everything, wilson, write_metrics
+from .common import (Hyperparameters, config_json, hp, ordered, plot_curves, progress, rounded, seed_everything,
+                     wilson, write_metrics)
 
 N_LEFT = N_RIGHT = 5
 PASSER, LEARNER = 1, 2          # player indices: left 2 holds the ball, left 3 learns
@@ -62,29 +63,35 @@ N_ACTIONS = len(skill.ACTIONS)
 
 
 @dataclass
-class Config:
+class Config(Hyperparameters):
     """Q-TD training of anticipating a pass (the viewcone) in a 5 v 5 on one half."""
 
-    seed: int = hp(0, 'random seed (simulator, placements, exploration)')
+    seed: int = hp(0, 'random seed (simulator, placements, exploration)', within='[0, inf)')
     out: Path = hp(nets.WEIGHTS_DIR, 'where anticipate.npz / .metrics.json / .png are written')
-    iterations: int = hp(60000, 'learning iterations (decisions with a Q update); the paper: over 28000')
-    batch: int = hp(16, 'worlds played at once')
-    steps_per_episode: int = hp(20, 'decisions per episode before the world is placed anew')
-    step_cycles: int = hp(5, 'cycles one decision lasts')
-    alpha: float = hp(0.02, 'learning rate floor: alpha_n = max(alpha, 1 / visits)')
-    gamma: float = hp(0.8, 'discount per decision')
-    epsilon: float = hp(0.4, 'epsilon-greedy exploration at the start (decays linearly)')
-    epsilon_min: float = hp(0.05, 'epsilon at the end')
-    drift_power: float = hp(5.0, 'dash power of the drifting players (about power / 100 m per cycle)')
-    passer_spread: float = hp(60.0, 'degrees: the passer faces the learner\'s start +- this')
-    passer_min: float = hp(8.0, 'm: the learner starts at least this far from the passer')
-    passer_max: float = hp(30.0, 'm: and at most this far')
-    min_gap: float = hp(1.5, 'm: players start at least this far apart')
-    warmup_cycles: int = hp(12, 'cycles the learner looks around (stay) before its first decision of an episode')
-    eval_episodes: int = hp(500, 'evaluation situations (placements) at the end of training')
-    eval_steps: int = hp(4, 'decisions per evaluation placement')
-    curve_every: int = hp(1000, 'iterations per point of the learning curve')
+    iterations: int = hp(60000, 'learning iterations (decisions with a Q update); the paper: over 28000',
+                         within='[1, inf)')
+    batch: int = hp(16, 'worlds played at once', within='[1, inf)')
+    steps_per_episode: int = hp(20, 'decisions per episode before the world is placed anew', within='[1, inf)')
+    step_cycles: int = hp(5, 'cycles one decision lasts', within='[1, inf)')
+    alpha: float = hp(0.02, 'learning rate floor: alpha_n = max(alpha, 1 / visits)', within='(0, 1]')
+    gamma: float = hp(0.8, 'discount per decision', within='[0, 1]')
+    epsilon: float = hp(0.4, 'epsilon-greedy exploration at the start (decays linearly)', within='[0, 1]')
+    epsilon_min: float = hp(0.05, 'epsilon at the end', within='[0, 1]')
+    drift_power: float = hp(5.0, 'dash power of the drifting players (about power / 100 m per cycle)',
+                            within='[0, 100]')
+    passer_spread: float = hp(60.0, 'degrees: the passer faces the learner\'s start +- this', within='[0, 180]')
+    passer_min: float = hp(8.0, 'm: the learner starts at least this far from the passer', within='[0, inf)')
+    passer_max: float = hp(30.0, 'm: and at most this far', within='[0, inf)')
+    min_gap: float = hp(1.5, 'm: players start at least this far apart', within='[0, inf)')
+    warmup_cycles: int = hp(12, 'cycles the learner looks around (stay) before its first decision of an episode',
+                            within='[0, inf)')
+    eval_episodes: int = hp(500, 'evaluation situations (placements) at the end of training', within='[0, inf)')
+    eval_steps: int = hp(4, 'decisions per evaluation placement', within='[1, inf)')
+    curve_every: int = hp(1000, 'iterations per point of the learning curve', within='[1, inf)')
     mirror: bool = hp(True, 'also learn from each transition seen in a mirror (the scenario is left-right symmetric)')
+
+    def relations(self) -> list[str | None]:
+        return [ordered(self, 'passer_min', 'passer_max')]
 
 
 # ---------------------------------------------------------------------------------------------------------

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import math
 import random
-from dataclasses import asdict, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -27,9 +27,84 @@ def rounded(xs, digits: int = 4) -> list[float]:
     return [round(float(x), digits) for x in xs]
 
 
-def hp(default, help: str):
-    """A hyper-parameter of a training Config: its default and a one-line doc (shown by `il train X --help`)."""
-    return field(default=default, metadata={'help': help})
+class ConfigError(ValueError):
+    """A training Config with a hyper-parameter out of its range (every problem named in one message)."""
+
+
+def hp(default, help: str, within: str | None = None, choices: tuple | None = None):
+    """A hyper-parameter of a training Config: its default, a one-line doc (shown by `il train X --help`) and
+    what it may be: `within`, an interval such as '[1, inf)', '(0, 1]' or '[0, 1)', or `choices`."""
+    if within is not None:
+        Interval.parse(within)                              # a typo in a Config fails at import, not at use
+    return field(default=default, metadata={'help': help, 'within': within, 'choices': choices})
+
+
+@dataclass(frozen=True)
+class Interval:
+    """A range of numbers in interval notation: '[' / ']' closed, '(' / ')' open, 'inf' unbounded."""
+
+    low: float
+    high: float
+    low_open: bool
+    high_open: bool
+
+    @classmethod
+    def parse(cls, text: str) -> 'Interval':
+        t = text.strip()
+        lo, sep, hi = t[1:-1].partition(',')
+        if t[:1] not in '[(' or t[-1:] not in '])' or not sep:
+            raise ValueError(f'not an interval: {text!r} (e.g. "[0, 1)")')
+        return cls(float(lo), float(hi), t[0] == '(', t[-1] == ')')
+
+    def __contains__(self, v) -> bool:
+        above = v > self.low if self.low_open else v >= self.low
+        below = v < self.high if self.high_open else v <= self.high
+        return above and below
+
+
+class Hyperparameters:
+    """Base of the training Configs (dataclasses of hp() fields): a Config is checked as it is made, so that
+    a bad flag or a bad value in code stops before any work with every problem named, not deep in a run.
+    Every number must be finite and inside its field's `within`, every choice among its `choices`; a Config
+    adds checks between fields in `relations` (each a message, or None where they hold)."""
+
+    def __post_init__(self):
+        problems = [p for f in fields(self) for p in self._field_problems(f, getattr(self, f.name))]
+        problems += [p for p in self.relations() if p]
+        if problems:
+            raise ConfigError('; '.join(problems))
+
+    @staticmethod
+    def _field_problems(f, v) -> list[str]:
+        name = f'{f.name} (--{f.name.replace("_", "-")})'
+        within, choices = f.metadata.get('within'), f.metadata.get('choices')
+        if isinstance(v, float) and not math.isfinite(v):
+            return [f'{name} must be a finite number, got {v}']
+        if within is not None and not isinstance(v, bool) and v not in Interval.parse(within):
+            return [f'{name} must be in {within}, got {v}']
+        if choices is not None and v not in choices:
+            return [f'{name} must be one of {", ".join(map(str, choices))}, got {v!r}']
+        return []
+
+    def relations(self) -> list[str | None]:
+        return []
+
+
+def number_list(cfg, name: str, kind=int, minimum=1) -> str | None:
+    """A relations() check: field `name` is a comma-separated list of numbers of `kind`, each >= minimum."""
+    text = str(getattr(cfg, name))
+    try:
+        values = [kind(v) for v in text.split(',') if v.strip()]
+    except ValueError:
+        values = []
+    ok = values and all(math.isfinite(v) and v >= minimum for v in values)
+    return None if ok else f'{name} must be comma-separated {kind.__name__}s of at least {minimum}, got {text!r}'
+
+
+def ordered(cfg, low: str, high: str) -> str | None:
+    """A relations() check: field `low` at most field `high` (a range given by its two ends)."""
+    a, b = getattr(cfg, low), getattr(cfg, high)
+    return None if a <= b else f'{low} ({a}) must not be above {high} ({b})'
 
 
 def seed_everything(seed: int) -> np.random.Generator:

@@ -62,7 +62,7 @@ from .. import motion, nets
 from ..skills import dribble as skill
 from ..world_model import WorldModel
 from .arena import Arena
-from .common import config_json, hp, progress, rounded, seed_everything, write_metrics
+from .common import Hyperparameters, config_json, hp, ordered, progress, rounded, seed_everything, write_metrics
 
 D, O = 0, 1                     # player indices: the dribbler (left 1), the opponent (right 1)
 N_ACTIONS = len(skill.ACTIONS)
@@ -70,37 +70,44 @@ STRAIGHT = skill.ACTIONS.index(0.0)
 
 
 @dataclass
-class Config:
+class Config(Hyperparameters):
     """Q-TD training of the dribble skill against an intercepting opponent."""
 
-    seed: int = hp(0, 'random seed (simulator, placements, exploration)')
+    seed: int = hp(0, 'random seed (simulator, placements, exploration)', within='[0, inf)')
     out: Path = hp(nets.WEIGHTS_DIR, 'where dribble.npz / .metrics.json / .png are written')
-    batch: int = hp(8, 'worlds played at once')
-    episodes_per_epoch: int = hp(8, 'episodes per epoch (min / mean / max distance gained are per epoch)')
-    max_epochs: int = hp(700, 'budget: epochs at most when the stopping rule does not fire')
-    min_epochs: int = hp(150, 'epochs before the stopping rule may fire')
-    window: int = hp(50, 'W: epochs of the moving averages and of "no new max" in the stopping rule')
+    batch: int = hp(8, 'worlds played at once', within='[1, inf)')
+    episodes_per_epoch: int = hp(8, 'episodes per epoch (min / mean / max distance gained are per epoch)',
+                                 within='[1, inf)')
+    max_epochs: int = hp(700, 'budget: epochs at most when the stopping rule does not fire', within='[1, inf)')
+    min_epochs: int = hp(150, 'epochs before the stopping rule may fire', within='[0, inf)')
+    window: int = hp(50, 'W: epochs of the moving averages and of "no new max" in the stopping rule', within='[1, inf)')
     min_threshold: float = hp(2.5, 'm: the moving-average epoch min distance gained must reach this (paper: 20, '
                                    'out of reach here: see the module docstring)')
-    max_tol: float = hp(0.5, 'm: a moving-average max this much above its best counts as still rising')
-    alpha: float = hp(0.1, 'learning rate floor: alpha_n = max(alpha, 1 / visits)')
-    gamma: float = hp(0.9, 'discount per decision')
-    epsilon: float = hp(0.3, 'epsilon-greedy exploration at epoch 0 (after the decision-based phase)')
-    epsilon_decay: float = hp(0.993, 'epsilon multiplied by this each epoch')
-    epsilon_min: float = hp(0.02, 'epsilon floor')
-    explore_visits: int = hp(3, 'decision-based exploration: least-tried action while a state has one tried fewer times')
-    time_cost: float = hp(0.1, 'm of reward lost per cycle')
-    loss_penalty: float = hp(30.0, 'reward lost when the ball is lost or goes out')
-    goal_bonus: float = hp(10.0, 'reward for reaching the penalty area with the ball')
-    max_cycles: int = hp(200, 'cycles per episode at most')
-    max_step_cycles: int = hp(20, 'cycles for a dribble step to get the ball back at the feet, else it is lost')
-    x_min: float = hp(-35.0, 'dribbler start x range, team frame (own half .. midfield)')
-    x_max: float = hp(0.0, 'dribbler start x range, upper end')
-    y_max: float = hp(22.0, 'dribbler start |y| at most')
-    opp_min: float = hp(8.0, 'm: the opponent starts at least this far ahead')
-    opp_max: float = hp(20.0, 'm: the opponent starts at most this far ahead')
-    opp_spread: float = hp(40.0, 'degrees: the opponent starts within this of the goal direction')
-    eval_episodes: int = hp(200, 'situations of the evaluation run at the end of training')
+    max_tol: float = hp(0.5, 'm: a moving-average max this much above its best counts as still rising',
+                        within='[0, inf)')
+    alpha: float = hp(0.1, 'learning rate floor: alpha_n = max(alpha, 1 / visits)', within='(0, 1]')
+    gamma: float = hp(0.9, 'discount per decision', within='[0, 1]')
+    epsilon: float = hp(0.3, 'epsilon-greedy exploration at epoch 0 (after the decision-based phase)', within='[0, 1]')
+    epsilon_decay: float = hp(0.993, 'epsilon multiplied by this each epoch', within='(0, 1]')
+    epsilon_min: float = hp(0.02, 'epsilon floor', within='[0, 1]')
+    explore_visits: int = hp(3, 'decision-based exploration: the least-tried action while a state has one tried '
+                             'fewer times than this', within='[0, inf)')
+    time_cost: float = hp(0.1, 'm of reward lost per cycle', within='[0, inf)')
+    loss_penalty: float = hp(30.0, 'reward lost when the ball is lost or goes out', within='[0, inf)')
+    goal_bonus: float = hp(10.0, 'reward for reaching the penalty area with the ball', within='[0, inf)')
+    max_cycles: int = hp(200, 'cycles per episode at most', within='[1, inf)')
+    max_step_cycles: int = hp(20, 'cycles for a dribble step to get the ball back at the feet, else it is lost',
+                              within='[1, inf)')
+    x_min: float = hp(-35.0, 'dribbler start x range, team frame (own half .. midfield)', within='[-52.5, 52.5]')
+    x_max: float = hp(0.0, 'dribbler start x range, upper end', within='[-52.5, 52.5]')
+    y_max: float = hp(22.0, 'dribbler start |y| at most', within='[0, 34]')
+    opp_min: float = hp(8.0, 'm: the opponent starts at least this far ahead', within='[0, inf)')
+    opp_max: float = hp(20.0, 'm: the opponent starts at most this far ahead', within='[0, inf)')
+    opp_spread: float = hp(40.0, 'degrees: the opponent starts within this of the goal direction', within='[0, 180]')
+    eval_episodes: int = hp(200, 'situations of the evaluation run at the end of training', within='[0, inf)')
+
+    def relations(self) -> list[str | None]:
+        return [ordered(self, 'x_min', 'x_max'), ordered(self, 'opp_min', 'opp_max')]
 
 
 # ---------------------------------------------------------------------------------------------------------

@@ -42,28 +42,32 @@ from .. import motion, nets
 from ..skills import intercept as skill
 from ..skills.base import hold
 from .arena import Arena
-from .common import config_json, hp, plot_curves, progress, seed_everything, train_mlp, wilson, write_metrics
+from .common import (Hyperparameters, config_json, hp, number_list, plot_curves, progress, seed_everything,
+                     train_mlp, wilson, write_metrics)
 
 
 @dataclass
-class Config:
+class Config(Hyperparameters):
     """Learn where to run to meet a moving ball (supervised, labels from forked trials)."""
 
-    seed: int = hp(1, 'random seed (situations, noise, initial weights)')
+    seed: int = hp(1, 'random seed (situations, noise, initial weights)', within='[0, inf)')
     out: Path = hp(nets.WEIGHTS_DIR, 'where intercept.npz, .metrics.json and .png are written')
-    situations: int = hp(16000, 'training situations generated (each tried once per candidate)')
-    chunk: int = hp(250, 'situations simulated side by side')
-    horizon: int = hp(50, 'cycles a trial lasts: the ball must be reached within them')
-    warmup: int = hp(3, 'cycles the player lives through before a situation is frozen')
+    situations: int = hp(16000, 'training situations generated (each tried once per candidate)', within='[1, inf)')
+    chunk: int = hp(250, 'situations simulated side by side', within='[1, inf)')
+    horizon: int = hp(50, 'cycles a trial lasts: the ball must be reached within them', within='[1, inf)')
+    warmup: int = hp(3, 'cycles the player lives through before a situation is frozen', within='[0, inf)')
     candidates: str = hp(','.join(str(t) for t in skill.DEFAULT_CANDIDATES),
                          'candidate interception times (cycles ahead on the predicted ball path), comma separated')
     hidden: str = hp('64,64', 'hidden layer sizes, comma separated')
-    epochs: int = hp(60, 'training epochs')
-    lr: float = hp(3e-3, 'Adam learning rate')
-    batch_size: int = hp(128, 'minibatch size')
-    weight_decay: float = hp(1e-5, 'L2 weight decay')
-    eval_episodes: int = hp(400, 'situations of the evaluation written into the metrics')
-    eval_seed: int = hp(0, 'seed of the evaluation written into the metrics')
+    epochs: int = hp(60, 'training epochs', within='[1, inf)')
+    lr: float = hp(3e-3, 'Adam learning rate', within='(0, inf)')
+    batch_size: int = hp(128, 'minibatch size', within='[1, inf)')
+    weight_decay: float = hp(1e-5, 'L2 weight decay', within='[0, inf)')
+    eval_episodes: int = hp(400, 'situations of the evaluation written into the metrics', within='[0, inf)')
+    eval_seed: int = hp(0, 'seed of the evaluation written into the metrics', within='[0, inf)')
+
+    def relations(self) -> list[str | None]:
+        return [number_list(self, 'hidden'), number_list(self, 'candidates', float, 0)]
 
 
 PLAYER = 0              # player index of left 1 in a 1 v 0 arena

@@ -49,7 +49,8 @@ from .. import motion, nets
 from ..skills import base
 from ..skills import passing as skill
 from .arena import Arena
-from .common import config_json, hp, plot_curves, progress, seed_everything, train_mlp, wilson, write_metrics
+from .common import (Hyperparameters, config_json, hp, plot_curves, progress, seed_everything, train_mlp, wilson,
+                     write_metrics)
 from il_sim.core.params import NoiseConfig
 from il_sim.core.state import PLAY_MODE
 
@@ -61,27 +62,28 @@ BALL_AHEAD = 0.55       # m: the ball in front of the passer's body (well within
 
 
 @dataclass
-class Config:
+class Config(Hyperparameters):
     """Learn P(pass success) from (teammate distance, direction, opponent distance, direction)."""
 
-    seed: int = hp(0, 'random seed (simulation and training)')
+    seed: int = hp(0, 'random seed (simulation and training)', within='[0, inf)')
     out: Path = hp(nets.WEIGHTS_DIR, 'where the weights, metrics and learning curve are written')
-    episodes: int = hp(4000, 'pass situations played out for the data set')
-    batch: int = hp(250, 'worlds simulated at once')
-    end_speed: float = hp(1.2, 'ball speed on arrival at the receiver, m/cycle (kick_to end_speed)')
-    horizon: int = hp(50, 'cycles after the kick before an unfinished pass counts as failed')
-    warmup: int = hp(4, 'cycles every player watches before the kick (world models settle)')
-    lane_fraction: float = hp(0.6, 'share of opponents placed near the passing lane')
-    lane_width: float = hp(6.0, 'how far sideways of the passing lane a lane opponent may stand, m')
-    hidden: int = hp(16, 'units per hidden layer')
-    layers: int = hp(2, 'hidden layers')
-    epochs: int = hp(300, 'training epochs (the paper: converged after 292 iterations)')
-    lr: float = hp(3e-3, 'Adam learning rate')
-    batch_size: int = hp(128, 'minibatch size')
-    weight_decay: float = hp(1e-5, 'Adam weight decay')
-    holdout: float = hp(0.2, 'share of the situations held out to measure the error')
-    intercept: str = hp('learned', "receivers' policy: 'learned' (skills/intercept.py) or 'analytic'")
-    eval_episodes: int = hp(1000, 'Table-1 situations evaluated after training (0: none)')
+    episodes: int = hp(4000, 'pass situations played out for the data set', within='[1, inf)')
+    batch: int = hp(250, 'worlds simulated at once', within='[1, inf)')
+    end_speed: float = hp(1.2, 'ball speed on arrival at the receiver, m/cycle (kick_to end_speed)', within='(0, inf)')
+    horizon: int = hp(50, 'cycles after the kick before an unfinished pass counts as failed', within='[1, inf)')
+    warmup: int = hp(4, 'cycles every player watches before the kick (world models settle)', within='[0, inf)')
+    lane_fraction: float = hp(0.6, 'share of opponents placed near the passing lane', within='[0, 1]')
+    lane_width: float = hp(6.0, 'how far sideways of the passing lane a lane opponent may stand, m', within='[0, inf)')
+    hidden: int = hp(16, 'units per hidden layer', within='[1, inf)')
+    layers: int = hp(2, 'hidden layers', within='[1, inf)')
+    epochs: int = hp(300, 'training epochs (the paper: converged after 292 iterations)', within='[1, inf)')
+    lr: float = hp(3e-3, 'Adam learning rate', within='(0, inf)')
+    batch_size: int = hp(128, 'minibatch size', within='[1, inf)')
+    weight_decay: float = hp(1e-5, 'Adam weight decay', within='[0, inf)')
+    holdout: float = hp(0.2, 'share of the situations held out to measure the error', within='(0, 1)')
+    intercept: str = hp('learned', "receivers' policy: 'learned' (skills/intercept.py) or 'analytic'",
+                        choices=('learned', 'analytic'))
+    eval_episodes: int = hp(1000, 'Table-1 situations evaluated after training (0: none)', within='[0, inf)')
 
 
 # ---------------------------------------------------------------------------------------------------------

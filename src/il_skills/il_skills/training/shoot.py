@@ -39,27 +39,31 @@ from ..skills import intercept as intercept_skill
 from ..skills import shoot as skill
 from ..skills.base import hold
 from .arena import Arena
-from .common import config_json, hp, plot_curves, progress, seed_everything, train_mlp, wilson, write_metrics
+from .common import (Hyperparameters, config_json, hp, number_list, plot_curves, progress, seed_everything,
+                     train_mlp, wilson, write_metrics)
 
 
 @dataclass
-class Config:
+class Config(Hyperparameters):
     """Learn where to aim a shot against a goalie that intercepts (supervised, labels from forked trials)."""
 
-    seed: int = hp(1, 'random seed (situations, noise, initial weights)')
+    seed: int = hp(1, 'random seed (situations, noise, initial weights)', within='[0, inf)')
     out: Path = hp(nets.WEIGHTS_DIR, 'where shoot.npz, .metrics.json and .png are written')
     intercept_weights: Path = hp(nets.WEIGHTS_DIR, 'directory of the intercept.npz the goalie runs')
-    situations: int = hp(2400, 'training situations generated (each tried once per aim)')
-    chunk: int = hp(100, 'situations simulated side by side (times the aims)')
-    horizon: int = hp(40, 'cycles a trial lasts at most')
-    warmup: int = hp(3, 'still cycles before a situation is frozen')
+    situations: int = hp(2400, 'training situations generated (each tried once per aim)', within='[1, inf)')
+    chunk: int = hp(100, 'situations simulated side by side (times the aims)', within='[1, inf)')
+    horizon: int = hp(40, 'cycles a trial lasts at most', within='[1, inf)')
+    warmup: int = hp(3, 'still cycles before a situation is frozen', within='[0, inf)')
     hidden: str = hp('64,64', 'hidden layer sizes, comma separated')
-    epochs: int = hp(150, 'training epochs')
-    lr: float = hp(2e-3, 'Adam learning rate')
-    batch_size: int = hp(64, 'minibatch size')
-    weight_decay: float = hp(1e-4, 'L2 weight decay')
-    eval_episodes: int = hp(400, 'situations of the evaluation written into the metrics')
-    eval_seed: int = hp(0, 'seed of the evaluation written into the metrics')
+    epochs: int = hp(150, 'training epochs', within='[1, inf)')
+    lr: float = hp(2e-3, 'Adam learning rate', within='(0, inf)')
+    batch_size: int = hp(64, 'minibatch size', within='[1, inf)')
+    weight_decay: float = hp(1e-4, 'L2 weight decay', within='[0, inf)')
+    eval_episodes: int = hp(400, 'situations of the evaluation written into the metrics', within='[0, inf)')
+    eval_seed: int = hp(0, 'seed of the evaluation written into the metrics', within='[0, inf)')
+
+    def relations(self) -> list[str | None]:
+        return [number_list(self, 'hidden')]
 
 
 SHOOTER, GOALIE = 0, 1      # player indices in a 1 v 1 arena

@@ -56,7 +56,7 @@ import numpy as np
 from il_msgs_py.contract import PLAY_MODES
 from il_msgs_py.field import FIELD
 from il_skills import nets
-from il_skills.training.common import hp, progress, write_metrics
+from il_skills.training.common import ConfigError, Hyperparameters, hp, ordered, progress, write_metrics
 
 from .. import captain
 
@@ -70,37 +70,43 @@ HALF_LENGTH = FIELD.pitch_length / 2
 
 
 @dataclass
-class Config:
+class Config(Hyperparameters):
     """Q-TD of the captain's formation choice in full (small) matches."""
 
-    seed: int = hp(0, 'random seed: the same seed gives the same Q-table')
+    seed: int = hp(0, 'random seed: the same seed gives the same Q-table', within='[0, inf)')
     out: Path = hp(DEFAULT_OUT, 'where captain.npz, captain.metrics.json and captain.png are written')
-    players: int = hp(5, 'players a side (the paper: 11; 5 keeps a match affordable on a shared 2-core machine)')
-    half_time: int = hp(500, 'cycles per half (the paper: 3000); a match is two halves')
-    matches: int = hp(120, 'training matches')
+    players: int = hp(5, 'players a side (the paper: 11; 5 keeps a match affordable on a shared 2-core machine)',
+                      within='[1, 11]')
+    half_time: int = hp(500, 'cycles per half (the paper: 3000); a match is two halves', within='[1, inf)')
+    matches: int = hp(120, 'training matches', within='[1, inf)')
     batch: int = hp(5, 'matches played at once (worlds of one simulator batch); 5 = one against each default '
-                    'opponent per round')
-    decision_period: int = hp(100, "cycles between the captain's decisions = the reward window")
-    captain: int = hp(2, "the captain's uniform number, on both sides (must be <= players)")
+                    'opponent per round', within='[1, inf)')
+    decision_period: int = hp(100, "cycles between the captain's decisions = the reward window", within='[1, inf)')
+    captain: int = hp(2, "the captain's uniform number, on both sides (must be <= players)", within='[1, 11]')
     alpha: float = hp(0.01, 'least Q-TD step size; a state-action averages its first 1/alpha targets (one '
                       "window's reward spreads ~25 m: a constant step of 0.1 leaves a standard error of ~6 m, "
-                      'more than the formations differ by)')
+                      'more than the formations differ by)', within='(0, 1]')
     gamma: float = hp(0.5, 'discount per decision (per 100 cycles): a formation is judged mostly by the next '
-                       'few windows; a long horizon adds the noise of many windows')
+                       'few windows; a long horizon adds the noise of many windows', within='[0, 1]')
     prior_visits: float = hp(50.0, "weight, in visits, of the ball band's Q-values in a state's (the back-off of "
-                             'rarely seen states; 0: the plain table)')
+                             'rarely seen states; 0: the plain table)', within='[0, inf)')
     band_prior_visits: float = hp(100.0, "weight, in visits, of a formation's overall Q-value in a ball band's "
-                                  '(0: each band on its own)')
-    epsilon_start: float = hp(1.0, 'exploration rate of the first match')
+                                  '(0: each band on its own)', within='[0, inf)')
+    epsilon_start: float = hp(1.0, 'exploration rate of the first match', within='[0, 1]')
     epsilon_end: float = hp(0.5, 'exploration rate once the decay is over (off-policy Q-TD: what is learned '
-                            'is the greedy policy; exploring keeps every formation tried in every band)')
-    epsilon_decay: float = hp(0.5, 'share of the training matches over which epsilon falls linearly')
+                            'is the greedy policy; exploring keeps every formation tried in every band)',
+                            within='[0, 1]')
+    epsilon_decay: float = hp(0.5, 'share of the training matches over which epsilon falls linearly', within='[0, 1]')
     opponents: str = hp(DEFAULT_OPPONENTS, "the right team's captains (comma separated), one per match in turn: "
                         'scripted, random, fixed:<formation>')
     choice: str = hp('auto', "both teams' dribble-or-pass choice: learned, scripted, or auto (learned when "
-                     'il_individual/weights/dribble_pass.npz loads, else scripted)')
+                     'il_individual/weights/dribble_pass.npz loads, else scripted)',
+                     choices=('auto', 'learned', 'scripted', 'random'))
     eval_matches: int = hp(0, 'after training, evaluate with this many matches per captain into the metrics '
-                           '(0: skip; `il eval team` does it on its own)')
+                           '(0: skip; `il eval team` does it on its own)', within='[0, inf)')
+
+    def relations(self) -> list[str | None]:
+        return [ordered(self, 'captain', 'players')]
 
 
 # -- the reward ----------------------------------------------------------------------------------------------
@@ -154,14 +160,14 @@ def make_captain(name: str, formations: list[str], rng: random.Random, table: ne
 def parse_opponents(text: str, formations: list[str]) -> list[str]:
     names = [s.strip() for s in str(text).split(',') if s.strip()]
     if not names:
-        raise ValueError('opponents: at least one captain is needed')
+        raise ConfigError('opponents: at least one captain is needed')
     for n in names:
         if n == 'learned':
-            raise ValueError('opponents: the learned captain cannot be its own opponent here')
+            raise ConfigError('opponents: the learned captain cannot be its own opponent here')
         try:
             make_captain(n, formations, random.Random(0))
         except ValueError as e:
-            raise ValueError(f'opponents: {e}') from None
+            raise ConfigError(f'opponents: {e}') from None
     return names
 
 
