@@ -86,3 +86,18 @@ def test_an_unknown_captain_policy_stops_the_node_clearly():
     out = subprocess.run(python_node('il_team.node', 'captain', '/left', {'policy': 'fixed:nowhere'}),
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 2 and "no formation 'nowhere'" in out.stderr and 'Traceback' not in out.stderr
+
+
+@pytest.mark.parametrize('module, name, params, says', [
+    ('il_sim.node', 'sim', {'half_time': 0, 'seed': -1, 'start_delay': 'nan'},
+     'sim: bad parameter: seed must be at least 0, got -1; half_time must be at least 1, got 0; '
+     'start_delay must be at least 0, got nan'),
+    ('il_sim.node', 'sim', {'cycle_period': 1},            # an int where the parameter is a double
+     "sim: bad parameter: Trying to set parameter 'cycle_period' to '1' of type 'INTEGER', expecting type 'DOUBLE'"),
+    ('il_skills.node', 'skills', {'unum': 1.5},
+     "il_skills: bad parameter: Trying to set parameter 'unum' to '1.5' of type 'DOUBLE'"),
+])
+def test_a_bad_node_parameter_is_one_line_and_exit_code_2(module, name, params, says):
+    out = subprocess.run(python_node(module, name, '', params), capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and says in out.stderr, out.stderr
+    assert 'Traceback' not in out.stderr

@@ -9,14 +9,18 @@ import threading
 
 import rclpy
 import rclpy.clock
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.signals import SignalHandlerOptions
 
+# a parameter a node refuses: a value out of range (ValueError) or of the wrong type for its declaration
+# (rclpy's InvalidParameterTypeException, e.g. `-p half_time:=1.5`, or `-p cycle_period:=1` for a double)
+BAD_PARAMETER = (ValueError, ParameterException)
 
 def run(make_node, prog: str, fatal: tuple = (), args=None) -> int:
     """Build the node with make_node() and spin it. A `fatal` error at start-up (a missing weights file, a
-    broken formation file) is one line on stderr and exit code 1; a bad parameter (ValueError) exit code 2.
+    broken formation file) is one line on stderr and exit code 1; a BAD_PARAMETER exit code 2.
     On the way out the node's count of refused messages (its `rejections`, if it has one) and of the waits
     for its inputs that ran out (its `inputs`) are logged."""
     stop = init(args)
@@ -29,7 +33,7 @@ def run(make_node, prog: str, fatal: tuple = (), args=None) -> int:
     except fatal as e:
         print(f'{prog}: {e}', file=sys.stderr)
         return 1
-    except ValueError as e:
+    except BAD_PARAMETER as e:
         print(f'{prog}: bad parameter: {e}', file=sys.stderr)
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):

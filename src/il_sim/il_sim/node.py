@@ -7,6 +7,7 @@ players' commands for the next step. In `sync` mode the next cycle starts as soo
 """
 from __future__ import annotations
 
+import sys
 import time
 from collections import Counter
 from pathlib import Path
@@ -31,6 +32,11 @@ from .core.sim import Simulator
 from .core.state import LEFT, RIGHT, SIDE_NAMES
 
 READERS_WAIT_S = 10.0       # longest wait for the percept readers named by wait_for_readers, wall seconds
+# the numeric parameters and their least values, checked before anything starts (every problem named at once)
+ABOVE_ZERO = ('cycle_period', 'command_timeout')
+AT_LEAST = {'seed': 0, 'half_time': 1, 'kick_off_wait': 0, 'max_cycles': 0, 'wait_for_players': 0,
+            'wait_for_readers': 0, 'wait_for_observers': 0, 'start_delay': 0, 'world_period': 1, 'markers_period': 1,
+            'checkpoint_period': 1}
 
 
 class SimNode(Node):
@@ -68,19 +74,22 @@ class SimNode(Node):
         self.mode = g('mode')
         if self.mode not in ('sync', 'realtime'):
             raise ValueError(f"mode must be 'sync' or 'realtime', got {self.mode!r}")
-        self.period = float(g('cycle_period'))
-        self.timeout = float(g('command_timeout'))
-        self.max_cycles = int(g('max_cycles'))
-        self.wait_for_players = int(g('wait_for_players'))
-        self.wait_for_readers = int(g('wait_for_readers'))
-        self.wait_for_observers = int(g('wait_for_observers'))
-        self.start_delay = float(g('start_delay'))
-        self.world_period, self.markers_period = max(1, int(g('world_period'))), max(1, int(g('markers_period')))
-        self.params = ServerParams(half_time=int(g('half_time')), kick_off_wait=int(g('kick_off_wait')))
+        value = {name: g(name) for name in (*ABOVE_ZERO, *AT_LEAST)}
+        problems = [f'{n} must be above 0, got {value[n]}' for n in ABOVE_ZERO if not value[n] > 0]
+        problems += [f'{n} must be at least {low}, got {value[n]}' for n, low in AT_LEAST.items()
+                     if not value[n] >= low]            # (a NaN fails both tests)
+        if problems:
+            raise ValueError('; '.join(problems))
+        self.period, self.timeout = float(value['cycle_period']), float(value['command_timeout'])
+        self.max_cycles = value['max_cycles']
+        self.wait_for_players, self.wait_for_readers = value['wait_for_players'], value['wait_for_readers']
+        self.wait_for_observers, self.start_delay = value['wait_for_observers'], float(value['start_delay'])
+        self.world_period, self.markers_period = value['world_period'], value['markers_period']
+        self.params = ServerParams(half_time=value['half_time'], kick_off_wait=value['kick_off_wait'])
         noise = NoiseConfig(motion=g('noise_motion'), kick=g('noise_kick'), turn=g('noise_turn'),
                             vision=g('noise_vision'))
         self.checkpoint = g('checkpoint')
-        self.checkpoint_period = max(1, int(g('checkpoint_period')))
+        self.checkpoint_period = value['checkpoint_period']
         if g('resume') and self.checkpoint and Path(self.checkpoint).is_file():
             self.sim = Simulator.load(self.checkpoint)
             w = self.sim.world
@@ -92,7 +101,7 @@ class SimNode(Node):
                                    f'score {int(w.score[0, 0])}:{int(w.score[0, 1])}')
         else:
             self.sim = Simulator(batch=1, n_left=n_left, n_right=n_right, params=self.params, noise=noise,
-                                 seed=int(g('seed')))
+                                 seed=value['seed'])
 
         self.clock_pub = self.create_publisher(Clock, contract.CLOCK_TOPIC, topic_qos('clock'))
         self.game_pub = self.create_publisher(String, contract.GAME_TOPIC, topic_qos('game'))
@@ -332,7 +341,7 @@ class SimNode(Node):
             f'{sum(self.rejected.values())} rejected {dict(self.rejected)}, {self.stats["timeouts"]} timeouts')
 
 
-def main(args=None):
+def main(args=None) -> int:
     stop = node_main.init(args)
     node = executor = None
     try:
@@ -344,13 +353,19 @@ def main(args=None):
         end = time.monotonic() + 0.5
         while time.monotonic() < end and not stop.is_set():
             executor.spin_once(timeout_sec=0.05)
+    except node_main.BAD_PARAMETER as e:
+        if node is not None:                # a bad parameter is found while the node is made; later, a bug
+            raise
+        print(f'sim: bad parameter: {e}', file=sys.stderr)
+        return 2
     except ExternalShutdownException:
         pass
     finally:
         if node is not None:
             node_main.close(node, executor)
         rclpy.try_shutdown()
+    return 0
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())
