@@ -5,7 +5,7 @@ import json
 import os
 import sys
 
-from .main import CliError, seed_flag
+from .main import CliError, int_list_flag, seed_flag
 
 
 def add_parser(sub) -> None:
@@ -13,12 +13,12 @@ def add_parser(sub) -> None:
     which = p.add_subparsers(dest='bench', required=True, metavar='BENCH')
     s = which.add_parser('sim', help='world-steps/s of the vectorised core against a naive per-world loop')
     s.add_argument('--seconds', type=float, default=1.0, help='measuring time per configuration')
-    s.add_argument('--batches', type=lambda v: [int(x) for x in v.split(',')], default=None,
+    s.add_argument('--batches', type=int_list_flag, default=None,
                    help='comma-separated batch sizes (default 1,64,1024,4096)')
     s.add_argument('--json', action='store_true', help='print one JSON line {"results": [...]}')
     s.set_defaults(run=run_sim)
     m = which.add_parser('match', help='cycles/s of whole matches as process graphs against real time, latency, memory')
-    m.add_argument('--sizes', type=lambda v: [int(x) for x in v.split(',')], default=[1, 5, 11],
+    m.add_argument('--sizes', type=int_list_flag, default=[1, 5, 11],
                    help='players a side to measure (default 1,5,11)')
     m.add_argument('--cycles', type=int, default=300, help='cycles per measured match')
     m.add_argument('--realtime', action='store_true', help='also run the largest size in realtime mode (late commands)')

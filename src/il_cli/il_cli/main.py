@@ -29,6 +29,14 @@ def seed_flag(text: str) -> int:
     return seed
 
 
+def int_list_flag(text: str) -> list[int]:
+    """argparse type of a comma-separated list of integers (--cycles 100,200 / --batches 1,64)."""
+    try:
+        return [int(v) for v in text.split(',') if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'not comma-separated integers: {text!r}') from None
+
+
 def ros_environment(discovery_range: str | None) -> None:
     """Keep DDS on loopback by default and give this run a domain of its own."""
     if discovery_range is not None:

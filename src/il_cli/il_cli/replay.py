@@ -4,14 +4,14 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from .main import CliError
+from .main import CliError, int_list_flag
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser('replay', help='summarise a match log and render it again')
     p.add_argument('log', type=Path)
     p.add_argument('--render', type=Path, default=None, help='write OUT.png (snapshots) and OUT.gif (replay)')
-    p.add_argument('--cycles', type=lambda v: [int(c) for c in v.split(',')], default=None,
+    p.add_argument('--cycles', type=int_list_flag, default=None,
                    help='comma-separated cycles for the PNG (default: six spread over the match)')
     p.add_argument('--view', default='left/1', help='whose view cone to draw, side/unum (default left/1)')
     p.add_argument('--json', action='store_true', help='print the summary as one JSON line')
@@ -25,6 +25,8 @@ def run(args) -> int:
     records = read_log(args.log)
     if not records:
         raise CliError(f'{args.log} holds no readable cycle')
+    if args.render:
+        _check_render_flags(args, records)
     s = summary(records)
     if args.json:
         print(json.dumps(s, sort_keys=True))
@@ -40,3 +42,15 @@ def run(args) -> int:
         for path in render(records, args.render, args.cycles, args.view):
             print(f'wrote {path}')
     return 0
+
+
+def _check_render_flags(args, records: list[dict]) -> None:
+    """--cycles must be cycles the log holds and --view one of its players (else nothing would be drawn)."""
+    held = {r['cycle'] for r in records}
+    missing = [c for c in args.cycles or [] if c not in held]
+    if missing:
+        raise CliError(f"--cycles: the log holds cycles {min(held)}..{max(held)}, not {missing}")
+    players = {f"{p['side']}/{p['unum']}" for p in records[0]['players']}
+    if args.view not in players:
+        raise CliError(f'--view: {args.view!r} is not a player of this match (side/unum, e.g. left/1: '
+                       f'{", ".join(sorted(players, key=lambda k: (k.split("/")[0], int(k.split("/")[1]))))})')

@@ -8,6 +8,7 @@ prints it as indented lines).
 """
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import importlib
 import json
@@ -35,8 +36,16 @@ def _module(name: str):
 def _flag_type(tp):
     tp = {'int': int, 'float': float, 'str': str, 'bool': bool, 'Path': Path}.get(tp, tp) if isinstance(tp, str) else tp
     if tp is bool:
-        return lambda v: v.lower() in ('1', 'true', 'yes', 'on')
+        return _bool_flag
     return tp
+
+
+def _bool_flag(text: str) -> bool:
+    value = {'1': True, 'true': True, 'yes': True, 'on': True, '0': False, 'false': False, 'no': False,
+             'off': False}.get(text.lower())
+    if value is None:
+        raise argparse.ArgumentTypeError(f'not true or false: {text!r}')
+    return value
 
 
 def add_parser(sub) -> None:
@@ -65,7 +74,6 @@ def add_parser(sub) -> None:
 
 
 def _config_parser(name: str, cfg_cls):
-    import argparse
     p = argparse.ArgumentParser(prog=f'il train {name}', description=(cfg_cls.__doc__ or '').strip())
     hints = typing.get_type_hints(cfg_cls)
     for f in dataclasses.fields(cfg_cls):

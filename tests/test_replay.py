@@ -1,0 +1,66 @@
+"""`il replay`: a match log's summary (score, goals, skills chosen), its pictures, and clear refusals of
+cycles or a view the log does not hold."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+
+def player(side, unum, x):
+    return {'side': side, 'unum': unum, 'x': x, 'y': 0.0, 'vx': 0.0, 'vy': 0.0, 'body': 0.0, 'neck': 0.0,
+            'stamina': 8000.0, 'effort': 1.0, 'recovery': 1.0, 'view_width': 'normal'}
+
+
+@pytest.fixture()
+def log(tmp_path):
+    """40 cycles of a 1 v 1: a goal for the left at cycle 12, one for the right at 30, the left dribbling."""
+    lines = []
+    for c in range(41):
+        score = (int(c >= 12), int(c >= 30))
+        mode = 'goal_l' if c == 12 else 'goal_r' if c == 30 else 'play_on'
+        lines.append(json.dumps({
+            'cycle': c, 'play_mode': mode, 'score_left': score[0], 'score_right': score[1],
+            'ball': {'x': c * 0.5, 'y': 0.0, 'vx': 0.5, 'vy': 0.0},
+            'players': [player('left', 1, c * 0.5 - 0.5), player('right', 1, 20.0)],
+            'strategy': {'left': {'formation': 'offensive'}},
+            'decisions': {'left/1': {'skill': 'dribble' if c % 4 else 'pass'}, 'right/1': {'skill': 'intercept'}}}))
+    path = tmp_path / 'match.jsonl'
+    path.write_text('\n'.join(lines) + '\n')
+    return path
+
+
+def il(*args):
+    return subprocess.run([sys.executable, '-m', 'il_cli.main', 'replay', *map(str, args)], capture_output=True,
+                          text=True, timeout=120)
+
+
+def test_the_summary_tells_the_score_the_goals_and_the_skills(log):
+    out = il(log, '--json')
+    assert out.returncode == 0, out.stderr
+    s = json.loads(out.stdout)
+    assert s['cycles'] == 40 and s['score'] == [1, 1] and s['final_play_mode'] == 'play_on'
+    assert s['goals'] == [{'cycle': 12, 'side': 'left', 'score': '1:0'}, {'cycle': 30, 'side': 'right', 'score': '1:1'}]
+    assert s['skills'] == {'left': {'dribble': 30, 'pass': 11}, 'right': {'intercept': 41}}
+    text = il(log).stdout
+    assert 'final score 1:1' in text and 'goal for left at cycle 12 -> 1:0' in text
+    assert 'left skills chosen (player-cycles): dribble 30, pass 11' in text
+
+
+def test_render_writes_the_snapshots_and_the_replay(log, tmp_path):
+    out = il(log, '--render', tmp_path / 'pic', '--cycles', '0,20,40', '--view', 'right/1')
+    assert out.returncode == 0, out.stderr
+    png, gif = tmp_path / 'pic.png', tmp_path / 'pic.gif'
+    assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' and gif.read_bytes()[:6] in (b'GIF89a', b'GIF87a')
+    assert f'wrote {png}' in out.stdout and f'wrote {gif}' in out.stdout
+
+
+@pytest.mark.parametrize('flags, says', [
+    (['--cycles', '20,99'], '--cycles: the log holds cycles 0..40, not [99]'),
+    (['--cycles', '2,x'], "not comma-separated integers: '2,x'"),
+    (['--view', 'left/7'], "--view: 'left/7' is not a player of this match (side/unum, e.g. left/1: left/1, right/1)"),
+])
+def test_what_the_log_does_not_hold_is_refused_before_drawing(log, tmp_path, flags, says):
+    out = il(log, '--render', tmp_path / 'pic', *flags)
+    assert out.returncode == 2 and says in out.stderr, out.stderr
+    assert 'Traceback' not in out.stderr and not (tmp_path / 'pic.png').exists()
