@@ -246,8 +246,12 @@ def test_label_clarity_bins_the_error_by_how_clearly_the_play_outs_tell_the_bett
     z = tr.clarity(L)
     # SE of a pair (a, b) is |a - b| / 2: margin 1 over SE 1, 5 over 1, 30 over 0 (inf), 0.5 over 0.5
     np.testing.assert_allclose(z, [1.0, 5.0, np.inf, 1.0])
-    bins = tr.by_label_clarity(z, np.array([True, False, False, True]))
+    wrong = np.array([True, False, False, True])
+    bins = tr.by_label_clarity(z, wrong)
     assert bins == {'1-2': {'n': 2, 'error': 1.0}, '5+': {'n': 2, 'error': 0.0}}
+    # half the configurations wrong, but only the two close calls: 1.5 m given away of the 36.5 at stake
+    assert tr.margin_weighted_error(L['margin'], wrong) == round(1.5 / 36.5, 4)
+    assert tr.margin_weighted_error(np.zeros(2), np.array([True, False])) is None
 
 
 # -- a tiny training run -------------------------------------------------------------------------------
@@ -270,6 +274,8 @@ def test_tiny_training_learns_and_beats_random(training):
     assert sum(b['n'] for b in result['eval_error_by_label_clarity'].values()) == result['eval_labelled']
     assert sum(b['n'] for b in metrics['holdout_by_label_clarity'].values()) == d['holdout']
     assert 0.0 < result['eval_used_fraction'] <= 1.0
+    for weighted in (result['eval_error_weighted_by_margin'], metrics['holdout_error_weighted_by_margin']):
+        assert 0.0 <= weighted <= 1.0
     assert result['relabel']['compared'] > 0 and 0.5 <= result['relabel']['agreement'] <= 1.0
     again = tr.evaluate(seed=8, episodes=60, weights_dir=cfg.out)
     assert again['learned'] == result['learned']          # same seed, same result

@@ -712,6 +712,7 @@ def train(cfg: Config) -> dict:
         'majority_error': float(min(y.mean(), 1 - y.mean())) if len(y) else None,
         'holdout_by_goal_direction': by_goal_direction(x[hold], y[hold], wrong),
         'holdout_by_label_clarity': by_label_clarity(clarity(L)[keep][hold], wrong),
+        'holdout_error_weighted_by_margin': margin_weighted_error(L['margin'][keep][hold], wrong),
         'iterations': iterations[-1], 'paper': dict(PAPER),
         'data_seconds': round(t_data, 1), 'train_seconds': round(t_train, 1),
     }
@@ -738,6 +739,14 @@ def clarity(L: dict) -> np.ndarray:
     se = L['se'].sum(axis=1)
     with np.errstate(divide='ignore', invalid='ignore'):
         return np.where(se > 0, np.abs(L['margin']) / se, np.inf)
+
+
+def margin_weighted_error(margin: np.ndarray, wrong: np.ndarray) -> float | None:
+    """The error with each configuration weighted by what a wrong choice there costs, |mean pass - mean
+    dribble|: the share of the reward at stake between the two decisions that the choice gives away (a
+    close call missed costs little, a clear one much)."""
+    m = np.abs(margin)
+    return round(float((m * wrong).sum() / m.sum()), 4) if m.sum() > 0 else None
 
 
 def by_label_clarity(z: np.ndarray, wrong: np.ndarray) -> dict:
@@ -826,6 +835,7 @@ def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = 
         'eval_error': round(err, 4), 'eval_error_with_ties': round(float((learned != picks['oracle']).mean()), 4),
         'eval_labelled': int(keep.sum()), 'eval_used_fraction': round(float(keep.mean()), 4) if n else None,
         'eval_error_by_label_clarity': by_label_clarity(clarity(L)[keep], wrong),
+        'eval_error_weighted_by_margin': margin_weighted_error(L['margin'][keep], wrong),
         'replay_agreement': replay_agreement(L['reward_each']),
         'relabel': relabel_agreement(data, again, cfg, learned),
         'paper': dict(PAPER), 'episodes': int(n), 'skipped': int(data['skipped']), 'seed': seed,
