@@ -44,8 +44,10 @@ def test_every_config_checks_every_number_it_declares(name):
         with pytest.raises(ConfigError, match=f'{f.name} \\(--{f.name.replace("_", "-")}\\) must be in'):
             cls(**{f.name: bad})
         checked += 1
-    numbers = [f for f in dataclasses.fields(cls) if type(f.default) in (int, float) and 'seed' not in f.name]
-    assert checked >= len(numbers) - 3, f'{name}: most numeric hyper-parameters declare a range'
+    unranged = [f.name for f in dataclasses.fields(cls)
+                if type(f.default) in (int, float) and f.metadata.get('within') is None]
+    # every number declares its range but the dribble's stopping threshold, a distance of either sign
+    assert unranged == (['min_threshold'] if name == 'dribble' else []) and checked > 0
 
 
 def test_all_problems_are_named_at_once_and_nan_is_refused():
