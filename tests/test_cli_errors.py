@@ -46,6 +46,13 @@ def il(*args, timeout=60):
     (['train', 'captain', '--gamma', 'nan', '--captain', '9'],
      'gamma (--gamma) must be a finite number, got nan; captain (9) must not be above players (5)'),
     (['train', 'captain', '--opponents', 'fixed:nowhere'], "opponents: unknown captain 'fixed:nowhere'"),
+    (['train', 'captain', '--out', '/proc/il-no-such-dir'], 'out (--out): cannot write into /proc/il-no-such-dir'),
+    (['match', '--log', '/proc/il-no-such-dir/m.jsonl'], '--log: cannot write into /proc/il-no-such-dir'),
+    (['match', '--render', '/proc/il-no-such-dir/pic'], '--render: cannot write into /proc/il-no-such-dir'),
+    (['tournament', '--out', '/proc/il-no-such-dir'], '--out: cannot write into /proc/il-no-such-dir'),
+    (['report', '/proc/il-no-such-dir'], 'report folder: cannot write into /proc/il-no-such-dir'),
+    (['train', 'dribble-pass', '--data', '/proc/il-no-such-dir/d.npz'],
+     'data (--data): cannot write into /proc/il-no-such-dir'),
 ])
 def test_cli_refuses_with_one_clear_line(args, says):
     out = il(*args)

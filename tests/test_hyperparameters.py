@@ -6,7 +6,7 @@ import importlib
 import pytest
 
 from il_cli.train import TRAINERS
-from il_skills.training.common import ConfigError, Hyperparameters, Interval, hp, number_list, ordered
+from il_skills.training.common import ConfigError, Hyperparameters, Interval, hp, number_list, ordered, writable_dir
 
 CONFIGS = {name: importlib.import_module(module).Config for name, module in TRAINERS.items()}
 
@@ -81,3 +81,11 @@ def test_relations_between_fields():
     Pair(lo=1.0, hi=1.0)
     with pytest.raises(ConfigError, match=r"lo \(2.0\) must not be above hi \(1.0\); sizes must be"):
         Pair(lo=2.0, sizes='0')
+
+
+def test_an_output_folder_is_made_and_proven_writable_before_the_run(tmp_path):
+    assert writable_dir(tmp_path / 'a' / 'b') == tmp_path / 'a' / 'b' and (tmp_path / 'a' / 'b').is_dir()
+    assert list((tmp_path / 'a' / 'b').iterdir()) == []            # the probe leaves nothing behind
+    (tmp_path / 'taken').write_text('a file, not a folder')
+    with pytest.raises(ConfigError, match=r'out \(--out\): cannot write into .*taken'):
+        writable_dir(tmp_path / 'taken')

@@ -8,14 +8,24 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from pathlib import Path
 
 from il_msgs_py import contract
+from il_msgs_py.paths import writable_folder
 
 DISCOVERY_RANGES = ('LOCALHOST', 'SUBNET', 'OFF', 'SYSTEM_DEFAULT')
 
 
 class CliError(Exception):
     """A user error: printed as one line, exit code 2, no traceback."""
+
+
+def output_folder(path, flag: str) -> Path:
+    """A command's output folder, made and proven writable before its work starts (CliError naming the flag)."""
+    try:
+        return writable_folder(path)
+    except OSError as e:
+        raise CliError(f'{flag}: cannot write into {path}: {e.strerror or e}') from None
 
 
 def seed_flag(text: str) -> int:

@@ -26,7 +26,7 @@ from pathlib import Path
 
 from il_msgs_py import auth, contract
 
-from .main import CliError, seed_flag
+from .main import CliError, output_folder, seed_flag
 from .processes import ProcessGroup, python_node
 
 # Built-in teams: an implementation per layer.
@@ -195,7 +195,6 @@ class MatchLog:
     latest layer decisions), flushed as it is written, so a crash loses at most the line being written."""
 
     def __init__(self, path: Path):
-        path.parent.mkdir(parents=True, exist_ok=True)
         self.path = path
         self.file = open(path, 'w')
 
@@ -237,7 +236,11 @@ def run(args) -> int:
 
     _check(args)
     run_dir = Path('runs') / f'{datetime.now():%Y%m%d-%H%M%S}-seed{args.seed}'
-    log = MatchLog(args.log or run_dir / 'match.jsonl')
+    log_path = args.log or run_dir / 'match.jsonl'
+    output_folder(log_path.parent, '--log')
+    if args.render:
+        output_folder(args.render.parent, '--render')      # drawn at the end: checked before the match
+    log = MatchLog(log_path)
     # keys and node logs beside the match log, in a folder of this match's own (matches may share a folder)
     own = log.path.with_name(log.path.stem + '.run')
     keys_dir = own / 'keys'

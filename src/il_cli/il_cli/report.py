@@ -11,6 +11,8 @@ import json
 import shutil
 from pathlib import Path
 
+from .main import output_folder
+
 # The paper's figures, the floor to beat.
 PAPER = {
     'pass': 'Table 1: net 276/329 = 83.9% successful passes, random choice 254/329 = 77.2% (+6.7 points).',
@@ -47,8 +49,7 @@ def _summary(value):
 
 
 def run(args) -> int:
-    out = args.out
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_folder(args.out, 'report folder')
     parts = ['<!doctype html><meta charset="utf-8"><title>il: inter-layer learning report</title>',
              '<style>body{font-family:sans-serif;max-width:1100px;margin:auto}pre{background:#f4f4f4;'
              'padding:8px;overflow:auto;font-size:12px}.paper{color:#555;font-style:italic}</style>',

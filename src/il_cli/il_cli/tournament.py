@@ -17,7 +17,7 @@ from pathlib import Path
 
 from il_msgs_py import contract
 
-from .main import CliError, seed_flag
+from .main import CliError, output_folder, seed_flag
 from .match import TEAMS
 
 
@@ -94,6 +94,7 @@ def run(args) -> int:
     if args.matches < 1 or not 1 <= args.players <= contract.MAX_PLAYERS or args.half_time < 1:
         raise CliError(f'--matches must be at least 1, --players 1..{contract.MAX_PLAYERS} and --half-time at least 1, '
                        f'got {args.matches}, {args.players}, {args.half_time}')
+    output_folder(args.out, '--out')
     jobs = []
     for left, right in pairings(args.pairings):
         for i in range(args.matches):

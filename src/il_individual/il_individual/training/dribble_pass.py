@@ -194,7 +194,7 @@ from il_skills import nets as skill_nets
 from il_skills.skills import base
 from il_skills.training.arena import Arena
 from il_skills.training.common import (Hyperparameters, config_json, hp, ordered, progress, seed_everything,
-                                       write_metrics)
+                                       writable_dir, write_metrics)
 
 from .. import dribble_pass as runtime
 
@@ -661,6 +661,9 @@ def relabel_agreement(first: dict, again: dict, cfg, choice: np.ndarray | None =
 def train(cfg: Config) -> dict:
     import torch
     from il_skills.training.common import plot_curves, train_mlp
+    writable_dir(cfg.out)
+    if cfg.data:
+        writable_dir(Path(cfg.data).parent, 'data')
     torch.set_num_threads(1)
     rng = seed_everything(cfg.seed)
     skills = load_skills(cfg.skills_dir)
@@ -682,7 +685,6 @@ def train(cfg: Config) -> dict:
     per_epoch = math.ceil((len(x) - n_hold) / cfg.batch_size)
     iterations = [e * per_epoch for e in curve['epoch']]
     net.meta['holdout_error'] = curve['holdout_error'][-1]
-    cfg.out.mkdir(parents=True, exist_ok=True)
     net.save(cfg.out / f'{FILE}.npz')
     r = L['reward']
     best = int(np.argmin(curve['holdout_error']))

@@ -54,7 +54,7 @@ from ..skills import anticipate as skill
 from ..world_model import WorldModel
 from .arena import Arena
 from .common import (Hyperparameters, config_json, hp, ordered, plot_curves, progress, rounded, seed_everything,
-                     wilson, write_metrics)
+                     wilson, writable_dir, write_metrics)
 
 N_LEFT = N_RIGHT = 5
 PASSER, LEARNER = 1, 2          # player indices: left 2 holds the ball, left 3 learns
@@ -240,6 +240,7 @@ def update(q: np.ndarray, visits: np.ndarray, s: int, a: int, s2: int | None, r:
 
 
 def train(cfg: Config) -> dict:
+    writable_dir(cfg.out)
     torch.set_num_threads(1)
     rng = seed_everything(cfg.seed)
     t0 = time.time()

@@ -12,6 +12,8 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from il_msgs_py.paths import writable_folder
+
 from ..nets import MLP
 
 ACT = {'tanh': torch.nn.Tanh, 'relu': torch.nn.ReLU}
@@ -88,6 +90,16 @@ class Hyperparameters:
 
     def relations(self) -> list[str | None]:
         return []
+
+
+def writable_dir(path, name: str = 'out') -> Path:
+    """Create a run's output folder and prove it writable, at the very start of a training run: a folder that
+    cannot be written is then a ConfigError naming its flag within a second, not a finished run lost at its
+    end."""
+    try:
+        return writable_folder(path)
+    except OSError as e:
+        raise ConfigError(f'{name} (--{name.replace("_", "-")}): cannot write into {path}: {e.strerror or e}') from None
 
 
 def number_list(cfg, name: str, kind=int, minimum=1) -> str | None:

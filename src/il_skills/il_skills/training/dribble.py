@@ -62,7 +62,8 @@ from .. import motion, nets
 from ..skills import dribble as skill
 from ..world_model import WorldModel
 from .arena import Arena
-from .common import Hyperparameters, config_json, hp, ordered, progress, rounded, seed_everything, write_metrics
+from .common import (Hyperparameters, config_json, hp, ordered, progress, rounded, seed_everything, writable_dir,
+                     write_metrics)
 
 D, O = 0, 1                     # player indices: the dribbler (left 1), the opponent (right 1)
 N_ACTIONS = len(skill.ACTIONS)
@@ -321,6 +322,7 @@ def stopping_epoch(mins: list[float], maxs: list[float], cfg: Config) -> int | N
 
 
 def train(cfg: Config) -> dict:
+    writable_dir(cfg.out)
     torch.set_num_threads(1)
     rng = seed_everything(cfg.seed)
     t0 = time.time()

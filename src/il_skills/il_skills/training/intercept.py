@@ -42,8 +42,8 @@ from .. import motion, nets
 from ..skills import intercept as skill
 from ..skills.base import hold
 from .arena import Arena
-from .common import (Hyperparameters, config_json, hp, number_list, plot_curves, progress, seed_everything,
-                     train_mlp, wilson, write_metrics)
+from .common import (Hyperparameters, config_json, hp, number_list, plot_curves, progress, seed_everything, train_mlp,
+                     wilson, writable_dir, write_metrics)
 
 
 @dataclass
@@ -307,6 +307,7 @@ def evaluate(seed: int = 0, episodes: int | None = None, weights_dir: Path | Non
 # ---------------------------------------------------------------------------------------------------------
 
 def train(cfg: Config) -> dict:
+    writable_dir(cfg.out)
     torch.set_num_threads(1)
     seed_everything(cfg.seed)
     t0 = time.time()
@@ -334,7 +335,6 @@ def train(cfg: Config) -> dict:
         return float((filled[hold][rows, choice] - best).mean())
 
     out = Path(cfg.out)
-    out.mkdir(parents=True, exist_ok=True)
     net.save(out / f'{skill.NAME}.npz')
     t2 = time.time()
     ev = evaluate(cfg.eval_seed, cfg.eval_episodes, out) if cfg.eval_episodes > 0 else None

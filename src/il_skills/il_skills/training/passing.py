@@ -50,7 +50,7 @@ from ..skills import base
 from ..skills import passing as skill
 from .arena import Arena
 from .common import (Hyperparameters, config_json, hp, plot_curves, progress, seed_everything, train_mlp, wilson,
-                     write_metrics)
+                     writable_dir, write_metrics)
 from il_sim.core.params import NoiseConfig
 from il_sim.core.state import PLAY_MODE
 
@@ -352,6 +352,7 @@ def generate(cfg: Config, rng, policy, episodes: int, desc: str = 'passes') -> d
 
 
 def train(cfg: Config) -> dict:
+    writable_dir(cfg.out)
     torch.set_num_threads(1)
     rng = seed_everything(cfg.seed)
     t0 = time.time()
@@ -368,7 +369,6 @@ def train(cfg: Config) -> dict:
     t1 = time.time()
     net, curve = _fit(cfg, x, y, meta)
     t_train = time.time() - t1
-    cfg.out.mkdir(parents=True, exist_ok=True)
     net.save(cfg.out / f'{NAME}.npz')
     pred = net(x)[:, 0]
     metrics = {

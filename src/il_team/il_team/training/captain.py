@@ -56,7 +56,7 @@ import numpy as np
 from il_msgs_py.contract import PLAY_MODES
 from il_msgs_py.field import FIELD
 from il_skills import nets
-from il_skills.training.common import ConfigError, Hyperparameters, hp, ordered, progress, write_metrics
+from il_skills.training.common import ConfigError, Hyperparameters, hp, ordered, progress, writable_dir, write_metrics
 
 from .. import captain
 
@@ -361,6 +361,7 @@ def _setting(cfg: Config, choice: str) -> dict:
 def train(cfg: Config, env_factory=None) -> dict:
     """Q-TD of the captain; writes <out>/captain.{npz,metrics.json,png}, returns the metrics. env_factory
     (setting, opponents, seed) -> env stands in for the matches in tests (default: MatchEnv)."""
+    writable_dir(cfg.out)
     t0 = time.time()
     random.seed(cfg.seed)
     rng = np.random.default_rng(cfg.seed)
