@@ -5,6 +5,8 @@ import json
 import os
 import sys
 
+from il_msgs_py.contract import MAX_PLAYERS
+
 from .main import CliError, int_list_flag, seed_flag
 
 
@@ -230,7 +232,6 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
 
 
 def run_match(args) -> int:
-    from il_msgs_py.contract import MAX_PLAYERS
     if not args.sizes or not all(1 <= n <= MAX_PLAYERS for n in args.sizes) or args.cycles < 1:
         raise CliError(f'match: --sizes must be players a side, 1..{MAX_PLAYERS}, and --cycles at least 1, got '
                        f'{args.sizes}, {args.cycles}')
@@ -280,8 +281,8 @@ def run_messaging(args) -> int:
 
 def run_decisions(args) -> int:
     from .bench_decisions import TARGET_MS, measure
-    if not 1 <= args.players <= 11 or args.cycles < 1:
-        raise CliError('decisions: --players must be 1..11 and --cycles at least 1')
+    if not 1 <= args.players <= MAX_PLAYERS or args.cycles < 1:
+        raise CliError(f'decisions: --players must be 1..{MAX_PLAYERS} and --cycles at least 1')
     out = sys.stderr if args.json else sys.stdout
     result = measure(args.players, args.cycles, args.seed,
                      progress=lambda done, total: print(f'cycle {done}/{total}', file=sys.stderr, flush=True))

@@ -233,7 +233,6 @@ def run(args) -> int:
                                      TeamStrategy, WorldState)
     from il_msgs_py.qos import topic_qos
 
-
     _check(args)
     run_dir = Path('runs') / f'{datetime.now():%Y%m%d-%H%M%S}-seed{args.seed}'
     log_path = args.log or run_dir / 'match.jsonl'

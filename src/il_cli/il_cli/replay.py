@@ -50,7 +50,7 @@ def _check_render_flags(args, records: list[dict]) -> None:
     missing = [c for c in args.cycles or [] if c not in held]
     if missing:
         raise CliError(f"--cycles: the log holds cycles {min(held)}..{max(held)}, not {missing}")
-    players = {f"{p['side']}/{p['unum']}" for p in records[0]['players']}
+    players = [f'{side}/{unum}' for side, unum in sorted({(p['side'], p['unum']) for p in records[0]['players']})]
     if args.view not in players:
         raise CliError(f'--view: {args.view!r} is not a player of this match (side/unum, e.g. left/1: '
-                       f'{", ".join(sorted(players, key=lambda k: (k.split("/")[0], int(k.split("/")[1]))))})')
+                       f'{", ".join(players)})')

@@ -38,7 +38,6 @@ from . import formations
 from .strategy import Individual, make_choice
 
 
-
 def say_message(formation: str) -> str:
     """What a captain's player says to announce a formation (the server's say carries at most 10 characters)."""
     return 'F' + formation[:9]

@@ -18,6 +18,7 @@ from rclpy.signals import SignalHandlerOptions
 # (rclpy's InvalidParameterTypeException, e.g. `-p half_time:=1.5`, or `-p cycle_period:=1` for a double)
 BAD_PARAMETER = (ValueError, ParameterException)
 
+
 def run(make_node, prog: str, fatal: tuple = (), args=None) -> int:
     """Build the node with make_node() and spin it. A `fatal` error at start-up (a missing weights file, a
     broken formation file) is one line on stderr and exit code 1; a BAD_PARAMETER exit code 2.

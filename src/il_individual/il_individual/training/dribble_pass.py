@@ -748,7 +748,8 @@ def margin_weighted_error(margin: np.ndarray, wrong: np.ndarray) -> float | None
     dribble|: the share of the reward at stake between the two decisions that the choice gives away (a
     close call missed costs little, a clear one much)."""
     m = np.abs(margin)
-    return round(float((m * wrong).sum() / m.sum()), 4) if m.sum() > 0 else None
+    at_stake = m.sum()
+    return round(float((m * wrong).sum() / at_stake), 4) if at_stake > 0 else None
 
 
 def by_label_clarity(z: np.ndarray, wrong: np.ndarray) -> dict:

@@ -36,9 +36,14 @@ class ConfigError(ValueError):
 def hp(default, help: str, within: str | None = None, choices: tuple | None = None):
     """A hyper-parameter of a training Config: its default, a one-line doc (shown by `il train X --help`) and
     what it may be: `within`, an interval such as '[1, inf)', '(0, 1]' or '[0, 1)', or `choices`."""
-    if within is not None:
-        Interval.parse(within)                              # a typo in a Config fails at import, not at use
-    return field(default=default, metadata={'help': help, 'within': within, 'choices': choices})
+    interval = None if within is None else Interval.parse(within)   # a typo in a Config fails at import
+    return field(default=default, metadata={'help': help, 'within': within, 'interval': interval,
+                                            'choices': choices})
+
+
+def _named(name: str) -> str:
+    """A hyper-parameter as a message names it: the field and its flag."""
+    return f'{name} (--{name.replace("_", "-")})'
 
 
 @dataclass(frozen=True)
@@ -78,12 +83,11 @@ class Hyperparameters:
 
     @staticmethod
     def _field_problems(f, v) -> list[str]:
-        name = f'{f.name} (--{f.name.replace("_", "-")})'
-        within, choices = f.metadata.get('within'), f.metadata.get('choices')
+        name, interval, choices = _named(f.name), f.metadata.get('interval'), f.metadata.get('choices')
         if isinstance(v, float) and not math.isfinite(v):
             return [f'{name} must be a finite number, got {v}']
-        if within is not None and not isinstance(v, bool) and v not in Interval.parse(within):
-            return [f'{name} must be in {within}, got {v}']
+        if interval is not None and not isinstance(v, bool) and v not in interval:
+            return [f'{name} must be in {f.metadata["within"]}, got {v}']
         if choices is not None and v not in choices:
             return [f'{name} must be one of {", ".join(map(str, choices))}, got {v!r}']
         return []
@@ -99,7 +103,7 @@ def writable_dir(path, name: str = 'out') -> Path:
     try:
         return writable_folder(path)
     except OSError as e:
-        raise ConfigError(f'{name} (--{name.replace("_", "-")}): cannot write into {path}: {e.strerror or e}') from None
+        raise ConfigError(f'{_named(name)}: cannot write into {path}: {e.strerror or e}') from None
 
 
 def number_list(cfg, name: str, kind=int, minimum=1) -> str | None:
