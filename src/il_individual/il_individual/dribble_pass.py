@@ -21,7 +21,7 @@ goal_sin >= 0 and never has to learn the symmetry.
   which 15-degree arc the closest player is and of which team, but not how far away it is, and the play-outs
   are decided by distances (how far up the field the receiver stands, how near the closest opponent is). With
   the arcs and the goal direction alone the held-out error stays near 20% however clean the labels are (see
-  the training module's docstring); these features, each from the learner's own model, bring it down:
+  src/il_individual/README.md); these features, each from the learner's own model, bring it down:
   pass_success (the pass skill's max-min P(success) of the best pass: what il_individual.strategy passes to
   `choose`), the max-min receiver's advance towards the goal (rec_adv: the receiver's x minus the learner's,
   team frame), its sideways offset (rec_side, mirror-signed) and the distance from it to the opponent nearest
