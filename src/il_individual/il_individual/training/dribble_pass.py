@@ -71,6 +71,7 @@ from pathlib import Path
 
 import numpy as np
 
+from il_msgs_py import paths
 from il_sim.core.params import NoiseConfig
 from il_sim.core.state import PLAY_MODE
 from il_skills import nets as skill_nets
@@ -170,12 +171,11 @@ def load_skills(weights_dir=None) -> dict:
 
 
 def describe_skills(weights_dir=None) -> dict:
-    import hashlib
     d = _skills_dir(weights_dir)
     out = {}
     for file in ('intercept', 'pass', 'dribble', 'anticipate'):
         p = d / f'{file}.npz' if (d / f'{file}.npz').is_file() else skill_nets.WEIGHTS_DIR / f'{file}.npz'
-        out[file] = f'{p} (sha256 {hashlib.sha256(p.read_bytes()).hexdigest()[:12]})' if p.is_file() else 'missing'
+        out[file] = paths.fingerprint(p) if p.is_file() else 'missing'
     return out
 
 
@@ -428,7 +428,7 @@ def play_outs(cfg, rng, skills) -> dict:
             if str(f['key']) == key:
                 print(f'dribble-pass: reusing the play-outs in {path}', flush=True)
                 return {'x': f['x'], 'gain': f['gain'], 'cycles': f['cycles'], 'end': f['end'].astype(object),
-                        'skipped': int(f['skipped']), 'reused': str(path)}
+                        'skipped': int(f['skipped']), 'reused': paths.shown(path)}
         print(f'dribble-pass: {path} holds other play-outs: playing out again', flush=True)
     data = generate(cfg, rng, skills, cfg.configurations)
     if path is not None:

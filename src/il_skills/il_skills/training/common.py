@@ -12,7 +12,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from il_msgs_py.paths import writable_folder
+from il_msgs_py import paths
 
 from ..nets import MLP
 
@@ -20,8 +20,9 @@ ACT = {'tanh': torch.nn.Tanh, 'relu': torch.nn.ReLU}
 
 
 def config_json(cfg) -> dict:
-    """A training Config as JSON-ready values (paths as strings), for metrics and weights' meta."""
-    return {k: (str(v) if isinstance(v, Path) else v) for k, v in asdict(cfg).items()}
+    """A training Config as JSON-ready values (paths as il_msgs_py.paths.shown() writes them), for metrics and
+    weights' meta."""
+    return {k: (paths.shown(v) if isinstance(v, Path) else v) for k, v in asdict(cfg).items()}
 
 
 def rounded(xs, digits: int = 4) -> list[float]:
@@ -101,7 +102,7 @@ def writable_dir(path, name: str = 'out') -> Path:
     cannot be written is then a ConfigError naming its flag within a second, not a finished run lost at its
     end."""
     try:
-        return writable_folder(path)
+        return paths.writable_folder(path)
     except OSError as e:
         raise ConfigError(f'{_named(name)}: cannot write into {path}: {e.strerror or e}') from None
 

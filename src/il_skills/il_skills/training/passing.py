@@ -34,7 +34,6 @@ right) and the random choice's expected rate (mean over its candidates).
 from __future__ import annotations
 
 import copy
-import hashlib
 import math
 import time
 from dataclasses import dataclass
@@ -43,6 +42,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from il_msgs_py import paths
 from il_msgs_py.messages import Command
 
 from .. import motion, nets
@@ -113,8 +113,7 @@ def intercept_policy(kind: str = 'learned', weights_dir: Path | None = None):
     if not (wd / 'intercept.npz').is_file():
         wd = nets.WEIGHTS_DIR          # the pass evaluation of other weights still uses the shipped intercept
     policy = intercept.load(wd)            # WeightsError naming the file if it is missing or corrupt
-    digest = hashlib.sha256((wd / 'intercept.npz').read_bytes()).hexdigest()[:12]
-    return policy, f'learned ({wd / "intercept.npz"}, sha256 {digest})'
+    return policy, f'learned, {paths.fingerprint(wd / "intercept.npz")}'
 
 
 # ---------------------------------------------------------------------------------------------------------

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from il_msgs_py import paths
 from il_msgs_py.messages import Catch, Command
 from il_msgs_py.server_params import ServerParams
 from il_sim.core.state import LEFT, PLAY_MODE, RIGHT
@@ -228,7 +229,7 @@ def evaluate(seed: int = 0, episodes: int | None = None, weights_dir: Path | Non
            'best_in_hindsight': _rate(y.max(1)),
            'per_aim_rate': {f'{a:g}': float(r) for a, r in zip(AIMS, y.mean(0))},
            'episodes': episodes, 'horizon': horizon, 'seed': seed,
-           'goalie_intercept_weights': str(goalie_dir / 'intercept.npz')}
+           'goalie_intercept_weights': paths.shown(goalie_dir / 'intercept.npz')}
     return out
 
 

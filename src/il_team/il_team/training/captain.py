@@ -53,10 +53,12 @@ from pathlib import Path
 
 import numpy as np
 
+from il_msgs_py import paths
 from il_msgs_py.contract import PLAY_MODES
 from il_msgs_py.field import FIELD
 from il_skills import nets
-from il_skills.training.common import ConfigError, Hyperparameters, hp, ordered, progress, writable_dir, write_metrics
+from il_skills.training.common import (ConfigError, Hyperparameters, config_json, hp, ordered, progress, writable_dir,
+                                       write_metrics)
 
 from .. import captain
 
@@ -439,7 +441,7 @@ def train(cfg: Config, env_factory=None) -> dict:
         by_band[str(band)] = {c: int(((greedy_choice == i) & rows).sum()) for i, c in enumerate(columns)}
     half = max(1, len(curve['match']) // 2)
     metrics = {
-        'config': {k: (str(v) if isinstance(v, Path) else v) for k, v in dataclasses.asdict(cfg).items()},
+        'config': config_json(cfg),
         'setting': dict(setting, note=f"{cfg.players} v {cfg.players}, 2 x {cfg.half_time} cycles, not the "
                         "paper's 11 v 11 of 2 x 3000 cycles: every player's decisions are Python (~0.5 ms per "
                         'player-cycle), so full-size matches are too slow for a training run of minutes on 2 '
@@ -651,7 +653,7 @@ def evaluate(seed: int = 0, episodes: int | None = None, weights_dir: Path | Non
         'setting': setting,
         'seed': seed,
         'seconds': round(time.time() - t0, 1),
-        'weights': str(path),
+        'weights': paths.shown(path),
     }
 
 
