@@ -37,11 +37,14 @@ def test_two_matches_at_once_in_domains_of_their_own(tmp_path):
 
 
 def test_ctrl_c_stops_the_running_match_and_every_node_it_started(tmp_path):
+    # started with SIGINT ignored, as a script's background job is (`il tournament ... &`): where Python then
+    # installs no KeyboardInterrupt handler, il must still answer SIGINT (it ran both matches to the end)
     env = dict(os.environ, ROS_DOMAIN_ID=str(fresh_domain()), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     proc = subprocess.Popen([sys.executable, '-m', 'il_cli.main', 'tournament', '--pairings', 'random:chase',
                              '--matches', '2', '--players', '1', '--half-time', '3000', '--json',
                              '--out', str(tmp_path)], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True)
+                            text=True, start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
     try:
         out = tmp_path / 'random-vs-chase' / 'seed0.out'
         deadline = time.monotonic() + 120

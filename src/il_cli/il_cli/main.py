@@ -1,12 +1,14 @@
 """`il`: the project's command line. Every command takes --seed where randomness is involved.
 
 DDS discovery stays on this machine unless --discovery-range says otherwise: every process `il` starts
-inherits ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a ROS_DOMAIN_ID of its own.
+inherits ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a ROS_DOMAIN_ID of its own. Every command stops on
+Ctrl-C (SIGINT) with exit code 130.
 """
 from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 from pathlib import Path
 
@@ -81,6 +83,10 @@ def main(argv=None) -> int:
         parser.error(f'unrecognized arguments: {" ".join(extra)}')
     args.extra = extra
     ros_environment(args.discovery_range)
+    # Ctrl-C (SIGINT) stops every command, also when a script started il in the background, where the shell
+    # has SIGINT ignored and Python then installs no KeyboardInterrupt handler: the nodes and il match answer
+    # SIGINT whatever they inherit (node_main.init), and il tournament or il train must not ignore it instead
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     from il_individual.formations import FormationError
     from il_skills.nets import WeightsError
     try:
