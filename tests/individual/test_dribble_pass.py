@@ -314,3 +314,22 @@ def test_missing_or_corrupt_weights_raise_naming_the_file(tmp_path):
     wrong.save(tmp_path / 'dribble_pass.npz')
     with pytest.raises(nets.WeightsError, match='19 and 1 sigmoid'):
         dp.load(tmp_path)
+
+
+def test_a_skills_folder_holding_one_retrained_skill_plays_it_with_the_shipped_others(tmp_path):
+    """--skills-dir with only dribble.npz: the scenario loads and records that file for the dribble skill and
+    il_skills' shipped files for the rest; a corrupt file there is an error naming it, not a silent fallback."""
+    _skills_or_skip()
+    import shutil
+
+    from il_individual.training import dribble_pass as tr
+    shutil.copy(nets.default_path('dribble'), tmp_path / 'dribble.npz')
+    files = tr.skill_files(tmp_path)
+    assert files['dribble'] == tmp_path / 'dribble.npz'
+    assert all(files[s] == nets.default_path(s) for s in SKILLS if s != 'dribble')
+    assert tr.describe_skills(tmp_path)['dribble'].startswith(str(tmp_path / 'dribble.npz'))
+    assert tr.describe_skills(tmp_path)['pass'].startswith('il_skills/weights/pass.npz (sha256 ')
+    assert set(tr.load_skills(tmp_path)) == set(SKILLS)
+    (tmp_path / 'dribble.npz').write_bytes(b'not a zip file')
+    with pytest.raises(nets.WeightsError, match=f'{tmp_path}.*dribble.npz.*corrupt'):
+        tr.load_skills(tmp_path)

@@ -153,30 +153,28 @@ SCENARIO = ('seed', 'skills_dir', 'configurations', 'batch', 'warmup', 'horizon'
 # ---------------------------------------------------------------------------------------------------------
 # the basic skills (frozen)
 
-def _skills_dir(weights_dir) -> Path:
-    return skill_nets.WEIGHTS_DIR if not weights_dir else Path(weights_dir)
+SKILL_NAMES = ('intercept', 'pass', 'dribble', 'anticipate')
+
+
+def skill_files(weights_dir=None) -> dict[str, Path]:
+    """Each skill the scenario uses -> its weights file: in weights_dir when it is there, else il_skills'
+    shipped one (so a folder holding only a retrained skill runs with the shipped others)."""
+    d = skill_nets.WEIGHTS_DIR if not weights_dir else Path(weights_dir)
+    return {name: d / f'{name}.npz' if (d / f'{name}.npz').is_file() else skill_nets.WEIGHTS_DIR / f'{name}.npz'
+            for name in SKILL_NAMES}
 
 
 def load_skills(weights_dir=None) -> dict:
-    """The learned basic skills the scenario uses: intercept, pass, dribble, anticipate (each from
-    weights_dir when its file is there, else from il_skills' shipped weights; WeightsError names the file)."""
+    """The learned basic skills the scenario uses, by name (WeightsError names a missing or corrupt file)."""
     from il_skills.skills import anticipate, dribble, intercept, passing
-    d = _skills_dir(weights_dir)
-    out = {}
-    for name, mod, file in (('intercept', intercept, 'intercept'), ('pass', passing, 'pass'),
-                            ('dribble', dribble, 'dribble'), ('anticipate', anticipate, 'anticipate')):
-        src = d if (d / f'{file}.npz').is_file() else skill_nets.WEIGHTS_DIR
-        out[name] = mod.load(src)
-    return out
+    modules = {'intercept': intercept, 'pass': passing, 'dribble': dribble, 'anticipate': anticipate}
+    return {name: modules[name].load(file.parent) for name, file in skill_files(weights_dir).items()}
 
 
 def describe_skills(weights_dir=None) -> dict:
-    d = _skills_dir(weights_dir)
-    out = {}
-    for file in ('intercept', 'pass', 'dribble', 'anticipate'):
-        p = d / f'{file}.npz' if (d / f'{file}.npz').is_file() else skill_nets.WEIGHTS_DIR / f'{file}.npz'
-        out[file] = paths.fingerprint(p) if p.is_file() else 'missing'
-    return out
+    """Each skill's file as the records name it, with the start of its sha256 ('missing' when absent)."""
+    return {name: paths.fingerprint(file) if file.is_file() else 'missing'
+            for name, file in skill_files(weights_dir).items()}
 
 
 # ---------------------------------------------------------------------------------------------------------
