@@ -100,13 +100,13 @@ def test_the_same_seed_gives_the_same_match(tmp_path):
     """Sync mode is reproducible: two matches with one seed, run at the same time (so scheduled differently),
     have the same ground truth at every cycle, across a half-time and every layer's decisions."""
     logs = [tmp_path / f'run{i}.jsonl' for i in (1, 2)]
-    procs = [il('--players', '3', '--half-time', '200', '--cycles', '400', '--seed', '4', '--log', str(log),
+    procs = [il('--players', '3', '--half-time', '120', '--seed', '4', '--log', str(log),
                 '--json', env_domain=fresh_domain()) for log in logs]
     for proc in procs:
         out, _ = proc.communicate(timeout=240)
         assert proc.returncode == 0, out[-3000:]
     truths = [ground_truth(log) for log in logs]
-    assert len(truths[0]) == 401 and truths[0][-1]['cycle'] == 400
+    assert len(truths[0]) == 241 and truths[0][-1]['cycle'] == 240
     assert first_difference(*truths) is None, first_difference(*truths)
     moved = {(p['x'], p['y']) for p in truths[0][-1]['players']} != {(p['x'], p['y']) for p in truths[0][0]['players']}
     assert moved

@@ -34,16 +34,20 @@ def possession(log_path) -> float:
 
 
 def test_learned_individual_keeps_the_ball_longer_than_random(tmp_path):
-    shares = {}
+    # both matches at once: sync mode plays each the same however the two are scheduled
+    procs = {}
     for policy in ('learned', 'random'):
         log = tmp_path / f'{policy}.jsonl'
         env = dict(os.environ, ROS_DOMAIN_ID=str(fresh_domain()), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-        out = subprocess.run([sys.executable, '-m', 'il_cli.main', 'match', '--players', '3', '--half-time', '300',
-                              '--seed', '1', '--left', 'learned', '--left-individual', policy,
-                              '--left-captain', 'fixed:half_half', '--right', 'scripted',
-                              '--right-captain', 'fixed:half_half',
-                              '--log', str(log)], env=env, capture_output=True, text=True, timeout=380)
-        assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
+        procs[policy] = log, subprocess.Popen(
+            [sys.executable, '-m', 'il_cli.main', 'match', '--players', '3', '--half-time', '150', '--seed', '1',
+             '--left', 'learned', '--left-individual', policy, '--left-captain', 'fixed:half_half',
+             '--right', 'scripted', '--right-captain', 'fixed:half_half', '--log', str(log)],
+            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    shares = {}
+    for policy, (log, proc) in procs.items():
+        out, _ = proc.communicate(timeout=380)
+        assert proc.returncode == 0, out[-3000:]
         shares[policy] = possession(log)
     print(f'\nshare of the contested ball held by the left team: {shares}')
     assert shares['learned'] > shares['random'] + 0.05

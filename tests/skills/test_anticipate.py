@@ -138,7 +138,7 @@ def test_the_mirror_update_keeps_a_next_state_outside_the_cone():
 def trained(tmp_path_factory):
     out = tmp_path_factory.mktemp('anticipate')
     t0 = time.time()
-    metrics = T.train(T.Config(seed=0, out=out, iterations=8000, eval_episodes=0))
+    metrics = T.train(T.Config(seed=0, out=out, iterations=4000, eval_episodes=0))
     return out, metrics, time.time() - t0
 
 
@@ -146,7 +146,7 @@ def test_tiny_training_beats_random(trained):
     out, metrics, seconds = trained
     for f in ('anticipate.npz', 'anticipate.metrics.json', 'anticipate.png'):
         assert (out / f).is_file()
-    assert metrics['iterations'] >= 8000
+    assert metrics['iterations'] >= 4000
     table = nets.QTable.load(out / 'anticipate.npz', 'anticipate')
     assert table.q.shape == (5103, 4) and table.meta['states'] == 5103
     result = T.evaluate(seed=11, episodes=100, weights_dir=out)

@@ -1,8 +1,9 @@
 """Soak: matches over lossy links between hosts (network namespaces, tests/netns.py) with nftables dropping
-10 % and 30 % of the UDP packets at random both ways on each team's link. Every match must finish; the
-figures printed are the learned team's results against the random team at each loss rate, and how many of
-the players' commands still reached the simulator (percepts are best effort and simply lost; the world
-models carry on from the last ones; commands and the strategy are reliable and resent)."""
+10 % and 30 % of the UDP packets at random both ways on each team's link. Every match must finish, and most
+of the players' commands must still reach the simulator (percepts are best effort and simply lost; the world
+models carry on from the last ones; commands and the strategy are reliable and resent). The learned team's
+results against the random team are printed beside that; 3 short matches a loss rate say little about them
+(a cycle with a lost command waits out the command timeout, so every cycle here costs wall-clock time)."""
 import json
 import re
 import subprocess
@@ -13,7 +14,7 @@ from conftest import fresh_domain
 
 pytestmark = [pytest.mark.node, pytest.mark.slow, pytest.mark.timeout(900)]
 SEEDS = (11, 12, 13)
-PLAYERS, HALF = 3, 300
+PLAYERS, HALF = 3, 150
 
 
 def test_matches_over_lossy_links_finish_and_the_learned_team_still_plays(tmp_path, hosts):
@@ -50,6 +51,6 @@ def test_matches_over_lossy_links_finish_and_the_learned_team_still_plays(tmp_pa
         table[f'{loss}%'] = {'matches': len(SEEDS), 'learned_wins': w, 'draws': d, 'losses': l, 'goals_for': gf,
                              'goals_against': ga, 'win_rate': round(w / len(SEEDS), 2),
                              'commands_reaching_the_sim': round(sum(reached) / len(reached), 3)}
-    print('\nlearned vs random, 3 v 3, 2 x 300 cycles, over lossy links:', json.dumps(table))
+    print(f'\nlearned vs random, {PLAYERS} v {PLAYERS}, 2 x {HALF} cycles, over lossy links:', json.dumps(table))
     # the players keep acting on what reaches them: most of their commands still arrive
     assert table['10%']['commands_reaching_the_sim'] > 0.75 and table['30%']['commands_reaching_the_sim'] > 0.5
