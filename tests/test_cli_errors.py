@@ -109,3 +109,29 @@ def test_a_bad_node_parameter_is_one_line_and_exit_code_2(module, name, params, 
     out = subprocess.run(python_node(module, name, '', params), capture_output=True, text=True, timeout=60)
     assert out.returncode == 2 and says in out.stderr, out.stderr
     assert 'Traceback' not in out.stderr
+
+
+def test_ctrl_c_stops_a_training_with_one_line_and_writes_nothing(tmp_path):
+    """SIGINT mid-run (its progress bar under way): exit code 130 and one line saying so, no traceback, and no
+    half-made weights, metrics or curve in --out (a training writes them only once it has finished)."""
+    import os
+    import signal
+    import time
+    out = tmp_path / 'out'
+    proc = subprocess.Popen([sys.executable, '-m', 'il_cli.main', 'train', 'anticipate', '--seed', '0',
+                             '--out', str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while not (out / 'anticipate.npz').exists() and time.monotonic() < deadline:
+            line = proc.stderr.readline()
+            assert line or proc.poll() is None, 'the training ended before it was interrupted'
+            if 'it/s' in line or '%|' in line:
+                break
+        os.kill(proc.pid, signal.SIGINT)
+        rest, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines()[-1] == 'il train: interrupted' and 'Traceback' not in err, err
+    assert list(out.iterdir()) == []

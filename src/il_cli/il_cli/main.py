@@ -94,8 +94,11 @@ def main(argv=None) -> int:
     except (CliError, WeightsError, FormationError) as e:
         print(f'il {args.command}: error: {e}', file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        return 130
+    except KeyboardInterrupt:          # il match and il tournament say what they stopped and return 130 themselves
+        pass
+    # said once the interrupted frames are gone, so that after any progress bar they held, which closes then
+    print(f'il {args.command}: interrupted', file=sys.stderr)
+    return 130
 
 
 if __name__ == '__main__':
