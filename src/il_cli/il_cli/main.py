@@ -83,9 +83,9 @@ def main(argv=None) -> int:
         parser.error(f'unrecognized arguments: {" ".join(extra)}')
     args.extra = extra
     ros_environment(args.discovery_range)
-    # Ctrl-C (SIGINT) stops every command, also when a script started il in the background, where the shell
-    # has SIGINT ignored and Python then installs no KeyboardInterrupt handler: the nodes and il match answer
-    # SIGINT whatever they inherit (node_main.init), and il tournament or il train must not ignore it instead
+    # Ctrl-C (SIGINT) stops every command, also when a script started il in the background: the shell then has
+    # SIGINT ignored and Python installs no KeyboardInterrupt handler. The nodes and il match answer SIGINT
+    # whatever they inherit (node_main.init); il tournament, il train and the rest answer it here
     signal.signal(signal.SIGINT, signal.default_int_handler)
     from il_individual.formations import FormationError
     from il_skills.nets import WeightsError
