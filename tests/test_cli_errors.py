@@ -116,19 +116,17 @@ def test_ctrl_c_stops_a_training_with_one_line_and_writes_nothing(tmp_path):
     half-made weights, metrics or curve in --out (a training writes them only once it has finished)."""
     import os
     import signal
-    import time
     out = tmp_path / 'out'
     proc = subprocess.Popen([sys.executable, '-m', 'il_cli.main', 'train', 'anticipate', '--seed', '0',
                              '--out', str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        deadline = time.monotonic() + 60
-        while not (out / 'anticipate.npz').exists() and time.monotonic() < deadline:
-            line = proc.stderr.readline()
-            assert line or proc.poll() is None, 'the training ended before it was interrupted'
-            if 'it/s' in line or '%|' in line:
+        for line in proc.stderr:               # text mode reads tqdm's '\r'-ended updates as lines
+            if '%|' in line:                   # the progress bar is under way
                 break
+        else:
+            pytest.fail('the training ended before it was interrupted')
         os.kill(proc.pid, signal.SIGINT)
-        rest, err = proc.communicate(timeout=60)
+        _, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
