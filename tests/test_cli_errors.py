@@ -1,6 +1,8 @@
 """Bad flags, missing or corrupt weights, broken formation files, unknown implementations: one clear line,
 a non-zero exit, never a traceback."""
 import json
+import os
+import signal
 import subprocess
 import sys
 
@@ -114,8 +116,6 @@ def test_a_bad_node_parameter_is_one_line_and_exit_code_2(module, name, params, 
 def test_ctrl_c_stops_a_training_with_one_line_and_writes_nothing(tmp_path):
     """SIGINT mid-run (its progress bar under way): exit code 130 and one line saying so, no traceback, and no
     half-made weights, metrics or curve in --out (a training writes them only once it has finished)."""
-    import os
-    import signal
     out = tmp_path / 'out'
     proc = subprocess.Popen([sys.executable, '-m', 'il_cli.main', 'train', 'anticipate', '--seed', '0',
                              '--out', str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

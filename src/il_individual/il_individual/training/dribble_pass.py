@@ -159,8 +159,8 @@ SKILL_NAMES = ('intercept', 'pass', 'dribble', 'anticipate')
 def skill_files(weights_dir=None) -> dict[str, Path]:
     """Each skill the scenario uses -> its weights file: in weights_dir when it is there, else il_skills'
     shipped one (so a folder holding only a retrained skill runs with the shipped others)."""
-    d = skill_nets.WEIGHTS_DIR if not weights_dir else Path(weights_dir)
-    return {name: d / f'{name}.npz' if (d / f'{name}.npz').is_file() else skill_nets.WEIGHTS_DIR / f'{name}.npz'
+    d = Path(weights_dir) if weights_dir else skill_nets.WEIGHTS_DIR
+    return {name: d / f'{name}.npz' if (d / f'{name}.npz').is_file() else skill_nets.default_path(name)
             for name in SKILL_NAMES}
 
 
