@@ -179,7 +179,7 @@ def test_player_changes_and_body_head_directions():
     w.pos[0, 1], w.vel[0, 1] = (10.0, 0.0), (0.0, 0.5)
     w.body[0, 1], w.neck[0, 1] = 90.0, 30.0
     v = see(w)
-    assert v.players_unum_known[0, 0, 1] and v.players_has_chg[0, 0, 1]
+    assert v.players_unum_known[0, 0, 1]     # team and number known: changes and directions given
     assert v.players_dist_chg[0, 0, 1] == 0.0 and v.players_dir_chg[0, 0, 1] == pytest.approx(2.9)
     assert v.players_body_dir[0, 0, 1] == 90.0 and v.players_head_dir[0, 0, 1] == 120.0
     w.body[0, 1], w.neck[0, 1] = -170.0, -40.0    # face -210 = 150

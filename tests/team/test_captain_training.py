@@ -23,18 +23,26 @@ COLUMNS = sorted(formations.load_dir())
 
 
 # -- the reward -------------------------------------------------------------------------------------------
+def window_reward(xs, resets=None, goals=None) -> float:
+    """A decision's reward as play_round sums it: the ball's advance over the window, from its team-frame x at
+    the decision (xs[0]) and at every cycle after; resets[k] marks a referee reset of the ball to the centre
+    spot between xs[k] and xs[k+1], goals[k] a goal (+1 ours, -1 theirs) there."""
+    xs = np.asarray(xs, np.float64)
+    return float(T.ball_advance(xs[:-1], xs[1:], resets, goals).sum())
+
+
 def test_window_reward_is_the_balls_advance():
-    assert T.window_reward([0.0, 5.0, 12.0, 20.0]) == pytest.approx(20.0)
-    assert T.window_reward([10.0, 4.0, -6.0]) == pytest.approx(-16.0)
+    assert window_reward([0.0, 5.0, 12.0, 20.0]) == pytest.approx(20.0)
+    assert window_reward([10.0, 4.0, -6.0]) == pytest.approx(-16.0)
     # a goal of ours: the ball runs from 40 to 50, then over the line, where the referee puts it back on the
     # centre spot in the same cycle (counted up to the goal line: 2.5); the kick-off resets it again (not
     # counted) and it is played on to 3: 12.5 + 3, where the naive end-minus-start would say -37
     xs = [40.0, 50.0, 0.0, 0.0, 0.0, 3.0]
     goals = [0, 1, 0, 0, 0]
     resets = [False, False, False, True, False]
-    assert T.window_reward(xs, resets, goals) == pytest.approx(15.5)
+    assert window_reward(xs, resets, goals) == pytest.approx(15.5)
     # theirs: from -45 over our goal line, -7.5
-    assert T.window_reward([-45.0, 0.0], None, [-1]) == pytest.approx(-7.5)
+    assert window_reward([-45.0, 0.0], None, [-1]) == pytest.approx(-7.5)
 
 
 def test_reward_over_a_100_cycle_window_in_the_simulator():

@@ -236,16 +236,6 @@ class VisualBatch:
     digits: dict | None = None    # decimals of quantised values (for messages); None when exact
     _store: object = field(default=None, repr=False, compare=False)  # the arrays, for compute_visual(out=)
 
-    @property
-    def ball_near(self) -> np.ndarray:
-        """(B', P) bool: sensed only by being within visible_distance."""
-        return self.ball_seen & ~self.ball_in_cone
-
-    @property
-    def players_has_chg(self) -> np.ndarray:
-        """(B', P, P) bool: the server gives changes exactly when team and number are known."""
-        return self.players_unum_known
-
     def row(self, b: int) -> int:
         """Index along the first axis of world b of the state."""
         if self.worlds is None:

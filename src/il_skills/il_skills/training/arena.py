@@ -105,15 +105,3 @@ class Arena:
         twin.last = [list(self.last[world]) for _ in range(copies)]
         twin._visual = None
         return twin
-
-
-def truth_team(arena: Arena, b: int, p: int) -> tuple[float, float]:
-    """Ground-truth position of player p of world b in its own team's frame (for labels and scoring)."""
-    x, y = arena.sim.world.pos[b, p]
-    return (float(x), float(y)) if arena.sides[p] == 'left' else (-float(x), -float(y))
-
-
-def ball_team(arena: Arena, b: int, side: str) -> tuple[float, float]:
-    x, y = arena.sim.world.ball_pos[b]
-    return (float(x), float(y)) if side == 'left' else (-float(x), -float(y))
-

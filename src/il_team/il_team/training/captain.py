@@ -136,14 +136,6 @@ def cycle_advance(world, report, prev_x: np.ndarray) -> tuple[np.ndarray, np.nda
     return ball_advance(prev_x, x, reset, goal), x.copy()
 
 
-def window_reward(xs, resets=None, goals=None) -> float:
-    """The reward of a decision: the ball's advance over a window, from its team-frame x at the decision
-    (xs[0]) and at every cycle after (xs[1:]); resets[k] marks a referee reset of the ball to the centre spot
-    between xs[k] and xs[k+1], goals[k] a goal (+1 ours, -1 theirs) there."""
-    xs = np.asarray(xs, np.float64)
-    return float(ball_advance(xs[:-1], xs[1:], resets, goals).sum())
-
-
 # -- captains ------------------------------------------------------------------------------------------------
 def make_captain(name: str, formations: list[str], rng: random.Random, table: nets.QTable | None = None):
     """An il_team.captain policy by name: learned (needs table), scripted, random, fixed:<formation>."""
