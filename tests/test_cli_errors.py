@@ -63,6 +63,26 @@ def test_cli_refuses_with_one_clear_line(args, says):
     assert 'Traceback' not in out.stderr + out.stdout
 
 
+def test_torch_is_loaded_only_to_train_a_net():
+    """torch costs a process ~2.5 s and ~190 MB: every trainer's module, and so every `il eval`, `--help` and
+    refused flag, goes without it; the back-prop training (train_mlp) loads it."""
+    code = ('import contextlib, io, sys\n'
+            'from il_cli.main import main\n'
+            'from il_cli.train import TRAINERS, _module\n'
+            'for name in TRAINERS: _module(name)\n'
+            'with contextlib.redirect_stderr(io.StringIO()): codes = [main(["train", "pass", "--lr", "nan"]), '
+            'main(["train", "captain", "--gamma", "nan"])]\n'
+            'assert codes == [2, 2], codes\n'
+            'assert "torch" not in sys.modules, "torch imported"\n'
+            'from il_skills.training.common import train_mlp\n'
+            'import numpy as np\n'
+            'train_mlp(np.zeros((8, 2)), np.zeros((8, 1)), hidden=(2,), output="sigmoid", epochs=1, lr=0.1, '
+            'batch_size=4, seed=0, desc="t")\n'
+            'assert "torch" in sys.modules\n')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+
+
 def test_a_program_that_is_not_there_is_named_and_nothing_is_left_running(tmp_path):
     out = il('match', '--players', '1', '--left-host', 'no-such-host-command', '--log', str(tmp_path / 'm.jsonl'))
     assert out.returncode == 2, out.stderr

@@ -283,7 +283,7 @@ def test_tiny_training_learns_and_beats_random(training):
 
 
 def test_numpy_and_torch_inference_agree(training):
-    from il_skills.training.common import torch_forward
+    from torch_twin import torch_forward
     _, cfg, _ = training
     choice = dp.load(cfg.out)
     x = np.random.default_rng(0).uniform(-1, 2, (64, len(dp.FEATURES))).astype(np.float32)

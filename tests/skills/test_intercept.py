@@ -13,7 +13,7 @@ from il_skills import nets
 from il_skills.skills import intercept as skill
 from il_skills.skills.base import SkillError
 from il_skills.training import intercept as T
-from il_skills.training.common import torch_forward
+from torch_twin import torch_forward
 
 
 @pytest.fixture(scope='module')

@@ -18,7 +18,7 @@ from il_skills.skills import passing as skill
 from il_skills.skills.base import SkillError
 from il_skills.training import passing as P
 from il_skills.training.arena import Arena
-from il_skills.training.common import torch_forward
+from torch_twin import torch_forward
 from il_sim.core.params import NoiseConfig
 
 

@@ -16,7 +16,7 @@ from il_skills.skills import shoot as skill
 from il_skills.skills.base import SkillError
 from il_skills.training import shoot as T
 from il_skills.training.arena import Arena
-from il_skills.training.common import torch_forward
+from torch_twin import torch_forward
 
 
 @pytest.fixture(scope='module')

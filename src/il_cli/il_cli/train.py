@@ -54,8 +54,8 @@ def add_parser(sub) -> None:
     e = sub.add_parser('eval', help='evaluate a learned policy against its baselines')
     esub = e.add_subparsers(dest='policy', required=True, metavar='POLICY')
     for name in TRAINERS:
-        # its flags come from the policy's Config, parsed in run_train (so that `il` never imports torch
-        # unless it trains): add_help=False lets --help reach that parser
+        # its flags come from the policy's Config, parsed in run_train (so that `il` imports a trainer only
+        # for the policy it trains): add_help=False lets --help reach that parser
         tsub.add_parser(name, help=f'train {name}', add_help=False).set_defaults(run=run_train, policy=name)
         q = esub.add_parser(name, help=f'evaluate {name}')
         q.add_argument('--seed', type=seed_flag, default=0)
@@ -86,7 +86,7 @@ def _config_parser(name: str, cfg_cls):
 
 def run_train(args) -> int:
     mod = _module(args.policy)
-    from il_skills.training.common import ConfigError     # imported with the policy's module (and torch)
+    from il_skills.training.common import ConfigError     # imported with the policy's module
     cfg_parser = _config_parser(args.policy, mod.Config)
     try:
         cfg = mod.Config(**vars(cfg_parser.parse_args(args.extra)))

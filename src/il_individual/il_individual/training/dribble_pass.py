@@ -77,8 +77,8 @@ from il_sim.core.state import PLAY_MODE
 from il_skills import nets as skill_nets
 from il_skills.skills import base
 from il_skills.training.arena import Arena
-from il_skills.training.common import (Hyperparameters, config_json, hp, ordered, progress, seed_everything,
-                                       writable_dir, write_metrics)
+from il_skills.training.common import (Hyperparameters, config_json, hp, ordered, plot_curves, progress,
+                                       seed_everything, train_mlp, writable_dir, write_metrics)
 
 from .. import dribble_pass as runtime
 
@@ -540,12 +540,9 @@ def relabel_agreement(first: dict, again: dict, cfg, choice: np.ndarray | None =
 
 
 def train(cfg: Config) -> dict:
-    import torch
-    from il_skills.training.common import plot_curves, train_mlp
     writable_dir(cfg.out)
     if cfg.data:
         writable_dir(Path(cfg.data).parent, 'data')
-    torch.set_num_threads(1)
     rng = seed_everything(cfg.seed)
     skills = load_skills(cfg.skills_dir)
     t0 = time.time()

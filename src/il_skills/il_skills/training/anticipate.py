@@ -45,7 +45,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from il_msgs_py.messages import Command, Dash
 
@@ -241,7 +240,6 @@ def update(q: np.ndarray, visits: np.ndarray, s: int, a: int, s2: int | None, r:
 
 def train(cfg: Config) -> dict:
     writable_dir(cfg.out)
-    torch.set_num_threads(1)
     rng = seed_everything(cfg.seed)
     t0 = time.time()
     q = np.zeros((viewcone.N_STATES, N_ACTIONS), np.float64)
@@ -382,7 +380,6 @@ def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = 
     the same situations (forks; see the module docstring): {"learned": {appropriate, total, rate},
     "random": {...}, "improvement": learned_rate / random_rate - 1, "keep_max": the same with the
     keep-R_MAX count}."""
-    torch.set_num_threads(1)
     weights_dir = Path(weights_dir or nets.WEIGHTS_DIR)
     learned = skill.Anticipate.load(weights_dir)
     cfg_meta = learned.table.meta.get('config', {})

@@ -1,5 +1,7 @@
 """What every skill's training shares: seeding, a progress bar, supervised MLP training with torch and its
-export to the numpy MLP players run, and the outputs (weights, metrics JSON, learning-curve PNG)."""
+export to the numpy MLP players run, and the outputs (weights, metrics JSON, learning-curve PNG). Only
+train_mlp loads torch, when it is called: the Q-TD trainers, every `il eval` and a bad flag never pay for it
+(~2.5 s and ~190 MB a process)."""
 from __future__ import annotations
 
 import json
@@ -9,14 +11,11 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
-import torch
 from tqdm import tqdm
 
 from il_msgs_py import paths
 
 from ..nets import MLP
-
-ACT = {'tanh': torch.nn.Tanh, 'relu': torch.nn.ReLU}
 
 
 def config_json(cfg) -> dict:
@@ -126,35 +125,12 @@ def ordered(cfg, low: str, high: str) -> str | None:
 
 def seed_everything(seed: int) -> np.random.Generator:
     random.seed(seed)
-    torch.manual_seed(seed)
     return np.random.default_rng(seed)
 
 
 def progress(total: int, desc: str):
     """A progress bar on stderr."""
     return tqdm(total=total, desc=desc, unit='it', dynamic_ncols=True, mininterval=0.5)
-
-
-def torch_model(net: MLP) -> torch.nn.Sequential:
-    """The torch twin of a numpy MLP (same weights), for parity tests and fine-tuning."""
-    layers = []
-    for i, (w, b) in enumerate(zip(net.weights, net.biases)):
-        lin = torch.nn.Linear(w.shape[0], w.shape[1])
-        with torch.no_grad():
-            lin.weight.copy_(torch.from_numpy(w.T.copy()))
-            lin.bias.copy_(torch.from_numpy(b.copy()))
-        layers.append(lin)
-        if i < len(net.weights) - 1:
-            layers.append(ACT[net.activation]())
-    return torch.nn.Sequential(*layers)
-
-
-def torch_forward(net: MLP, x: np.ndarray) -> np.ndarray:
-    model = torch_model(net)
-    with torch.no_grad():
-        z = model((torch.from_numpy(np.asarray(x, np.float32)) - torch.from_numpy(net.mean)) / torch.from_numpy(net.std))
-        z = {'linear': lambda t: t, 'sigmoid': torch.sigmoid, 'softmax': lambda t: torch.softmax(t, -1)}[net.output](z)
-    return z.numpy()
 
 
 def train_mlp(x: np.ndarray, y: np.ndarray, *, hidden: tuple[int, ...], output: str, epochs: int, lr: float,
@@ -164,8 +140,11 @@ def train_mlp(x: np.ndarray, y: np.ndarray, *, hidden: tuple[int, ...], output: 
     """Fit an MLP by back-propagation (Adam). output 'sigmoid': y are 0/1 targets per output (binary
     cross-entropy, only where mask is 1); 'softmax': y are class indices (cross-entropy). Returns the numpy
     MLP and its learning curve: per epoch, training loss and held-out loss and error (misclassification)."""
-    rng = np.random.default_rng(seed)
+    import torch
+    torch.set_num_threads(1)     # nets this small gain nothing from a second thread, and the other core plays
     torch.manual_seed(seed)
+    act = {'tanh': torch.nn.Tanh, 'relu': torch.nn.ReLU}[activation]
+    rng = np.random.default_rng(seed)
     x = np.asarray(x, np.float32)
     n = len(x)
     order = rng.permutation(n)
@@ -178,7 +157,7 @@ def train_mlp(x: np.ndarray, y: np.ndarray, *, hidden: tuple[int, ...], output: 
     for i, (a, b) in enumerate(zip(sizes, sizes[1:])):
         layers.append(torch.nn.Linear(a, b))
         if i < len(sizes) - 2:
-            layers.append(ACT[activation]())
+            layers.append(act())
     model = torch.nn.Sequential(*layers)
     opt = torch.optim.Adam(model.parameters(), lr=lr, weight_decay=weight_decay)
     xt = (torch.from_numpy(x) - torch.from_numpy(mean)) / torch.from_numpy(std)

@@ -53,7 +53,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from il_msgs_py.messages import Command
 from il_sim.core.state import PLAY_MODE
@@ -323,7 +322,6 @@ def stopping_epoch(mins: list[float], maxs: list[float], cfg: Config) -> int | N
 
 def train(cfg: Config) -> dict:
     writable_dir(cfg.out)
-    torch.set_num_threads(1)
     rng = seed_everything(cfg.seed)
     t0 = time.time()
     opponent, opponent_desc = load_interceptor()
@@ -442,7 +440,6 @@ def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = 
     """The learned dribble vs always straight at the goal vs a random direction per decision, on the same
     situations (placements and simulator seed): distance gained per episode and ball-kept rate; plus the
     epochs to the stopping rule from the shipped metrics."""
-    torch.set_num_threads(1)
     weights_dir = Path(weights_dir or nets.WEIGHTS_DIR)
     learned = skill.Dribble.load(weights_dir)
     cfg_meta = learned.table.meta.get('config', {})

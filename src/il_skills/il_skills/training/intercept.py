@@ -32,7 +32,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from il_msgs_py.messages import Command, Dash
 from il_msgs_py.server_params import ServerParams
@@ -308,7 +307,6 @@ def evaluate(seed: int = 0, episodes: int | None = None, weights_dir: Path | Non
 
 def train(cfg: Config) -> dict:
     writable_dir(cfg.out)
-    torch.set_num_threads(1)
     seed_everything(cfg.seed)
     t0 = time.time()
     x, times, analytic, stats = generate(cfg, cfg.situations, cfg.seed, 'intercept trials')

@@ -40,7 +40,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from il_msgs_py import paths
 from il_msgs_py.messages import Command
@@ -352,7 +351,6 @@ def generate(cfg: Config, rng, policy, episodes: int, desc: str = 'passes') -> d
 
 def train(cfg: Config) -> dict:
     writable_dir(cfg.out)
-    torch.set_num_threads(1)
     rng = seed_everything(cfg.seed)
     t0 = time.time()
     policy, policy_desc = intercept_policy(cfg.intercept, cfg.out)

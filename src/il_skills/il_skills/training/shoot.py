@@ -28,7 +28,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from il_msgs_py import paths
 from il_msgs_py.messages import Catch, Command
@@ -237,7 +236,6 @@ def evaluate(seed: int = 0, episodes: int | None = None, weights_dir: Path | Non
 
 def train(cfg: Config) -> dict:
     writable_dir(cfg.out)
-    torch.set_num_threads(1)
     seed_everything(cfg.seed)
     t0 = time.time()
     x, signs, y = generate(cfg, cfg.situations, cfg.seed, 'shoot trials')
