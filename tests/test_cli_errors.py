@@ -26,6 +26,9 @@ def il(*args, timeout=60):
     (['match', '--command-timeout', '0'], '--command-timeout must be in (0, 60]'),
     (['match', '--left-host', "'unclosed"], '--left-host: cannot read'),
     (['match', '--right-individual', 'cmd:my_node {bogus}'], '--right-individual: bad placeholder'),
+    (['match', '--left-skills', 'cmd:'], "--left-skills: 'cmd:' names no program to run"),
+    (['match', '--left-captain', 'fixed:nowhere'], "--left-captain: no formation 'nowhere' in 'fixed:nowhere' "
+                                                   '(one of defensive, half_half, offensive)'),
     (['tournament', '--pairings', 'learned-random'], 'is not LEFT:RIGHT'),
     (['tournament', '--jobs', '0'], '--jobs must be 1..116'),
     (['eval', 'pass', '--weights-dir', '/nonexistent/weights'], 'pass.npz not found'),

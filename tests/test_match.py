@@ -1,7 +1,9 @@
 """`il match` end to end: a short 3 v 3 match through the script, a layer swapped for an external node,
-Ctrl-C leaving no process behind, a node killed mid-match."""
+Ctrl-C leaving no process behind, a node killed mid-match, a match log that can no longer be written."""
 import json
 import os
+import re
+import resource
 import signal
 import subprocess
 import sys
@@ -189,3 +191,35 @@ def test_a_node_that_never_comes_up_is_named_and_no_match_is_played(tmp_path):
     assert 'waiting for 2 players and 1 observers' in sim_log, sim_log
     assert 'stopped before the match started' in sim_log and ' cycles in ' not in sim_log, sim_log
     assert not log.exists() or log.read_text() == ''
+
+
+def test_a_log_that_cannot_be_written_stops_the_match_with_one_line_and_keeps_the_cycles_before(tmp_path):
+    """A full disk under the match log (here il match's own file-size limit, lowered once every node is up,
+    which its nodes, started before, do not share): il match stops every process it started, says so in one
+    line with the cycle and the score, exit code 2, no traceback; the log keeps every cycle before, and
+    il replay reads it."""
+    log = tmp_path / 'match.jsonl'
+    proc = il('--players', '1', '--half-time', '300', '--log', str(log), env_domain=fresh_domain())
+    read_until(proc, 'all ')
+    started = descendants(proc.pid)
+    limit = log.stat().st_size + 30_000
+    resource.prlimit(proc.pid, resource.RLIMIT_FSIZE, (limit, limit))
+    out, _ = proc.communicate(timeout=120)
+    time.sleep(0.5)
+    assert alive(started) == set()
+    assert proc.returncode == 2, out
+    assert 'Traceback' not in out, out
+    said = re.search(rf'^il match: error: cannot write the match log {re.escape(str(log))} at cycle (\d+) '
+                     r'\(score 0:0\): File too large; the match was stopped, and the log keeps the cycles before$',
+                     out, re.MULTILINE)
+    assert said, out
+    kept = []
+    for line in log.read_text().splitlines():
+        try:
+            kept.append(json.loads(line)['cycle'])
+        except json.JSONDecodeError:          # the line the limit cut short: the last one
+            break
+    assert kept == list(range(int(said.group(1)))), kept[-3:]
+    replay = subprocess.run([sys.executable, '-m', 'il_cli.main', 'replay', str(log)], capture_output=True,
+                            text=True, timeout=60)
+    assert replay.returncode == 0 and f'{kept[-1]} cycles' in replay.stdout, replay.stdout + replay.stderr

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 
+from il_individual import formations
 from il_msgs_py import auth, contract
 
 from .main import CliError, output_folder, seed_flag
@@ -108,6 +109,11 @@ def sides(args) -> list[Side]:
                 raise CliError(f'--{side}-{layer}: unknown implementation {value!r} '
                                f'(one of {", ".join(IMPLEMENTATIONS[layer])}, cmd:<command>'
                                + (', fixed:<formation>' if layer == 'captain' else '') + ')')
+            if layer == 'captain' and value.startswith('fixed:'):
+                known = formations.load_dir()         # the captain nodes il match starts read these
+                if value[len('fixed:'):] not in known:
+                    raise CliError(f'--{side}-captain: no formation {value[len("fixed:"):]!r} in {value!r} '
+                                   f'(one of {", ".join(sorted(known))})')
         if impl['skills'] == 'chase' and impl['individual'] != 'none':
             raise CliError(f'--{side}-individual: the chase player has no individual layer to drive')
         out.append(Side(side, **impl, host=_split(f'--{side}-host', getattr(args, f'{side}_host'))))
@@ -137,7 +143,10 @@ def _external(command: str, option: str, **fill) -> list[str]:
     except (KeyError, IndexError, ValueError) as e:
         raise CliError(f'{option}: bad placeholder in {command!r} ({e}); known: {{side}} {{unum}} {{ns}} '
                        f'{{captain}} {{key_file}}') from None
-    return _split(option, text)
+    argv = _split(option, text)
+    if not argv:
+        raise CliError(f'{option}: {command!r} names no program to run')
+    return argv
 
 
 def plan(args, keys_dir: Path) -> list[tuple[str, list[str]]]:
@@ -197,13 +206,24 @@ class MatchLog:
     def __init__(self, path: Path):
         self.path = path
         self.file = open(path, 'w')
+        self.failure: str | None = None     # why the log stopped taking lines (a full disk, a lost mount)
 
     def write(self, record: dict) -> None:
-        self.file.write(json.dumps(record, separators=(',', ':')) + '\n')
-        self.file.flush()
+        if self.failure:
+            return
+        try:
+            self.file.write(json.dumps(record, separators=(',', ':')) + '\n')
+            self.file.flush()
+        except OSError as e:
+            self.failure = (f'cannot write the match log {self.path} at cycle {record["cycle"]} (score '
+                            f'{record["score_left"]}:{record["score_right"]}): {e.strerror or e}; the match was '
+                            f'stopped, and the log keeps the cycles before')
 
     def close(self) -> None:
-        self.file.close()
+        try:
+            self.file.close()
+        except OSError:       # only after a write that failed and said so: what is left is that line
+            pass
 
 
 def inputs_without_messages(group: ProcessGroup, teams: list[Side]) -> dict[str, list[str]]:
@@ -366,6 +386,8 @@ def run(args) -> int:
         while True:
             executor.spin_once(timeout_sec=0.05)
             interrupted()
+            if log.failure:       # a match nobody can replay or score from its log is not worth playing on
+                raise CliError(log.failure)
             now = time.monotonic()
             # a cycle brings ~50 messages, each its own spin_once: look at the processes ten times a second
             if now - last_check < 0.1:
