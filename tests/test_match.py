@@ -193,6 +193,22 @@ def test_a_node_that_never_comes_up_is_named_and_no_match_is_played(tmp_path):
     assert not log.exists() or log.read_text() == ''
 
 
+def test_a_node_that_dies_while_the_nodes_start_ends_il_match_at_once(tmp_path):
+    """A node that exits before every node is up (a layer that cannot start) is named with its last lines
+    and il match ends with one line, exit code 2, instead of waiting for it until --startup-timeout (here
+    longer than the test waits); with --restart-dead it is restarted first, up to 3 times."""
+    failing = f"cmd:{sys.executable} -c 'import sys; print(\"cannot start\"); sys.exit(3)'"
+    for extra, restarts in (([], 0), (['--restart-dead'], 3)):
+        proc = il('--players', '1', '--half-time', '50', '--startup-timeout', '600', '--right-individual', failing,
+                  '--log', str(tmp_path / f'restarts{restarts}.jsonl'), *extra, env_domain=fresh_domain())
+        out, _ = proc.communicate(timeout=120)
+        assert proc.returncode == 2, out
+        assert out.count('node /right/p1/individual exited with code 3; last lines:\ncannot start') == restarts + 1
+        assert out.count('restarted /right/p1/individual') == restarts, out
+        assert out.rstrip().endswith('il match: error: /right/p1/individual exited before every node was up '
+                                     '(exit code 3): no match was played'), out
+
+
 def test_a_log_that_cannot_be_written_stops_the_match_with_one_line_and_keeps_the_cycles_before(tmp_path):
     """A full disk under the match log (here il match's own file-size limit, lowered once every node is up,
     which its nodes, started before, do not share): il match stops every process it started, says so in one

@@ -304,13 +304,18 @@ def run(args) -> int:
             if r['up'] is None and state['game'] is not None and r['process'].log_path.stat().st_size > r['log_size']:
                 r['up'] = state['game'].cycle
 
-    def report_dead():
+    def report_dead(starting: bool = False):
+        """Say which nodes died and restart them if asked; while the nodes start (`starting`), one that died
+        and is not restarted ends il match: the match would wait for it until --startup-timeout."""
         for dead in group.newly_dead():
             if dead is sim_process:
                 continue
             print(f'node {dead.name} exited with code {dead.popen.returncode}; last lines:\n'
                   + ''.join(dead.tail(5)), flush=True)
             restarts[dead.name] = restarts.get(dead.name, 0) + 1
+            if starting and not (args.restart_dead and restarts[dead.name] <= MAX_RESTARTS):
+                raise CliError(f'{dead.name} exited before every node was up (exit code '
+                               f'{dead.popen.returncode}): no match was played')
             if args.restart_dead and restarts[dead.name] > MAX_RESTARTS:
                 print(f'{dead.name} died {restarts[dead.name]} times: not restarting it again; '
                       f'the match goes on without it', flush=True)
@@ -366,7 +371,7 @@ def run(args) -> int:
             up = {(ns.rstrip('/') + '/' + n) for n, ns in node.get_node_names_and_namespaces()}
             if expected <= up:
                 break
-            report_dead()
+            report_dead(starting=True)
             if sim_process.popen.poll() is not None:
                 raise CliError(f'the simulator exited with code {sim_process.popen.returncode} before all nodes '
                                f'were up (not up: {sorted(expected - up)}); last lines:\n'
