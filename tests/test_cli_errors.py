@@ -129,6 +129,10 @@ def test_an_unknown_captain_policy_stops_the_node_clearly():
      "sim: bad parameter: Trying to set parameter 'cycle_period' to '1' of type 'INTEGER', expecting type 'DOUBLE'"),
     ('il_skills.node', 'skills', {'unum': 1.5},
      "il_skills: bad parameter: Trying to set parameter 'unum' to '1.5' of type 'DOUBLE'"),
+    ('il_team.node', 'captain', {'policy': 'fixed:'},      # YAML reads `fixed:` as a map: rcl refuses it
+     "il_team: failed to initialize rcl: Couldn't parse parameter override rule: '-p policy:=fixed:'"),
+    ('il_sim.node', 'sim', {'mode': 'sync:'},
+     "sim: failed to initialize rcl: Couldn't parse parameter override rule: '-p mode:=sync:'"),
 ])
 def test_a_bad_node_parameter_is_one_line_and_exit_code_2(module, name, params, says):
     out = subprocess.run(python_node(module, name, '', params), capture_output=True, text=True, timeout=60)

@@ -12,19 +12,22 @@ import rclpy.clock
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.signals import SignalHandlerOptions
 
 # a parameter a node refuses: a value out of range (ValueError) or of the wrong type for its declaration
 # (rclpy's InvalidParameterTypeException, e.g. `-p half_time:=1.5`, or `-p cycle_period:=1` for a double)
 BAD_PARAMETER = (ValueError, ParameterException)
+RCLError = _rclpy.RCLError
 
 
 def run(make_node, prog: str, fatal: tuple = (), args=None) -> int:
     """Build the node with make_node() and spin it. A `fatal` error at start-up (a missing weights file, a
-    broken formation file) is one line on stderr and exit code 1; a BAD_PARAMETER exit code 2.
+    broken formation file) is one line on stderr and exit code 1; a BAD_PARAMETER, or arguments rcl cannot
+    parse, exit code 2.
     On the way out the node's count of refused messages (its `rejections`, if it has one) and of the waits
     for its inputs that ran out (its `inputs`) are logged."""
-    stop = init(args)
+    stop = init_node_process(args, prog)
     node = ex = None
     try:
         node = make_node()
@@ -60,6 +63,16 @@ def init(args=None) -> threading.Event:
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
     return stop
+
+
+def init_node_process(args, prog: str) -> threading.Event:
+    """init() for a node's main(): command-line arguments rcl cannot parse (`-p policy:=fixed:`, which YAML
+    reads as a map) are one line on stderr and exit code 2, not rclpy's traceback."""
+    try:
+        return init(args)
+    except RCLError as e:
+        print(f'{prog}: {e}', file=sys.stderr)
+        raise SystemExit(2) from None
 
 
 def settle() -> None:

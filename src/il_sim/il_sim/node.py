@@ -342,7 +342,7 @@ class SimNode(Node):
 
 
 def main(args=None) -> int:
-    stop = node_main.init(args)
+    stop = node_main.init_node_process(args, 'sim')
     node = executor = None
     try:
         node = SimNode()
