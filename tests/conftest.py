@@ -25,6 +25,16 @@ _taken = itertools.count()
 _SESSION_START = time.time()
 
 
+@pytest.fixture(scope='session', autouse=True)
+def working_directory_of_its_own(tmp_path_factory):
+    """Run the session in a temporary folder: what a command writes by default (il match's runs/<time>/, a
+    tournament's runs/tournament) lands there, not in the checkout."""
+    before = os.getcwd()
+    os.chdir(tmp_path_factory.mktemp('cwd'))
+    yield
+    os.chdir(before)
+
+
 def pytest_terminal_summary(terminalreporter):
     """Remove the Fast DDS shared-memory files of this session's processes that died without closing them
     (the fault tests SIGKILL nodes): tests/shm.py."""

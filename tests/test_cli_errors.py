@@ -12,9 +12,9 @@ from il_cli.processes import python_node
 from il_individual import formations
 
 
-def il(*args, timeout=60):
+def il(*args, timeout=60, cwd=None):
     return subprocess.run([sys.executable, '-m', 'il_cli.main', *args], capture_output=True, text=True,
-                          timeout=timeout)
+                          timeout=timeout, cwd=cwd)
 
 
 @pytest.mark.parametrize('args, says', [
@@ -59,11 +59,12 @@ def il(*args, timeout=60):
     (['train', 'dribble-pass', '--data', '/proc/il-no-such-dir/d.npz'],
      'data (--data): cannot write into /proc/il-no-such-dir'),
 ])
-def test_cli_refuses_with_one_clear_line(args, says):
-    out = il(*args)
+def test_cli_refuses_with_one_clear_line(args, says, tmp_path):
+    out = il(*args, cwd=tmp_path)
     assert out.returncode != 0
     assert says in out.stderr, out.stderr
     assert 'Traceback' not in out.stderr + out.stdout
+    assert list(tmp_path.iterdir()) == []          # refused before anything is written (no runs/<time>/)
 
 
 def test_torch_is_loaded_only_to_train_a_net():

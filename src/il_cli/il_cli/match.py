@@ -61,8 +61,11 @@ def add_parser(sub) -> None:
     p.add_argument('--players', type=int, default=11, help='players a side, 1..11 (default 11)')
     p.add_argument('--cycles', type=int, default=0, help='stop after this many cycles (default: two halves)')
     p.add_argument('--half-time', type=int, default=3000, help='cycles per half (default 3000)')
-    p.add_argument('--mode', choices=('sync', 'realtime'), default='sync')
-    p.add_argument('--seed', type=seed_flag, default=0)
+    p.add_argument('--mode', choices=('sync', 'realtime'), default='sync',
+                   help='sync: a cycle once every command is in, as fast as the players go, reproducible; '
+                        'realtime: 10 cycles a second, as the soccer server (default sync)')
+    p.add_argument('--seed', type=seed_flag, default=0,
+                   help='seed of the match: in sync mode the same seed gives the same match (default 0)')
     p.add_argument('--command-timeout', type=float, default=1.0,
                    help="sync mode: the simulator's longest wait for the players' commands, s (default 1)")
     for side, team in (('left', 'learned'), ('right', 'scripted')):
@@ -81,7 +84,8 @@ def add_parser(sub) -> None:
     p.add_argument('--render', type=Path, default=None,
                    help='after the match, write OUT.png (the field at six cycles) and OUT.gif (the replay)')
     p.add_argument('--json', action='store_true', help='print one JSON line with the result at the end')
-    p.add_argument('--startup-timeout', type=float, default=120.0, help='seconds to wait for all nodes')
+    p.add_argument('--startup-timeout', type=float, default=120.0,
+                   help='seconds to wait for every node to come up (default 120)')
     p.set_defaults(run=run)
 
 
@@ -256,15 +260,15 @@ def run(args) -> int:
     _check(args)
     run_dir = Path('runs') / f'{datetime.now():%Y%m%d-%H%M%S}-seed{args.seed}'
     log_path = args.log or run_dir / 'match.jsonl'
-    output_folder(log_path.parent, '--log')
+    # keys and node logs beside the match log, in a folder of this match's own (matches may share a folder)
+    own = log_path.with_name(log_path.stem + '.run')
+    keys_dir = own / 'keys'
+    planned = plan(args, keys_dir)       # every layer's flag checked before a file is made
     if args.render:
         output_folder(args.render.parent, '--render')      # drawn at the end: checked before the match
+    output_folder(log_path.parent, '--log')
     log = MatchLog(log_path)
-    # keys and node logs beside the match log, in a folder of this match's own (matches may share a folder)
-    own = log.path.with_name(log.path.stem + '.run')
-    keys_dir = own / 'keys'
     auth.write_keys(keys_dir, [(side, u) for side in contract.SIDES for u in range(1, args.players + 1)])
-    planned = plan(args, keys_dir)
     group = ProcessGroup(log_dir=own / 'logs')
     stop = node_main.init()
 
@@ -414,6 +418,8 @@ def run(args) -> int:
         while time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
             interrupted()
+        if log.failure:
+            raise CliError(log.failure)
         if sim_process.popen.returncode != 0:
             print(f'the simulator exited with code {sim_process.popen.returncode}; last lines:\n'
                   + ''.join(sim_process.tail(10)), flush=True)

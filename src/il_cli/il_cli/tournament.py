@@ -26,12 +26,14 @@ def add_parser(sub) -> None:
     p.add_argument('--pairings', default='learned:random,learned:scripted',
                    help='comma-separated LEFT:RIGHT team pairs (teams: ' + ', '.join(sorted(TEAMS)) + ')')
     p.add_argument('--matches', type=int, default=20, help='matches per pairing (default 20)')
-    p.add_argument('--players', type=int, default=11)
-    p.add_argument('--half-time', type=int, default=3000)
-    p.add_argument('--seed', type=seed_flag, default=0)
+    p.add_argument('--players', type=int, default=11, help='players a side, 1..11 (default 11)')
+    p.add_argument('--half-time', type=int, default=3000, help='cycles per half (default 3000)')
+    p.add_argument('--seed', type=seed_flag, default=0,
+                   help="a pairing's matches have seeds SEED, SEED+1, ... (default 0)")
     p.add_argument('--jobs', type=int, default=max(1, (os.cpu_count() or 2) // 2),
                    help='matches at once (default: half the cores)')
-    p.add_argument('--out', type=Path, default=Path('runs/tournament'), help='match logs go here')
+    p.add_argument('--out', type=Path, default=Path('runs/tournament'),
+                   help='match logs go here (default runs/tournament)')
     p.add_argument('--json', action='store_true', help='print the table as one JSON line')
     p.set_defaults(run=run)
 
@@ -94,9 +96,10 @@ def run(args) -> int:
     if args.matches < 1 or not 1 <= args.players <= contract.MAX_PLAYERS or args.half_time < 1:
         raise CliError(f'--matches must be at least 1, --players 1..{contract.MAX_PLAYERS} and --half-time at least 1, '
                        f'got {args.matches}, {args.players}, {args.half_time}')
+    teams = pairings(args.pairings)
     output_folder(args.out, '--out')
     jobs = []
-    for left, right in pairings(args.pairings):
+    for left, right in teams:
         for i in range(args.matches):
             seed = args.seed + i
             log = args.out / f'{left}-vs-{right}' / f'seed{seed}.jsonl'

@@ -58,14 +58,14 @@ def add_parser(sub) -> None:
         # for the policy it trains): add_help=False lets --help reach that parser
         tsub.add_parser(name, help=f'train {name}', add_help=False).set_defaults(run=run_train, policy=name)
         q = esub.add_parser(name, help=f'evaluate {name}')
-        q.add_argument('--seed', type=seed_flag, default=0)
+        q.add_argument('--seed', type=seed_flag, default=0, help='seed of the situations evaluated (default 0)')
         q.add_argument('--episodes', type=int, default=None, help='situations to evaluate (default: the policy\'s)')
         q.add_argument('--weights-dir', type=Path, default=None, help='default: the shipped weights')
         q.add_argument('--json', action='store_true', help='print the result as one JSON line')
         q.set_defaults(run=run_eval, policy=name, episodes_flag='--episodes')
     # `il eval team --matches N`: the issue's name for the captain's evaluation (matches = its episodes)
     q = esub.add_parser('team', help='evaluate the learned captain (same as `il eval captain`)')
-    q.add_argument('--seed', type=seed_flag, default=0)
+    q.add_argument('--seed', type=seed_flag, default=0, help='seed of the matches (default 0)')
     q.add_argument('--matches', '--episodes', dest='episodes', type=int, default=None, metavar='N',
                    help='matches per captain (default: the policy\'s)')
     q.add_argument('--weights-dir', type=Path, default=None, help='default: the shipped weights')
