@@ -64,6 +64,8 @@ class CaptainNode(Node):
         self.declare_parameter('input_timeout', 0.5)    # longest wait for the command replayed, wall seconds
         g = lambda name: self.get_parameter(name).value  # noqa: E731
         self.side, self.unum = g('side'), int(g('captain'))
+        if not 1 <= self.unum <= contract.MAX_PLAYERS:
+            raise ValueError(f'captain must be a uniform number in 1..{contract.MAX_PLAYERS}, got {self.unum}')
         contract.player_namespace(self.side, self.unum)
         self.period = int(g('decision_period'))
         if self.period < 1:
