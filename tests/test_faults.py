@@ -86,7 +86,7 @@ def test_captain_killed_players_keep_the_strategy_and_take_a_new_captains(ros_gr
     g.start('/sim', python_node('il_sim.node', 'sim', '', {
         'players_left': n, 'players_right': 0, 'seed': 1, 'command_timeout': 0.3, 'half_time': 100000,
         'wait_for_players': n}))
-    g.start_players('left', n, policy='scripted', formation='half_half')
+    players = g.start_players('left', n, policy='scripted', formation='half_half')
     captain_params = {'side': 'left', 'captain': 1, 'decision_period': 20}
     cap = g.start('/left/captain', python_node('il_team.node', 'captain', '/left',
                                                {**captain_params, 'policy': 'fixed:offensive'}))
@@ -101,6 +101,9 @@ def test_captain_killed_players_keep_the_strategy_and_take_a_new_captains(ros_gr
     at = max(d.cycle for d in seen.values())
     g.spin_until(lambda: min(d.cycle for d in seen.values()) > at + 60, timeout=60, what='60 cycles without captain')
     assert all(d.formation == 'offensive' for d in seen.values())      # the last strategy is kept
+    for p in players:                                                   # and each individual node says so
+        if p.name.endswith('/individual'):
+            assert b'no team strategy on /left/strategy since cycle' in p.log_path.read_bytes(), p.name
     g.start('/left/captain', python_node('il_team.node', 'captain', '/left',
                                          {**captain_params, 'policy': 'fixed:defensive'}))
     g.spin_until(lambda: all(d.formation == 'defensive' for d in seen.values()), timeout=60,

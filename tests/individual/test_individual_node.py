@@ -3,6 +3,7 @@ and a new team strategy on the topic changes every player's home area within one
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 
@@ -59,7 +60,7 @@ def test_a_new_strategy_switches_every_players_home_area(ros_graph):
     g.start('/sim', python_node('il_sim.node', 'sim', '', {
         'players_left': n, 'players_right': 0, 'seed': 1, 'command_timeout': 0.3, 'half_time': 100000,
         'wait_for_players': n, 'kick_off_wait': 100000}))
-    g.start_players('left', n, policy='scripted', formation='defensive')
+    players = g.start_players('left', n, policy='scripted', formation='defensive')
     seen = {}
 
     def on_decision(msg):
@@ -67,8 +68,14 @@ def test_a_new_strategy_switches_every_players_home_area(ros_graph):
         seen[d.unum] = (d.cycle, d.formation, d.args)
     for unum in range(1, n + 1):
         g.node.create_subscription(String, contract.decision_topic('left', unum), on_decision, topic_qos('decision'))
-    g.spin_until(lambda: len(seen) == n and all(f == 'defensive' for _, f, _ in seen.values()), timeout=120,
-                 what='every player in the defensive formation')
+    from il_individual.node import STRATEGY_STALE_CYCLES
+    g.spin_until(lambda: len(seen) == n and all(f == 'defensive' and c > STRATEGY_STALE_CYCLES + 10
+                                                for c, f, _ in seen.values()), timeout=120,
+                 what='every player in the defensive formation, past the cycles a strategy may be missing')
+    for p in players:              # no captain yet: each individual node has said it plays its parameter's
+        if p.name.endswith('/individual'):
+            assert re.search(rb'no team strategy on /left/strategy in \d+ cycles: playing formation defensive',
+                             p.log_path.read_bytes()), p.name
     strategy = g.node.create_publisher(String, contract.strategy_topic('left'), topic_qos('strategy'))
     at = max(c for c, _, _ in seen.values())
     strategy.publish(TeamStrategy(cycle=at, side='left', formation='offensive', captain=1, decided=at).encode())

@@ -37,6 +37,10 @@ from il_skills.world_model import WorldModel
 from . import formations
 from .strategy import Individual, make_choice
 
+# the captain sends the strategy every cycle: this many cycles without it (5 s in real time) is a captain that
+# is gone, or that DDS does not link to this node
+STRATEGY_STALE_CYCLES = 50
+
 
 def say_message(formation: str) -> str:
     """What a captain's player says to announce a formation (the server's say carries at most 10 characters)."""
@@ -80,6 +84,7 @@ class IndividualNode(Node):
                                      randomize=self.policy == 'random')
         self.wm = WorldModel(self.side, self.unum)
         self.taken = None           # (captain, decided) of the last strategy taken from the topic
+        self.first_cycle = None     # of the first percept acted on: since when a strategy is missing
         self.announced = -1         # `decided` cycle of the last strategy this player announced as captain
         self.last_percept_wall = None
         self.say_once = SayOnce(self.get_logger().warning)
@@ -127,6 +132,19 @@ class IndividualNode(Node):
         else:
             self.say_once.forget('stale')
 
+    def check_strategy(self, cycle: int, strategy: TeamStrategy | None) -> None:
+        """One line when the team strategy is missing or stale; the player keeps its formation meanwhile."""
+        self.first_cycle = cycle if self.first_cycle is None else self.first_cycle
+        since = strategy.cycle if strategy is not None else self.first_cycle
+        if cycle - since <= STRATEGY_STALE_CYCLES:
+            self.say_once.forget('strategy')
+            return
+        topic = contract.strategy_topic(self.side)
+        self.say_once('strategy', f'no team strategy on {topic} since cycle {strategy.cycle}: keeping formation '
+                      f'{self.formation} (or what the captain is heard to say)' if strategy is not None else
+                      f'no team strategy on {topic} in {cycle - since} cycles: playing formation '
+                      f'{self.formation} (the formation parameter, or what the captain is heard to say)')
+
     def on_percept(self, msg: String) -> None:
         percept = self.rejections.own_percept(msg, self.side, self.unum)
         if percept is None:
@@ -148,6 +166,7 @@ class IndividualNode(Node):
         heard = heard_formation(percept.hear, self.side, self.formations)
         if heard is not None:
             self.set_formation(heard, 'heard from the captain')
+        self.check_strategy(c, strategy)
         d = self.individual.decide(self.wm, self.formations[self.formation])
         self.skill_pub.publish(SkillRequest(cycle=c, skill=d.skill, args=d.args, say=say).encode())
         self.decision_pub.publish(IndividualDecision(
