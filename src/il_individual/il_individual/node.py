@@ -125,6 +125,8 @@ class IndividualNode(Node):
             self.inputs.put('command', command.cycle, command)
 
     def check_stale(self) -> None:
+        if self.wm.play_mode == 'time_over':      # the match is over: no more percepts is what should happen
+            return
         if self.last_percept_wall is not None and time.monotonic() - self.last_percept_wall > STALE_S:
             self.say_once('stale', f'no percept for over {STALE_S} s: the world model is stale, '
                           f'asking the skill node to hold')

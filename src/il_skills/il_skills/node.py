@@ -62,6 +62,8 @@ class SkillNode(Node):
     def check_stale(self) -> None:
         """No percept for STALE_S (wall time, as sim time stops with the simulator): say so once and send
         nothing, so the player stands still; speak again once percepts are back and stop again."""
+        if self.wm.play_mode == 'time_over':      # the match is over: no more percepts is what should happen
+            return
         if self.last_percept_wall is not None and time.monotonic() - self.last_percept_wall > STALE_S:
             self.say_once('stale', f'no percept for over {STALE_S} s: is the simulator gone? holding still')
         else:
