@@ -96,6 +96,10 @@ def test_a_short_3v3_match_with_an_external_layer_keeps_the_rules(tmp_path):
     assert 'all 15 nodes up' in out
     # each process's ROS log file is kept beside its node log, not added to ~/.ros/log
     assert len(list((tmp_path / 'match.run' / 'logs' / 'ros').glob('*.log'))) == 15
+    # a match over (time_over) is no simulator gone: no node warned of missing percepts or team strategy
+    for node_log in (tmp_path / 'match.run' / 'logs').glob('*.log'):
+        text = node_log.read_text()
+        assert 'no percept for over' not in text and 'no team strategy' not in text, (node_log.name, text[-2000:])
 
 
 def test_the_same_seed_gives_the_same_match(tmp_path):
