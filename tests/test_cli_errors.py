@@ -54,6 +54,7 @@ def il(*args, timeout=60, cwd=None):
     (['train', 'captain', '--out', '/proc/il-no-such-dir'], 'out (--out): cannot write into /proc/il-no-such-dir'),
     (['match', '--log', '/proc/il-no-such-dir/m.jsonl'], '--log: cannot write into /proc/il-no-such-dir'),
     (['match', '--render', '/proc/il-no-such-dir/pic'], '--render: cannot write into /proc/il-no-such-dir'),
+    (['match', '--log', '/proc'], '--log: /proc is a folder: name the log file, e.g. /proc/match.jsonl'),
     (['tournament', '--out', '/proc/il-no-such-dir'], '--out: cannot write into /proc/il-no-such-dir'),
     (['report', '/proc/il-no-such-dir'], 'report folder: cannot write into /proc/il-no-such-dir'),
     (['train', 'dribble-pass', '--data', '/proc/il-no-such-dir/d.npz'],
@@ -85,6 +86,15 @@ def test_torch_is_loaded_only_to_train_a_net():
             'assert "torch" in sys.modules\n')
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
+
+
+def test_a_log_file_that_cannot_be_opened_is_named_before_any_process_starts(tmp_path):
+    log = tmp_path / 'match.jsonl'
+    log.symlink_to('/proc/il-no-such-dir/match.jsonl')       # the folder is writable, the file cannot be made
+    out = il('match', '--players', '1', '--log', str(log))
+    assert out.returncode == 2, out.stderr
+    assert f'--log: cannot write {log}: No such file or directory' in out.stderr, out.stderr
+    assert 'Traceback' not in out.stderr and 'started' not in out.stdout
 
 
 def test_a_program_that_is_not_there_is_named_and_nothing_is_left_running(tmp_path):

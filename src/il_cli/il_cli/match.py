@@ -209,7 +209,10 @@ class MatchLog:
 
     def __init__(self, path: Path):
         self.path = path
-        self.file = open(path, 'w')
+        try:
+            self.file = open(path, 'w')
+        except OSError as e:              # a file of another user, say: before any process starts
+            raise CliError(f'--log: cannot write {path}: {e.strerror or e}') from None
         self.failure: str | None = None     # why the log stopped taking lines (a full disk, a lost mount)
 
     def write(self, record: dict) -> None:
@@ -258,6 +261,8 @@ def run(args) -> int:
     from il_msgs_py.qos import topic_qos
 
     _check(args)
+    if args.log is not None and (not args.log.name or args.log.is_dir()):
+        raise CliError(f'--log: {args.log} is a folder: name the log file, e.g. {args.log / "match.jsonl"}')
     run_dir = Path('runs') / f'{datetime.now():%Y%m%d-%H%M%S}-seed{args.seed}'
     log_path = args.log or run_dir / 'match.jsonl'
     # keys and node logs beside the match log, in a folder of this match's own (matches may share a folder)
