@@ -1,5 +1,5 @@
 """`il replay`: a match log's summary (score, goals, skills chosen), its pictures, and clear refusals of
-cycles or a view the log does not hold."""
+cycles or a view the log does not hold, and of a picture that cannot be written."""
 import json
 import subprocess
 import sys
@@ -59,8 +59,9 @@ def test_render_writes_the_snapshots_and_the_replay(log, tmp_path):
     (['--cycles', '20,99'], '--cycles: the log holds cycles 0..40, not [99]'),
     (['--cycles', '2,x'], "not comma-separated integers: '2,x'"),
     (['--view', 'left/7'], "--view: 'left/7' is not a player of this match (side/unum, e.g. left/1: left/1, right/1)"),
+    (['--render', '/proc/il-no-such-dir/pic'], '--render: cannot write into /proc/il-no-such-dir'),
 ])
 def test_what_the_log_does_not_hold_is_refused_before_drawing(log, tmp_path, flags, says):
-    out = il(log, '--render', tmp_path / 'pic', *flags)
+    out = il(log, '--render', tmp_path / 'pic', *flags)          # a later --render takes the place of this one
     assert out.returncode == 2 and says in out.stderr, out.stderr
     assert 'Traceback' not in out.stderr and not (tmp_path / 'pic.png').exists()

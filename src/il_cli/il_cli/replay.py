@@ -4,7 +4,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from .main import CliError, int_list_flag
+from .main import CliError, int_list_flag, output_folder
 
 
 def add_parser(sub) -> None:
@@ -27,6 +27,7 @@ def run(args) -> int:
         raise CliError(f'{args.log} holds no readable cycle')
     if args.render:
         _check_render_flags(args, records)
+        output_folder(args.render.parent, '--render')
     s = summary(records)
     if args.json:
         print(json.dumps(s, sort_keys=True))
