@@ -142,10 +142,13 @@ class IndividualNode(Node):
             self.say_once.forget('strategy')
             return
         topic = contract.strategy_topic(self.side)
-        self.say_once('strategy', f'no team strategy on {topic} since cycle {strategy.cycle}: keeping formation '
-                      f'{self.formation} (or what the captain is heard to say)' if strategy is not None else
-                      f'no team strategy on {topic} in {cycle - since} cycles: playing formation '
-                      f'{self.formation} (the formation parameter, or what the captain is heard to say)')
+        if strategy is None:
+            text = (f'no team strategy on {topic} in {cycle - since} cycles: playing formation {self.formation} '
+                    f'(the formation parameter, or what the captain is heard to say)')
+        else:
+            text = (f'no team strategy on {topic} since cycle {since}: keeping formation {self.formation} '
+                    f'(or what the captain is heard to say)')
+        self.say_once('strategy', text)
 
     def on_percept(self, msg: String) -> None:
         percept = self.rejections.own_percept(msg, self.side, self.unum)
