@@ -114,9 +114,9 @@ def sides(args) -> list[Side]:
                                f'(one of {", ".join(IMPLEMENTATIONS[layer])}, cmd:<command>'
                                + (', fixed:<formation>' if layer == 'captain' else '') + ')')
             if layer == 'captain' and value.startswith('fixed:'):
-                known = formations.load_dir()         # the captain nodes il match starts read these
-                if value[len('fixed:'):] not in known:
-                    raise CliError(f'--{side}-captain: no formation {value[len("fixed:"):]!r} in {value!r} '
+                name, known = value[len('fixed:'):], formations.load_dir()   # what the captain nodes read
+                if name not in known:
+                    raise CliError(f'--{side}-captain: no formation {name!r} in {value!r} '
                                    f'(one of {", ".join(sorted(known))})')
         if impl['skills'] == 'chase' and impl['individual'] != 'none':
             raise CliError(f'--{side}-individual: the chase player has no individual layer to drive')
