@@ -364,77 +364,77 @@ def run(args) -> int:
     executor = node_main.executor(node)
     sim_process = None
     was_interrupted = False
-    try:
-        for name, argv in planned:
-            try:
-                p = group.start(name, argv)
-            except OSError as e:          # a missing program in cmd:... or --<side>-host
-                raise CliError(f'cannot start {name} ({argv[0]}): {e.strerror}') from None
-            sim_process = sim_process or p
-        print(f'started {len(planned)} processes (ROS_DOMAIN_ID={os.environ.get("ROS_DOMAIN_ID", "0")}), '
-              f'logs in {group.log_dir}', flush=True)
-        expected = {name for name, _ in planned}
-        deadline = time.monotonic() + args.startup_timeout
-        last_report = 0.0
-        while True:
-            up = {(ns.rstrip('/') + '/' + n) for n, ns in node.get_node_names_and_namespaces()}
-            if expected <= up:
-                break
-            report_dead(starting=True)
-            if sim_process.popen.poll() is not None:
-                raise CliError(f'the simulator exited with code {sim_process.popen.returncode} before all nodes '
-                               f'were up (not up: {sorted(expected - up)}); last lines:\n'
-                               + ''.join(sim_process.tail(10)))
-            if time.monotonic() > deadline:
-                raise CliError(f'nodes not up after {args.startup_timeout:.0f} s: {sorted(expected - up)}')
-            if time.monotonic() - last_report > 5.0:
-                print(f'waiting for nodes: {len(expected & up)}/{len(expected)} up', flush=True)
-                last_report = time.monotonic()
-            executor.spin_once(timeout_sec=0.1)
-            interrupted()
-        print(f'all {len(expected)} nodes up', flush=True)
-        # the simulator starts the match once /world has its observer (wait_for_observers): subscribing only
-        # now keeps it from playing while a node is not up, which would end in this script's error anyway
-        node.create_subscription(String, contract.WORLD_TOPIC, keep(WorldState, on_world), topic_qos('world'))
-        t0, c0, last_print, last_check = time.monotonic(), None, 0.0, 0.0
-        while True:
-            executor.spin_once(timeout_sec=0.05)
-            interrupted()
-            if log.failure:       # a match nobody can replay or score from its log is not worth playing on
+    try:     # whatever ends the match, il match tears its own node down under the watchdog below
+        try:
+            for name, argv in planned:
+                try:
+                    p = group.start(name, argv)
+                except OSError as e:          # a missing program in cmd:... or --<side>-host
+                    raise CliError(f'cannot start {name} ({argv[0]}): {e.strerror}') from None
+                sim_process = sim_process or p
+            print(f'started {len(planned)} processes (ROS_DOMAIN_ID={os.environ.get("ROS_DOMAIN_ID", "0")}), '
+                  f'logs in {group.log_dir}', flush=True)
+            expected = {name for name, _ in planned}
+            deadline = time.monotonic() + args.startup_timeout
+            last_report = 0.0
+            while True:
+                up = {(ns.rstrip('/') + '/' + n) for n, ns in node.get_node_names_and_namespaces()}
+                if expected <= up:
+                    break
+                report_dead(starting=True)
+                if sim_process.popen.poll() is not None:
+                    raise CliError(f'the simulator exited with code {sim_process.popen.returncode} before all nodes '
+                                   f'were up (not up: {sorted(expected - up)}); last lines:\n'
+                                   + ''.join(sim_process.tail(10)))
+                if time.monotonic() > deadline:
+                    raise CliError(f'nodes not up after {args.startup_timeout:.0f} s: {sorted(expected - up)}')
+                if time.monotonic() - last_report > 5.0:
+                    print(f'waiting for nodes: {len(expected & up)}/{len(expected)} up', flush=True)
+                    last_report = time.monotonic()
+                executor.spin_once(timeout_sec=0.1)
+                interrupted()
+            print(f'all {len(expected)} nodes up', flush=True)
+            # the simulator starts the match once /world has its observer (wait_for_observers): subscribing only
+            # now keeps it from playing while a node is not up, which would end in this script's error anyway
+            node.create_subscription(String, contract.WORLD_TOPIC, keep(WorldState, on_world), topic_qos('world'))
+            t0, c0, last_print, last_check = time.monotonic(), None, 0.0, 0.0
+            while True:
+                executor.spin_once(timeout_sec=0.05)
+                interrupted()
+                if log.failure:       # a match nobody can replay or score from its log is not worth playing on
+                    raise CliError(log.failure)
+                now = time.monotonic()
+                # a cycle brings ~50 messages, each its own spin_once: look at the processes ten times a second
+                if now - last_check < 0.1:
+                    continue
+                last_check = now
+                if sim_process.popen.poll() is not None:
+                    break
+                report_dead()
+                note_restarted_up()
+                g = state['game']
+                if g is not None and now - last_print >= 2.0:
+                    if c0 is None:
+                        t0, c0 = now, g.cycle
+                    rate = (g.cycle - c0) / max(now - t0, 1e-6)
+                    print(f'cycle {g.cycle:5d}  half {g.half}  {g.play_mode:15s}  score {g.score_left}:{g.score_right}'
+                          f'  {rate:6.1f} cycles/s', flush=True)
+                    last_print = now
+            end = time.monotonic() + 0.5          # drain what the simulator published last
+            while time.monotonic() < end:
+                executor.spin_once(timeout_sec=0.05)
+                interrupted()
+            if log.failure:
                 raise CliError(log.failure)
-            now = time.monotonic()
-            # a cycle brings ~50 messages, each its own spin_once: look at the processes ten times a second
-            if now - last_check < 0.1:
-                continue
-            last_check = now
-            if sim_process.popen.poll() is not None:
-                break
-            report_dead()
-            note_restarted_up()
-            g = state['game']
-            if g is not None and now - last_print >= 2.0:
-                if c0 is None:
-                    t0, c0 = now, g.cycle
-                rate = (g.cycle - c0) / max(now - t0, 1e-6)
-                print(f'cycle {g.cycle:5d}  half {g.half}  {g.play_mode:15s}  score {g.score_left}:{g.score_right}'
-                      f'  {rate:6.1f} cycles/s', flush=True)
-                last_print = now
-        end = time.monotonic() + 0.5          # drain what the simulator published last
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.05)
-            interrupted()
-        if log.failure:
-            raise CliError(log.failure)
-        if sim_process.popen.returncode != 0:
-            print(f'the simulator exited with code {sim_process.popen.returncode}; last lines:\n'
-                  + ''.join(sim_process.tail(10)), flush=True)
-    except KeyboardInterrupt:
-        was_interrupted = True
-        print('interrupted: stopping every process', flush=True)
-    finally:
-        group.stop_all()
-        log.close()
-    try:
+            if sim_process.popen.returncode != 0:
+                print(f'the simulator exited with code {sim_process.popen.returncode}; last lines:\n'
+                      + ''.join(sim_process.tail(10)), flush=True)
+        except KeyboardInterrupt:
+            was_interrupted = True
+            print('interrupted: stopping every process', flush=True)
+        finally:
+            group.stop_all()
+            log.close()
         g = state['game']
         if g is None and was_interrupted:
             print('interrupted before the simulator had sent a game state: no match was played', flush=True)
