@@ -76,6 +76,7 @@ def test_a_short_3v3_match_with_an_external_layer_keeps_the_rules(tmp_path):
     result = json.loads(out.strip().splitlines()[-1])
     assert result['cycles'] == 300 and result['log'] == str(log)
     assert result['inputs_without_messages'] == {}        # every node took every one of its inputs
+    assert result['waits_ran_out'] == {}                  # and had every one in time: the seed's own match
     records = [json.loads(line) for line in log.read_text().splitlines()]
     cycles = [r['cycle'] for r in records]
     assert cycles == sorted(cycles) and cycles[-1] == 300 and len(set(cycles)) == len(cycles)
@@ -102,15 +103,32 @@ def test_a_short_3v3_match_with_an_external_layer_keeps_the_rules(tmp_path):
         assert 'no percept for over' not in text and 'no team strategy' not in text, (node_log.name, text[-2000:])
 
 
-def test_the_same_seed_gives_the_same_match(tmp_path):
+def test_the_same_seed_gives_the_same_match_though_nodes_stall(tmp_path):
     """Sync mode is reproducible: two matches with one seed, run at the same time (so scheduled differently),
-    have the same ground truth at every cycle, across a half-time and every layer's decisions."""
+    have the same ground truth at every cycle, across a half-time and every layer's decisions, though in the
+    second a skill node, an individual-strategy node and a captain each stall for 1.5 s (SIGSTOP), longer than
+    a wait of the simulator's used to be (1 s) and than the nodes' own waits (0.5 s)."""
     logs = [tmp_path / f'run{i}.jsonl' for i in (1, 2)]
     procs = [il('--players', '3', '--half-time', '120', '--seed', '4', '--log', str(log),
                 '--json', env_domain=fresh_domain()) for log in logs]
+    read_until(procs[1], 'play_on')                 # a progress line: past the kick-off
+    for module, namespace in (('il_skills.node', '/left/p1'), ('il_individual.node', '/right/p2'),
+                              ('il_team.node', '/left')):
+        pid = node_pid(procs[1], module, namespace)
+        os.kill(pid, signal.SIGSTOP)
+        try:
+            time.sleep(1.5)
+        finally:
+            os.kill(pid, signal.SIGCONT)
+        time.sleep(0.5)
+    assert procs[1].poll() is None                  # the stalls were in the match, not after it
+    results = []
     for proc in procs:
         out, _ = proc.communicate(timeout=240)
         assert proc.returncode == 0, out[-3000:]
+        results.append(json.loads(out.strip().splitlines()[-1]))
+        assert 'not reproducible' not in out, out[-3000:]
+    assert [r['waits_ran_out'] for r in results] == [{}, {}]
     truths = [ground_truth(log) for log in logs]
     assert len(truths[0]) == 241 and truths[0][-1]['cycle'] == 240
     assert first_difference(*truths) is None, first_difference(*truths)
@@ -149,13 +167,29 @@ def test_ctrl_c_while_the_nodes_start_is_an_interruption_not_an_error():
 
 
 def test_a_node_killed_mid_match_is_reported_and_the_match_finishes():
+    """The match goes on without a killed node, and says that it is no replay of its seed once a node has
+    waited in vain: here a skill node whose individual-strategy node stalls for longer than that wait."""
     proc = il('--players', '2', '--half-time', '120', '--json', env_domain=fresh_domain())
-    read_until(proc, 'all ')
+    read_until(proc, 'cycle ')
+    read_until(proc, 'cycle ')                      # the second progress line: the match is under way
     os.kill(node_pid(proc, 'il_individual.node', '/left/p2'), signal.SIGKILL)
+    stalled = node_pid(proc, 'il_individual.node', '/right/p1')
+    os.kill(stalled, signal.SIGSTOP)
+    try:
+        time.sleep(3.0)                             # its skill node waits 2 s (half the command timeout)
+    finally:
+        os.kill(stalled, signal.SIGCONT)
     out, _ = proc.communicate(timeout=200)
     assert proc.returncode == 0, out
     assert 'node /left/p2/individual exited with code -9' in out
-    assert json.loads(out.strip().splitlines()[-1])['cycles'] == 240
+    result = json.loads(out.strip().splitlines()[-1])
+    assert result['cycles'] == 240
+    ran_out = result['waits_ran_out']
+    assert ran_out['/right/p1/skills'] == {'request': 1}, out
+    # the killed node's skill node may have waited for it once; the stalled node catching up may have acted
+    # on a percept before the command it replays
+    assert set(ran_out) <= {'/right/p1/skills', '/left/p2/skills', '/right/p1/individual'}, out
+    assert 'not reproducible from seed 0: waits ran out' in out and "/right/p1/skills {'request': 1}" in out
 
 
 def test_a_killed_skill_node_is_restarted_and_plays_again():

@@ -10,6 +10,7 @@ from il_cli.processes import python_node
 from il_msgs_py import contract
 from il_msgs_py.messages import Command, SimStats, SkillRequest, WorldModelSummary, WorldState
 from il_msgs_py.qos import topic_qos
+from il_skills.node import REQUEST_STALE_CYCLES
 
 pytestmark = [pytest.mark.node, pytest.mark.timeout(180)]
 
@@ -40,26 +41,31 @@ def test_each_requested_skill_drives_the_player(ros_graph):
     g.start('/sim', python_node('il_sim.node', 'sim', '', {
         'players_left': 2, 'players_right': 1, 'seed': 2, 'command_timeout': 0.3, 'kick_off_wait': 100000,
         'wait_for_players': 1, 'half_time': 100000}))
-    # the requests below are stamped with cycle 0, so the skill node's wait for each cycle's request runs out:
-    # its timeout is kept under the simulator's command timeout, as `il match` does
-    g.start('/left/p1/skills', python_node('il_skills.node', 'skills', '/left/p1',
-                                           {'side': 'left', 'unum': 1, 'input_timeout': 0.1}))
+    # this test is the individual-strategy node: a request every cycle, stamped with the next cycle
+    skills = g.start('/left/p1/skills', python_node('il_skills.node', 'skills', '/left/p1',
+                                                    {'side': 'left', 'unum': 1, 'input_timeout': 0.1}))
     g.spin_until(lambda: {'/sim', '/left/p1/skills'} <= g.node_names(), timeout=60, what='nodes up')
-    box = {'commands': []}
+    box = {'commands': [], 'asked': None, 'served': []}
+    requests = g.node.create_publisher(String, contract.skill_topic('left', 1), topic_qos('skill'))
+
+    def on_summary(m):
+        summary = box['summary'] = WorldModelSummary.decode(m)
+        box['served'].append((summary.cycle, summary.skill))
+        if box['asked'] is not None:
+            box['last_request'] = summary.cycle + 1
+            requests.publish(SkillRequest(cycle=summary.cycle + 1, skill=box['asked'][0], args=box['asked'][1]).encode())
     g.node.create_subscription(String, contract.command_topic('left', 1),
                                lambda m: box['commands'].append(Command.decode(m)), topic_qos('command'))
-    g.node.create_subscription(String, contract.world_model_topic('left', 1),
-                               lambda m: box.__setitem__('summary', WorldModelSummary.decode(m)), topic_qos('world_model'))
+    g.node.create_subscription(String, contract.world_model_topic('left', 1), on_summary, topic_qos('world_model'))
     g.node.create_subscription(String, contract.WORLD_TOPIC,
                                lambda m: box.__setitem__('world', WorldState.decode(m)), topic_qos('world'))
     g.node.create_subscription(String, contract.SIM_STATS_TOPIC,
                                lambda m: box.__setitem__('stats', SimStats.decode(m)), topic_qos('sim_stats'))
-    requests = g.node.create_publisher(String, contract.skill_topic('left', 1), topic_qos('skill'))
     g.spin_until(lambda: requests.get_subscription_count() > 0, what='the skill node to subscribe')
 
     def ask(skill, args, expect, cycles=8):
         box['commands'].clear()
-        requests.publish(SkillRequest(cycle=0, skill=skill, args=args).encode())
+        box['asked'] = (skill, args)
         g.spin_until(lambda: len(box['commands']) >= cycles and box.get('summary') is not None
                      and box['summary'].skill == skill, timeout=30, what=f'{skill} commands')
         kinds = {type(c.body).__name__.lower() if c.body else 'none' for c in box['commands'][-cycles + 2:]}
@@ -74,5 +80,14 @@ def test_each_requested_skill_drives_the_player(ros_graph):
     ask('intercept', {}, {'dash', 'turn', 'none'})
     ask('mark', {}, {'dash', 'turn', 'none'})
     ask('anticipate', {}, {'dash', 'turn', 'none'})
+    # the requests stop (an individual-strategy node gone): the last one is served for REQUEST_STALE_CYCLES
+    # more cycles, then the player holds, and the node says so once
+    box['asked'] = None
+    g.spin_until(lambda: box['summary'].cycle > box['last_request'] + REQUEST_STALE_CYCLES + 5, timeout=30,
+                 what='cycles without requests')
+    after = [(c, skill) for c, skill in box['served'] if c > box['last_request']]
+    assert {skill for c, skill in after if c <= box['last_request'] + REQUEST_STALE_CYCLES} == {'anticipate'}
+    assert {skill for c, skill in after if c > box['last_request'] + REQUEST_STALE_CYCLES} == {'hold'}
+    assert skills.log_path.read_text().count(f'no skill request since cycle {box["last_request"]}') == 1
     ask('hold', {}, {'turn', 'none'})
     assert box['stats'].commands_applied > 40

@@ -66,8 +66,9 @@ def add_parser(sub) -> None:
                         'realtime: 10 cycles a second, as the soccer server (default sync)')
     p.add_argument('--seed', type=seed_flag, default=0,
                    help='seed of the match: in sync mode the same seed gives the same match (default 0)')
-    p.add_argument('--command-timeout', type=float, default=1.0,
-                   help="sync mode: the simulator's longest wait for the players' commands, s (default 1)")
+    p.add_argument('--command-timeout', type=float, default=4.0,
+                   help="sync mode: the simulator's longest wait for the players' commands, s; each player node "
+                        "waits for its own inputs half as long (default 4)")
     for side, team in (('left', 'learned'), ('right', 'scripted')):
         p.add_argument(f'--{side}', choices=sorted(TEAMS), default=team, help=f'the {side} team (default {team})')
         p.add_argument(f'--{side}-host', default='', metavar='PREFIX',
@@ -158,9 +159,10 @@ def plan(args, keys_dir: Path) -> list[tuple[str, list[str]]]:
     keys_dir/<side>-p<n>.key: the simulator refuses commands not signed with it."""
     n = args.players
     captain = min(6, n)
-    # a player node's longest wait for a cycle's inputs: in sync mode, well inside the simulator's command
-    # timeout; in real time, well inside a cycle
-    input_timeout = min(0.5, args.command_timeout / 2) if args.mode == 'sync' else 0.04
+    # a player node's longest wait for a cycle's inputs: in sync mode, long enough that only a node dead or hung
+    # makes it run out (a match reproduces its seed only while none does), and well inside the simulator's
+    # command timeout, so that a live skill node still gets its command in; in real time, well inside a cycle
+    input_timeout = args.command_timeout / 2 if args.mode == 'sync' else 0.04
     teams = sides(args)
     # the percept readers the simulator waits for before cycle 0: every built-in node reads its player's
     # (an external node may not)
@@ -250,6 +252,18 @@ def inputs_without_messages(group: ProcessGroup, teams: list[Side]) -> dict[str,
     return out
 
 
+def waits_ran_out(group: ProcessGroup, sim_timeouts: int) -> dict[str, dict[str, int]]:
+    """node name -> input -> the waits for it that ran out, by the count each il node logs as it exits, and
+    '/sim' -> 'command' -> the cycles the simulator stepped without every command; only the non-zero ones. In
+    sync mode the match reproduces its seed only if this is empty."""
+    out = {'/sim': {'command': sim_timeouts}} if sim_timeouts else {}
+    for node in {n.log_path: n for n in group.nodes}.values():   # a restarted node: its last process
+        ran_out = {name: count for name, count in (node.waits_ran_out() or {}).items() if count}
+        if ran_out:
+            out[node.name] = ran_out
+    return out
+
+
 def run(args) -> int:
     import rclpy
     from rclpy.node import Node
@@ -257,7 +271,7 @@ def run(args) -> int:
 
     from il_msgs_py import node_main
     from il_msgs_py.messages import (CaptainDecision, Command, ContractError, GameState, IndividualDecision,
-                                     TeamStrategy, WorldState)
+                                     SimStats, TeamStrategy, WorldState)
     from il_msgs_py.qos import topic_qos
 
     _check(args)
@@ -347,6 +361,8 @@ def run(args) -> int:
 
     node.create_subscription(String, contract.GAME_TOPIC, keep(GameState, lambda g: state.update(game=g)),
                              topic_qos('game'))
+    node.create_subscription(String, contract.SIM_STATS_TOPIC, keep(SimStats, lambda t: state.update(stats=t)),
+                             topic_qos('sim_stats'))
     for side in contract.SIDES:
         node.create_subscription(String, contract.strategy_topic(side), keep(
             TeamStrategy, lambda t: strategy.setdefault(t.side, {}).update(formation=t.formation)),
@@ -445,6 +461,11 @@ def run(args) -> int:
         for name, topics in silent.items():
             print(f'{name} took no valid message on {", ".join(topics)} in {g.cycle} cycles (its own count): '
                   f'its publisher never reached it, or sent nothing valid', flush=True)
+        ran_out = waits_ran_out(group, state['stats'].waited_timeouts if 'stats' in state else 0)
+        if args.mode == 'sync' and ran_out:
+            print(f'not reproducible from seed {args.seed}: waits ran out (a node stalled, hung or died), and a '
+                  f'rerun may differ from the first of them on: '
+                  + '; '.join(f'{name} {counts}' for name, counts in ran_out.items()), flush=True)
         # an interrupted match's score is not a result: a line and an exit code (130, as a shell's) of its own
         head = 'interrupted: score' if was_interrupted else 'final score'
         print(f'{head} {g.score_left}:{g.score_right} after {g.cycle} cycles ({g.play_mode}); log {log.path}',
@@ -455,7 +476,8 @@ def run(args) -> int:
                 print(f'wrote {path}', flush=True)
         if args.json:
             print(json.dumps({'score': [g.score_left, g.score_right], 'cycles': g.cycle, 'log': str(log.path),
-                              'interrupted': was_interrupted, 'inputs_without_messages': silent}), flush=True)
+                              'interrupted': was_interrupted, 'inputs_without_messages': silent,
+                              'waits_ran_out': ran_out}), flush=True)
         return 130 if was_interrupted else 0
     finally:
         # faulthandler's watchdog is a C thread: it fires even while the main thread holds the GIL in C++

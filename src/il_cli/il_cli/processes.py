@@ -12,7 +12,9 @@ from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 
+# the counts every il node logs as it exits (il_msgs_py.node_main.run)
 _ACCEPTED = re.compile(r"\]: accepted (\{[^}]*\}); rejected")
+_RAN_OUT = re.compile(r"\]: waits for inputs that ran out: (\{[^}]*\})")
 
 
 @dataclass
@@ -34,18 +36,26 @@ class NodeProcess:
         """The messages this node took per input topic, from the summary every il node logs as it exits
         (il_msgs_py.rejections: "accepted {'percept': 300, 'skill': 0}; ..."), the last one in its log; None
         for a node that logged none (an external node, one that was killed)."""
+        return self._last_counts(_ACCEPTED)
+
+    def waits_ran_out(self) -> dict[str, int] | None:
+        """Per input, the waits for it that ran out (il_msgs_py.node_main.CycleInputs), as this node logged
+        them on exit, the last time in its log; None as for inputs_taken."""
+        return self._last_counts(_RAN_OUT)
+
+    def _last_counts(self, pattern: re.Pattern) -> dict[str, int] | None:
         try:
             with open(self.log_path, errors='replace') as f:
-                found = [m for m in map(_ACCEPTED.search, f) if m]
+                found = [m for m in map(pattern.search, f) if m]
         except OSError:
             return None
         if not found:
             return None
         try:
-            taken = ast.literal_eval(found[-1].group(1))
+            counts = ast.literal_eval(found[-1].group(1))
         except (ValueError, SyntaxError):
             return None
-        return taken if isinstance(taken, dict) else None
+        return counts if isinstance(counts, dict) else None
 
 
 def python_node(module: str, node_name: str, namespace: str, params: dict) -> list[str]:

@@ -128,9 +128,10 @@ class IndividualNode(Node):
         if self.wm.play_mode == 'time_over':      # the match is over: no more percepts is what should happen
             return
         if self.last_percept_wall is not None and time.monotonic() - self.last_percept_wall > STALE_S:
-            self.say_once('stale', f'no percept for over {STALE_S} s: the world model is stale, '
-                          f'asking the skill node to hold')
-            self.skill_pub.publish(SkillRequest(cycle=self.wm.cycle, skill='hold', args={}).encode())
+            # no 'hold' request: sent on wall time, it could take the place of a request that the skill node has
+            # not acted on yet; the skill node holds by itself once its latest request is REQUEST_STALE_CYCLES old
+            self.say_once('stale', f'no percept for over {STALE_S} s: the world model is stale (the simulator '
+                          f'gone, or waiting for a slow player); sending no requests')
         else:
             self.say_once.forget('stale')
 

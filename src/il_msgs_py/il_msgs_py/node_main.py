@@ -141,8 +141,10 @@ class CycleInputs:
     needs)` calls `on_ready(percept)` as soon as each needed stream has a message of at least the cycle named,
     or after `timeout_s` of wall time, or when the next percept comes first. A stream is only waited for while
     something publishes on it (a matched publisher), and not again after a timeout until its next message: a
-    dead node costs one timeout, not one per cycle. In real-time mode the same wait keeps a node from acting
-    on the last cycle's input."""
+    dead node costs one timeout, not one per cycle. A wait that runs out is counted (`timeouts`, logged as the
+    node exits and read by il match) and the first one of each stream is logged with its cycle: from there on
+    a sync-mode match may differ from another with the same seed. In real-time mode the same wait keeps a node
+    from acting on the last cycle's input."""
 
     KEEP = 8            # messages kept per stream (a few cycles back)
 
@@ -150,6 +152,8 @@ class CycleInputs:
         if not timeout_s > 0:
             raise ValueError(f'input_timeout must be > 0 s, got {timeout_s}')
         self.on_ready = on_ready
+        self.timeout_s = timeout_s
+        self.say_once = SayOnce(node.get_logger().warning)
         self.streams: dict[str, dict[int, object]] = {}
         self.subscriptions = {}
         self.live: dict[str, bool] = {}
@@ -202,6 +206,9 @@ class CycleInputs:
             if max(self.streams[name], default=-1) < c:
                 self.live[name] = False
                 self.timeouts[name] += 1
+                self.say_once(name, f'no {name} of cycle {c} in time ({self.timeout_s} s, or the next percept '
+                              f'first): acting without it; a sync-mode match may differ from here on from '
+                              f'another with the same seed (further ones are counted)')
         self._fire()
 
     def _fire(self) -> None:

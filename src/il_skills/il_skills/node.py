@@ -4,8 +4,9 @@ It keeps the player's world model from its own percepts, runs the skill the indi
 for on /<side>/p<n>/skill (with its arguments, and anything to say), and publishes the command to the
 simulator, plus what it believes on /<side>/p<n>/world_model. While an individual-strategy node drives it, it
 acts on a cycle once that cycle's request is in (or after `input_timeout`), so that it acts on this cycle's
-decision and a sync-mode match is reproducible. Without a valid request it holds its position facing the ball
-and says why, once. Only numpy at run time: the learned skills are exported weights, never torch.
+decision and a sync-mode match is reproducible. Without a valid request, or with none newer than
+REQUEST_STALE_CYCLES (its individual-strategy node gone, or deaf to the simulator), it holds its position facing
+the ball and says why, once. Only numpy at run time: the learned skills are exported weights, never torch.
 """
 from __future__ import annotations
 
@@ -26,6 +27,9 @@ from .nets import WeightsError
 from .skills import registry
 from .skills.base import SkillError, hold
 from .world_model import WorldModel
+
+# an individual-strategy node sends a request every cycle: one this many cycles old is not its decision any more
+REQUEST_STALE_CYCLES = 10
 
 class SkillNode(Node):
     def __init__(self):
@@ -111,6 +115,11 @@ class SkillNode(Node):
         if self.request is None:
             self.say_once('no-request', 'no skill request yet: holding position, facing the ball')
             return hold(self.wm), 'hold'
+        if self.wm.cycle - self.request.cycle > REQUEST_STALE_CYCLES:
+            self.say_once('stale-request', f'no skill request since cycle {self.request.cycle} (over '
+                          f'{REQUEST_STALE_CYCLES} cycles): holding position, facing the ball')
+            return hold(self.wm), 'hold'
+        self.say_once.forget('stale-request')
         name = self.request.skill
         try:
             return self.skills[name].act(self.wm, self.request.args), name
