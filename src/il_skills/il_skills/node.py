@@ -31,6 +31,7 @@ from .world_model import WorldModel
 # an individual-strategy node sends a request every cycle: one this many cycles old is not its decision any more
 REQUEST_STALE_CYCLES = 10
 
+
 class SkillNode(Node):
     def __init__(self):
         super().__init__('skills')
