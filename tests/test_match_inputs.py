@@ -87,3 +87,7 @@ def test_a_third_party_layer_publishing_on_the_wrong_topic_is_named_at_the_end(r
     assert '/right/p2/skills took no valid message on skill in 60 cycles' in out
     result = json.loads(out.strip().splitlines()[-1])
     assert result['inputs_without_messages'] == {'/right/p1/skills': ['skill'], '/right/p2/skills': ['skill']}
+    # a match cut short by --cycles ends in play_on; its nodes are stopped as its last cycle comes out, before
+    # they could take the silence after it for a simulator gone
+    for node_log in (tmp_path / 'm.run' / 'logs').glob('*.log'):
+        assert 'no percept for over' not in node_log.read_text(), node_log.name

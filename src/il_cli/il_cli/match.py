@@ -414,6 +414,7 @@ def run(args) -> int:
             # now keeps it from playing while a node is not up, which would end in this script's error anyway
             node.create_subscription(String, contract.WORLD_TOPIC, keep(WorldState, on_world), topic_qos('world'))
             t0, c0, last_print, last_check = time.monotonic(), None, 0.0, 0.0
+            over = False            # the simulator has published its last cycle
             while True:
                 executor.spin_once(timeout_sec=0.05)
                 interrupted()
@@ -426,9 +427,15 @@ def run(args) -> int:
                 last_check = now
                 if sim_process.popen.poll() is not None:
                     break
-                report_dead()
-                note_restarted_up()
                 g = state['game']
+                if not over and g is not None and (g.play_mode == 'time_over' or 0 < args.cycles <= g.cycle):
+                    # the last cycle is out: the players have nothing left to act on. Stopped now, not once the
+                    # simulator has exited (about a second later), they take no silence for a simulator gone
+                    over = True
+                    group.interrupt(keep=sim_process)
+                if not over:
+                    report_dead()
+                    note_restarted_up()
                 if g is not None and now - last_print >= 2.0:
                     if c0 is None:
                         t0, c0 = now, g.cycle

@@ -105,6 +105,15 @@ class ProcessGroup:
     def alive(self) -> list[NodeProcess]:
         return [n for n in self.nodes if n.popen.poll() is None]
 
+    def interrupt(self, keep: NodeProcess) -> None:
+        """SIGINT to every live process but `keep`, without waiting; stop_all then waits for them."""
+        for node in self.alive():
+            if node is not keep:
+                try:
+                    os.kill(node.popen.pid, signal.SIGINT)
+                except ProcessLookupError:
+                    pass
+
     def stop_all(self, grace_s: float = 3.0) -> None:
         """SIGINT (the nodes exit cleanly on it), then SIGTERM, then SIGKILL, each to the PID we started."""
         for sig, wait in ((signal.SIGINT, grace_s), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
