@@ -28,6 +28,7 @@ def test_two_matches_at_once_in_domains_of_their_own(tmp_path):
     row = table['random:chase']
     assert (row['matches'], row['played'], row['failed']) == (2, 2, 0)
     assert row['wins'] + row['draws'] + row['losses'] == 2
+    assert row['not_reproducible'] == 0                             # each match is its seed's own
     domains = [int(d) for d in re.findall(r'on ROS_DOMAIN_ID=(\d+)', out.stderr)]
     # both started before either finished (--jobs 2), so they must differ, and neither is the tournament's own
     assert len(domains) == 2 and len(set(domains)) == 2, out.stderr
@@ -67,13 +68,23 @@ def test_ctrl_c_stops_the_running_match_and_every_node_it_started(tmp_path):
     assert alive(started) == set()
 
 
-def test_the_score_is_read_from_the_match_output_even_after_a_failed_teardown_but_not_if_interrupted():
-    from il_cli.tournament import final_score
-    result = '{"score": [2, 0], "cycles": 600, "log": "x.jsonl", "interrupted": false, "inputs_without_messages": {}}'
-    assert final_score(f'cycle   598  half 2  play_on  score 2:0\n{result}\n') == [2, 0]
+def test_the_result_is_read_from_the_match_output_even_after_a_failed_teardown_but_not_if_interrupted():
+    from il_cli.tournament import match_result
+    result = ('{"score": [2, 0], "cycles": 600, "log": "x.jsonl", "interrupted": false, "inputs_without_messages": {}, '
+              '"waits_ran_out": {}}')
+    assert match_result(f'cycle   598  half 2  play_on  score 2:0\n{result}\n')['score'] == [2, 0]
     # il match's watchdog ended a hang in ROS's teardown after the result: still played to the end
-    assert final_score(f'{result}\nTimeout (0:00:20)!\nThread 0x7f29 (most recent call first):\n  File "x"\n') == [2, 0]
+    assert match_result(f'{result}\nTimeout (0:00:20)!\nThread 0x7f29 (most recent call first):\n  File "x"\n')[
+        'score'] == [2, 0]
     for unfinished in ('', 'waiting for nodes: 45/47 up\nil match: error: nodes not up after 120 s: [...]\n',
                        '{"score": [1]}', '{"score": "2:0"}', '{"score": [-1, 0]}', '{"cycles": 600}',
                        '{"score": [1, 0], "cycles": 310, "interrupted": true}'):
-        assert final_score(unfinished) is None, unfinished
+        assert match_result(unfinished) is None, unfinished
+
+
+def test_the_table_counts_the_matches_that_are_not_their_seeds_own():
+    from il_cli.tournament import table
+    played = [{'left': 'a', 'right': 'b', 'seed': s, 'score': [1, 0], 'reproducible': s != 1} for s in range(3)]
+    failed = {'left': 'a', 'right': 'b', 'seed': 3, 'score': None, 'reproducible': False}
+    row = table(played + [failed])['a:b']
+    assert (row['played'], row['failed'], row['not_reproducible']) == (3, 1, 1)

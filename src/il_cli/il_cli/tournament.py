@@ -48,11 +48,11 @@ def pairings(text: str) -> list[tuple[str, str]]:
     return out
 
 
-def final_score(output: str) -> list[int] | None:
-    """The score from the output of `il match --json`: its last JSON line, printed once the match is over
+def match_result(output: str) -> dict | None:
+    """The result from the output of `il match --json`: its last JSON line, printed once the match is over
     (before ROS's teardown, which on rare occasions hangs in rclpy's logging shutdown and is then ended by
     il match's watchdog, exit code 1, its traceback after that line); None when the match did not finish
-    (also when it was interrupted: its line says so)."""
+    (also when it was interrupted: its line says so) or the line holds no valid score."""
     for line in reversed(output.splitlines()):
         try:
             result = json.loads(line)
@@ -62,13 +62,14 @@ def final_score(output: str) -> list[int] | None:
         if result.get('interrupted'):
             return None
         if isinstance(score, list) and len(score) == 2 and all(isinstance(g, int) and g >= 0 for g in score):
-            return score
+            return result
     return None
 
 
 def table(results: list[dict]) -> dict:
     """Per pairing: wins, draws, losses (of the left team), goals for and against, mean goal difference with
-    a 95% interval (normal approximation)."""
+    a 95% interval (normal approximation), and how many of the matches played are not their seed's own (a
+    wait for a command or an input ran out: a rerun of the tournament may differ there)."""
     rows = {}
     for r in results:
         key = f"{r['left']}:{r['right']}"
@@ -85,7 +86,8 @@ def table(results: list[dict]) -> dict:
                     'goals_for': sum(r['score'][0] for r in rs if r['score']),
                     'goals_against': sum(r['score'][1] for r in rs if r['score']),
                     'goal_diff_mean': round(mean, 3), 'goal_diff_interval': [round(mean - half, 3), round(mean + half, 3)],
-                    'failed': len(rs) - n}
+                    'failed': len(rs) - n, 'not_reproducible': sum(r['score'] is not None and not r['reproducible']
+                                                                   for r in rs)}
     return out
 
 
@@ -134,7 +136,8 @@ def run(args) -> int:
             lo, hi = r['goal_diff_interval']
             print(f"{key:24s} {r['wins']:3d} {r['draws']:3d} {r['losses']:3d} {r['goals_for']:4d} "
                   f"{r['goals_against']:4d}  {r['goal_diff_mean']:+.2f} [{lo:+.2f}, {hi:+.2f}]"
-                  + (f"  ({r['failed']} failed)" if r['failed'] else ''))
+                  + (f"  ({r['failed']} failed)" if r['failed'] else '')
+                  + (f"  ({r['not_reproducible']} not reproducible)" if r['not_reproducible'] else ''))
     return 130 if interrupted else 0
 
 
@@ -159,14 +162,19 @@ def play(pending: list, running: list, results: list, at_once: int, progress) ->
             if job['proc'].poll() is None:
                 continue
             running.remove(job)
-            score = final_score(job['out'].read_text(errors='replace'))
+            result = match_result(job['out'].read_text(errors='replace'))
             code = job['proc'].returncode
-            results.append({'left': job['left'], 'right': job['right'], 'seed': job['seed'], 'score': score})
+            score = result['score'] if result is not None else None
+            reproducible = result is not None and not result.get('waits_ran_out')
+            results.append({'left': job['left'], 'right': job['right'], 'seed': job['seed'], 'score': score,
+                            'reproducible': reproducible})
             see = f"(see {job['out']})"
             if score is None:
                 outcome = f'FAILED {see}'
             else:
                 outcome = '%d:%d' % tuple(score)
+                if not reproducible:
+                    outcome += f'  (not reproducible from its seed: waits ran out {see})'
                 if code:        # played to the end all the same: ROS's teardown after the result failed
                     outcome += f'  (il match exited with code {code} after the match {see})'
             print(f"[{len(results)}/{total}] {job['left']} v {job['right']} seed {job['seed']}: {outcome}"

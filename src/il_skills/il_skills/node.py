@@ -70,7 +70,8 @@ class SkillNode(Node):
         if self.wm.play_mode == 'time_over':      # the match is over: no more percepts is what should happen
             return
         if self.last_percept_wall is not None and time.monotonic() - self.last_percept_wall > STALE_S:
-            self.say_once('stale', f'no percept for over {STALE_S} s: is the simulator gone? holding still')
+            self.say_once('stale', f'no percept for over {STALE_S} s: is the simulator gone (or waiting for a '
+                          f'slow player)? holding still')
         else:
             self.say_once.forget('stale')
 
