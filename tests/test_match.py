@@ -106,8 +106,9 @@ def test_a_short_3v3_match_with_an_external_layer_keeps_the_rules(tmp_path):
 def test_the_same_seed_gives_the_same_match_though_nodes_stall(tmp_path):
     """Sync mode is reproducible: two matches with one seed, run at the same time (so scheduled differently),
     have the same ground truth at every cycle, across a half-time and every layer's decisions, though in the
-    second a skill node, an individual-strategy node and a captain each stall for 1.5 s (SIGSTOP), longer than
-    a wait of the simulator's used to be (1 s) and than the nodes' own waits (0.5 s)."""
+    second a skill node, an individual-strategy node and a captain each stall for 1.2 s (SIGSTOP), longer than
+    a wait of the simulator's used to be (1 s) and than the nodes' own waits (0.5 s), and well inside the
+    nodes' 2 s now: a stalled node may have waited a while already, and needs time to catch up."""
     logs = [tmp_path / f'run{i}.jsonl' for i in (1, 2)]
     procs = [il('--players', '3', '--half-time', '120', '--seed', '4', '--log', str(log),
                 '--json', env_domain=fresh_domain()) for log in logs]
@@ -117,7 +118,7 @@ def test_the_same_seed_gives_the_same_match_though_nodes_stall(tmp_path):
         pid = node_pid(procs[1], module, namespace)
         os.kill(pid, signal.SIGSTOP)
         try:
-            time.sleep(1.5)
+            time.sleep(1.2)
         finally:
             os.kill(pid, signal.SIGCONT)
         time.sleep(0.5)

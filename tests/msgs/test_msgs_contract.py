@@ -14,7 +14,7 @@ R, BE = ReliabilityPolicy.RELIABLE, ReliabilityPolicy.BEST_EFFORT
 V, TL = DurabilityPolicy.VOLATILE, DurabilityPolicy.TRANSIENT_LOCAL
 EXPECTED_QOS = {  # from the contract as specified, independent of the table
     'clock': (R, V, 1), 'game': (R, TL, 1), 'world': (R, TL, 100), 'world_markers': (R, V, 1),
-    'sim_stats': (R, TL, 1), 'percept': (BE, V, 5), 'command': (R, V, 10), 'skill': (R, V, 5),
+    'sim_stats': (R, TL, 1), 'percept': (R, V, 5), 'command': (R, V, 10), 'skill': (R, V, 5),
     'strategy': (R, TL, 10), 'world_model': (BE, V, 5), 'decision': (BE, V, 5),
     'captain_decision': (BE, V, 5)}
 

@@ -91,8 +91,10 @@ QOS = {
     # its reader is still being matched (a reliable writer only resends what is still in its history)
     'world': QosSpec('reliable', 'transient_local', 100),
     'markers': QosSpec('reliable', 'volatile', 1),
-    # a stale percept is worthless: never retransmit
-    'percept': QosSpec('best_effort', 'volatile', 5),
+    # reliable: in sync mode a lost percept makes the player miss its cycle, the simulator wait out its command
+    # timeout and the match differ from its seed's (seen with best effort: a node stalled for 1.5 s, on a loaded
+    # machine, lost the percept sent meanwhile); a best-effort reader (sensor-data QoS) still matches
+    'percept': QosSpec('reliable', 'volatile', 5),
     'command': QosSpec('reliable', 'volatile', 10),
     'skill': QosSpec('reliable', 'volatile', 5),
     # sent every cycle and acted on the cycle after: with depth 1 a reliable writer overwrites a sample a slow
