@@ -6,6 +6,7 @@ its own, so tests never see each other's nodes, nor anything else on the machine
 import itertools
 import os
 import time
+import warnings
 
 import pytest
 import shm
@@ -41,6 +42,21 @@ def pytest_terminal_summary(terminalreporter):
     removed = shm.remove_unused(since=_SESSION_START) if shm.SHM.is_dir() else []
     if removed:
         terminalreporter.write_line(f'removed {len(removed)} unused Fast DDS shared-memory segments and ports')
+
+
+def played(returncode: int, out: str) -> dict:
+    """The result of an `il match --json` that played its match to the end: exit code 0, or 1 where, after the
+    result, il match's watchdog ended a hang in ROS's own teardown (rclpy / Fast DDS; README, "il match").
+    That hang is upstream's and rare (once in some 140 matches): it is a warning here, so that the test
+    session's summary shows each one, not a failure."""
+    from il_cli.tournament import match_result
+    result = match_result(out)
+    assert result is not None, out[-3000:]
+    if returncode != 0:
+        after = out[out.rindex('"waits_ran_out"'):]
+        assert returncode == 1 and 'Timeout (0:00:20)!' in after, out[-3000:]
+        warnings.warn(f'il match played to the end, then its watchdog ended a hang in ROS teardown:\n{after[-1500:]}')
+    return result
 
 
 def fresh_domain() -> int:

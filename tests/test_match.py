@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import fresh_domain
+from conftest import fresh_domain, played
 from match_logs import first_difference, ground_truth
 from proctree import alive, descendants
 
@@ -72,8 +72,7 @@ def test_a_short_3v3_match_with_an_external_layer_keeps_the_rules(tmp_path):
     proc = il('--players', '3', '--half-time', '150', '--seed', '3', '--log', str(log), '--json',
               '--right-individual', external, env_domain=fresh_domain())
     out, _ = proc.communicate(timeout=280)
-    assert proc.returncode == 0, out
-    result = json.loads(out.strip().splitlines()[-1])
+    result = played(proc.returncode, out)
     assert result['cycles'] == 300 and result['log'] == str(log)
     assert result['inputs_without_messages'] == {}        # every node took every one of its inputs
     assert result['waits_ran_out'] == {}                  # and had every one in time: the seed's own match
@@ -126,8 +125,7 @@ def test_the_same_seed_gives_the_same_match_though_nodes_stall(tmp_path):
     results = []
     for proc in procs:
         out, _ = proc.communicate(timeout=240)
-        assert proc.returncode == 0, out[-3000:]
-        results.append(json.loads(out.strip().splitlines()[-1]))
+        results.append(played(proc.returncode, out))
         assert 'not reproducible' not in out, out[-3000:]
     assert [r['waits_ran_out'] for r in results] == [{}, {}]
     truths = [ground_truth(log) for log in logs]
@@ -181,9 +179,8 @@ def test_a_node_killed_mid_match_is_reported_and_the_match_finishes():
     finally:
         os.kill(stalled, signal.SIGCONT)
     out, _ = proc.communicate(timeout=200)
-    assert proc.returncode == 0, out
+    result = played(proc.returncode, out)
     assert 'node /left/p2/individual exited with code -9' in out
-    result = json.loads(out.strip().splitlines()[-1])
     assert result['cycles'] == 240
     ran_out = result['waits_ran_out']
     assert ran_out['/right/p1/skills'] == {'request': 1}, out
@@ -205,7 +202,7 @@ def test_a_killed_skill_node_is_restarted_and_plays_again():
     time.sleep(6.0)                                  # well into the match
     os.kill(node_pid(proc, 'il_skills.node', '/left/p2'), signal.SIGKILL)
     out, _ = proc.communicate(timeout=250)
-    assert proc.returncode == 0, out
+    played(proc.returncode, out)
     assert 'restarted /left/p2/skills' in out
     back = [line for line in out.splitlines() if line.startswith('player left/2 plays again')]
     assert back, out

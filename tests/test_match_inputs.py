@@ -1,7 +1,6 @@
 """What `il match` says of a node's inputs: the count every il node logs as it exits, read back from its
 log, and the inputs a node took no message on (a publisher DDS never linked to it, a third-party node
 publishing on the wrong topic) named at the end of the match."""
-import json
 import os
 import signal
 import subprocess
@@ -10,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import played
 from il_cli.match import Side, inputs_without_messages
 from il_cli.processes import NodeProcess
 from il_msgs_py.messages import SkillRequest
@@ -82,10 +82,9 @@ def test_a_third_party_layer_publishing_on_the_wrong_topic_is_named_at_the_end(r
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGINT)
             proc.communicate(timeout=30)
-    assert proc.returncode == 0, out
+    result = played(proc.returncode, out)
     assert '/right/p1/skills took no valid message on skill in 60 cycles' in out
     assert '/right/p2/skills took no valid message on skill in 60 cycles' in out
-    result = json.loads(out.strip().splitlines()[-1])
     assert result['inputs_without_messages'] == {'/right/p1/skills': ['skill'], '/right/p2/skills': ['skill']}
     # a match cut short by --cycles ends in play_on; its nodes are stopped as its last cycle comes out, before
     # they could take the silence after it for a simulator gone

@@ -7,7 +7,7 @@ import subprocess
 import sys
 
 import pytest
-from conftest import fresh_domain
+from conftest import fresh_domain, played
 from match_logs import first_difference, ground_truth
 
 pytestmark = [pytest.mark.node, pytest.mark.slow, pytest.mark.timeout(400)]
@@ -23,8 +23,7 @@ def link_bytes(hosts, host: str) -> int:
 
 def result(proc) -> dict:
     out, _ = proc.communicate(timeout=300)
-    assert proc.returncode == 0, out[-3000:]
-    return json.loads(out.strip().splitlines()[-1])
+    return played(proc.returncode, out)
 
 
 def test_a_match_across_hosts_equals_the_single_host_match(tmp_path, hosts):

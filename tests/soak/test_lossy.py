@@ -1,16 +1,16 @@
 """Soak: matches over lossy links between hosts (network namespaces, tests/netns.py) with nftables dropping
 10 % and 30 % of the UDP packets at random both ways on each team's link. Every match must finish, and most
-of the players' commands must still reach the simulator (percepts are best effort and simply lost; the world
-models carry on from the last ones; commands and the strategy are reliable and resent). The learned team's
-results against the random team are printed beside that; 3 short matches a loss rate say little about them
-(a cycle with a lost command waits out the command timeout, so every cycle here costs wall-clock time)."""
+of the players' commands must still reach the simulator (percepts, commands and the strategy are reliable and
+resent). The learned team's results against the random team are printed beside that; 3 short matches a loss
+rate say little about them (a cycle with a lost command waits out the command timeout, so every cycle here
+costs wall-clock time)."""
 import json
 import re
 import subprocess
 import sys
 
 import pytest
-from conftest import fresh_domain
+from conftest import fresh_domain, played
 
 pytestmark = [pytest.mark.node, pytest.mark.slow, pytest.mark.timeout(900)]
 SEEDS = (11, 12, 13)
@@ -39,8 +39,7 @@ def test_matches_over_lossy_links_finish_and_the_learned_team_still_plays(tmp_pa
         reached = []
         for seed, (log, proc) in procs.items():
             out, _ = proc.communicate(timeout=400)
-            assert proc.returncode == 0, out[-3000:]
-            result = json.loads(out.strip().splitlines()[-1])
+            result = played(proc.returncode, out)
             assert result['cycles'] == 2 * HALF, result            # the match finished
             left, right = result['score']
             w, d, l = w + (left > right), d + (left == right), l + (left < right)
