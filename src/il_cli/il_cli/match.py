@@ -66,7 +66,7 @@ def add_parser(sub) -> None:
                         'realtime: 10 cycles a second, as the soccer server (default sync)')
     p.add_argument('--seed', type=seed_flag, default=0,
                    help='seed of the match: in sync mode the same seed gives the same match (default 0)')
-    p.add_argument('--command-timeout', type=float, default=4.0,
+    p.add_argument('--command-timeout', type=float, default=contract.SYNC_COMMAND_TIMEOUT_S,
                    help="sync mode: the simulator's longest wait for the players' commands, s; each player node "
                         "waits for its own inputs half as long (default 4)")
     for side, team in (('left', 'learned'), ('right', 'scripted')):
@@ -159,10 +159,8 @@ def plan(args, keys_dir: Path) -> list[tuple[str, list[str]]]:
     keys_dir/<side>-p<n>.key: the simulator refuses commands not signed with it."""
     n = args.players
     captain = min(6, n)
-    # a player node's longest wait for a cycle's inputs: in sync mode, long enough that only a node dead or hung
-    # makes it run out (a match reproduces its seed only while none does), and well inside the simulator's
-    # command timeout, so that a live skill node still gets its command in; in real time, well inside a cycle
-    input_timeout = args.command_timeout / 2 if args.mode == 'sync' else 0.04
+    # a player node's longest wait for a cycle's inputs, as the nodes' defaults (il_msgs_py.contract) relate them
+    input_timeout = args.command_timeout / 2 if args.mode == 'sync' else contract.REALTIME_INPUT_TIMEOUT_S
     teams = sides(args)
     # the percept readers the simulator waits for before cycle 0: every built-in node reads its player's
     # (an external node may not)

@@ -68,7 +68,7 @@ class IndividualNode(Node):
         self.declare_parameter('formations_dir', '')    # '' = the built-in formations
         self.declare_parameter('weights_dir', '')       # '' = the shipped weights
         self.declare_parameter('seed', 0)
-        self.declare_parameter('input_timeout', 0.5)    # longest wait for a cycle's inputs, wall seconds
+        self.declare_parameter('input_timeout', contract.SYNC_INPUT_TIMEOUT_S)  # longest wait for inputs, wall s
         g = lambda name: self.get_parameter(name).value  # noqa: E731
         self.side, self.unum = g('side'), int(g('unum'))
         contract.player_namespace(self.side, self.unum)

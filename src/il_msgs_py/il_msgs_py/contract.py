@@ -32,6 +32,14 @@ FASTDDS_PROFILE = Path(__file__).with_name('fastdds_profile.xml')
 # default; 232 overflows port 65535 at 64 participants). Tests and `il tournament` take their domains from it.
 SAFE_DOMAINS = (*range(1, 101), *range(215, 232))
 
+# Waits, s of wall time. In sync mode the simulator waits for the players' commands at most
+# SYNC_COMMAND_TIMEOUT_S, and a player node for its own inputs half as long: long enough that only a node dead or
+# hung makes a wait run out (a match reproduces its seed only while none does), short enough that a live skill
+# node still gets its command in. In real time a node waits well inside a cycle (il match sets it there).
+SYNC_COMMAND_TIMEOUT_S = 4.0
+SYNC_INPUT_TIMEOUT_S = SYNC_COMMAND_TIMEOUT_S / 2
+REALTIME_INPUT_TIMEOUT_S = 0.04
+
 
 def _check_side(side) -> str:
     if side not in SIDES:

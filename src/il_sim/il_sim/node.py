@@ -47,7 +47,7 @@ class SimNode(Node):
         self.declare_parameter('players_right', 11)
         self.declare_parameter('mode', 'sync')              # sync | realtime
         self.declare_parameter('cycle_period', 0.1)         # seconds of wall time per cycle in realtime mode
-        self.declare_parameter('command_timeout', 1.0)      # sync mode: longest wait for the players, seconds
+        self.declare_parameter('command_timeout', contract.SYNC_COMMAND_TIMEOUT_S)   # sync: longest wait for players, s
         self.declare_parameter('seed', 0)
         self.declare_parameter('noise_motion', True)
         self.declare_parameter('noise_kick', True)

@@ -61,7 +61,7 @@ class CaptainNode(Node):
         self.declare_parameter('decision_period', 100)     # cycles between decisions
         self.declare_parameter('formations_dir', '')       # '' = the built-in formations
         self.declare_parameter('seed', 0)
-        self.declare_parameter('input_timeout', 0.5)    # longest wait for the command replayed, wall seconds
+        self.declare_parameter('input_timeout', contract.SYNC_INPUT_TIMEOUT_S)  # longest wait for the command, wall s
         g = lambda name: self.get_parameter(name).value  # noqa: E731
         self.side, self.unum = g('side'), int(g('captain'))
         if not 1 <= self.unum <= contract.MAX_PLAYERS:

@@ -1,0 +1,49 @@
+"""What `ros2 param list` and `ros2 param get` show of each node started by hand with its defaults: the
+parameters the READMEs document, and waits that tolerate what `il match` tolerates (a match started node by
+node, as the README's "Running nodes by hand", reproduces its seed through the same stalls)."""
+from rclpy.parameter import parameter_value_to_python
+from rclpy.parameter_client import AsyncParameterClient
+
+from il_cli.main import build_parser
+from il_cli.processes import python_node
+
+# (fully qualified node name, module, node name, namespace, parameters given): one player's nodes and the
+# simulator, given only what the README's commands give
+NODES = (
+    ('/sim', 'il_sim.node', 'sim', '', {'players_left': 1, 'players_right': 0, 'wait_for_players': 1}),
+    ('/left/p1/skills', 'il_skills.node', 'skills', '/left/p1', {'side': 'left', 'unum': 1}),
+    ('/left/p1/individual', 'il_individual.node', 'individual', '/left/p1', {'side': 'left', 'unum': 1}),
+    ('/left/captain', 'il_team.node', 'captain', '/left', {'side': 'left', 'captain': 1}),
+)
+DOCUMENTED = {
+    '/sim': {'players_left', 'players_right', 'mode', 'cycle_period', 'command_timeout', 'seed', 'half_time',
+             'wait_for_players', 'wait_for_readers', 'keys_dir'},
+    '/left/p1/skills': {'side', 'unum', 'weights_dir', 'key_file', 'input_timeout'},
+    '/left/p1/individual': {'side', 'unum', 'policy', 'formation', 'formations_dir', 'weights_dir', 'seed',
+                            'input_timeout'},
+    '/left/captain': {'side', 'captain', 'policy', 'policy_path', 'decision_period', 'formations_dir', 'seed',
+                      'input_timeout'},
+}
+
+
+def _result(graph, future, what):
+    graph.spin_until(future.done, timeout=20, what=what)
+    return future.result()
+
+
+def test_nodes_started_by_hand_list_their_parameters_and_wait_as_long_as_il_match(ros_graph):
+    for name, module, node_name, namespace, params in NODES:
+        ros_graph.start(name, python_node(module, node_name, namespace, params))
+    match_defaults = build_parser().parse_args(['match'])
+    for name, *_ in NODES:
+        client = AsyncParameterClient(ros_graph.node, name)
+        ros_graph.spin_until(lambda: client.services_are_ready(), timeout=60, what=f'the parameter services of {name}')
+        listed = set(_result(ros_graph, client.list_parameters(), f'{name} parameter list').result.names)
+        assert DOCUMENTED[name] <= listed, (name, DOCUMENTED[name] - listed)
+        timeout = 'command_timeout' if name == '/sim' else 'input_timeout'
+        (value,) = _result(ros_graph, client.get_parameters([timeout]), f'{name} {timeout}').values
+        seconds = parameter_value_to_python(value)
+        if name == '/sim':
+            assert seconds == match_defaults.command_timeout, 'a by-hand simulator waits as long as il match'
+        else:   # il match gives each player node half its command timeout in sync mode
+            assert seconds == match_defaults.command_timeout / 2, name
