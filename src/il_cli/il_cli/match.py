@@ -68,7 +68,7 @@ def add_parser(sub) -> None:
                    help='seed of the match: in sync mode the same seed gives the same match (default 0)')
     p.add_argument('--command-timeout', type=float, default=contract.SYNC_COMMAND_TIMEOUT_S,
                    help="sync mode: the simulator's longest wait for the players' commands, s; each player node "
-                        "waits for its own inputs half as long (default 4)")
+                        f"waits for its own inputs half as long (default {contract.SYNC_COMMAND_TIMEOUT_S:g})")
     for side, team in (('left', 'learned'), ('right', 'scripted')):
         p.add_argument(f'--{side}', choices=sorted(TEAMS), default=team, help=f'the {side} team (default {team})')
         p.add_argument(f'--{side}-host', default='', metavar='PREFIX',
