@@ -169,13 +169,16 @@ def test_a_node_killed_mid_match_is_reported_and_the_match_finishes():
     """The match goes on without a killed node, and says that it is no replay of its seed once a node has
     waited in vain: here a skill node whose individual-strategy node stalls for longer than that wait."""
     proc = il('--players', '2', '--half-time', '120', '--json', env_domain=fresh_domain())
+    logs = Path(re.search(r'logs in (\S+)', ''.join(read_until(proc, 'logs in '))).group(1))
     read_until(proc, 'cycle ')
     read_until(proc, 'cycle ')                      # the second progress line: the match is under way
     os.kill(node_pid(proc, 'il_individual.node', '/left/p2'), signal.SIGKILL)
     stalled = node_pid(proc, 'il_individual.node', '/right/p1')
     os.kill(stalled, signal.SIGSTOP)
-    try:
-        time.sleep(3.0)                             # its skill node waits 2 s (half the command timeout)
+    try:    # until its skill node's wait (2 s, half the command timeout) has run out, however loaded the machine
+        end = time.monotonic() + 60
+        while b'no request of cycle' not in (logs / 'right.p1.skills.log').read_bytes() and time.monotonic() < end:
+            time.sleep(0.2)
     finally:
         os.kill(stalled, signal.SIGCONT)
     out, _ = proc.communicate(timeout=200)
