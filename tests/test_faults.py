@@ -96,6 +96,10 @@ def test_captain_killed_players_keep_the_strategy_and_take_a_new_captains(ros_gr
             IndividualDecision.decode(m).unum, IndividualDecision.decode(m)), topic_qos('decision'))
     g.spin_until(lambda: len(seen) == n and all(d.formation == 'offensive' for d in seen.values()), timeout=120,
                  what='the captain\'s offensive formation')
+    # a player may have it from the captain's say before DDS has linked it to the latched topic (each reader is
+    # matched on its own): 100 cycles more, so that every player has taken the strategy from the topic too
+    at = max(d.cycle for d in seen.values())
+    g.spin_until(lambda: min(d.cycle for d in seen.values()) > at + 100, timeout=60, what='100 cycles with captain')
     cap.popen.send_signal(signal.SIGKILL)
     cap.popen.wait()
     at = max(d.cycle for d in seen.values())

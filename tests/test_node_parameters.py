@@ -45,5 +45,7 @@ def test_nodes_started_by_hand_list_their_parameters_and_wait_as_long_as_il_matc
         seconds = parameter_value_to_python(value)
         if name == '/sim':
             assert seconds == match_defaults.command_timeout, 'a by-hand simulator waits as long as il match'
-        else:   # il match gives each player node half its command timeout in sync mode
+        elif name.endswith('/skills'):      # il match's skill nodes wait three quarters of it, in sync mode
+            assert seconds == match_defaults.command_timeout * 3 / 4, name
+        else:                               # and its other player nodes half of it
             assert seconds == match_defaults.command_timeout / 2, name

@@ -68,7 +68,8 @@ def add_parser(sub) -> None:
                    help='seed of the match: in sync mode the same seed gives the same match (default 0)')
     p.add_argument('--command-timeout', type=float, default=contract.SYNC_COMMAND_TIMEOUT_S,
                    help="sync mode: the simulator's longest wait for the players' commands, s; each player node "
-                        f"waits for its own inputs half as long (default {contract.SYNC_COMMAND_TIMEOUT_S:g})")
+                        "a skill node waits three quarters of it for its request, the other player nodes half of it "
+                        f"for their inputs (default {contract.SYNC_COMMAND_TIMEOUT_S:g})")
     for side, team in (('left', 'learned'), ('right', 'scripted')):
         p.add_argument(f'--{side}', choices=sorted(TEAMS), default=team, help=f'the {side} team (default {team})')
         p.add_argument(f'--{side}-host', default='', metavar='PREFIX',
@@ -160,7 +161,11 @@ def plan(args, keys_dir: Path) -> list[tuple[str, list[str]]]:
     n = args.players
     captain = min(6, n)
     # a player node's longest wait for a cycle's inputs, as the nodes' defaults (il_msgs_py.contract) relate them
-    input_timeout = args.command_timeout / 2 if args.mode == 'sync' else contract.REALTIME_INPUT_TIMEOUT_S
+    if args.mode == 'sync':
+        request_timeout = args.command_timeout * 3 / 4
+        input_timeout = args.command_timeout / 2
+    else:
+        request_timeout = input_timeout = contract.REALTIME_INPUT_TIMEOUT_S
     teams = sides(args)
     # the percept readers the simulator waits for before cycle 0: every built-in node reads its player's
     # (an external node may not)
@@ -186,7 +191,7 @@ def plan(args, keys_dir: Path) -> list[tuple[str, list[str]]]:
                 nodes.append((f'{ns}/chase', python_node('il_skills.chase', 'chase', ns, {**base, 'key_file': key_file})))
             else:
                 nodes.append((f'{ns}/skills', python_node('il_skills.node', 'skills', ns, {
-                    **base, 'key_file': key_file, 'input_timeout': input_timeout})))
+                    **base, 'key_file': key_file, 'input_timeout': request_timeout})))
             if s.individual.startswith('cmd:'):
                 nodes.append((f'{ns}/individual', _external(s.individual, f'--{s.name}-individual', **fill)))
             elif s.individual != 'none':

@@ -32,11 +32,14 @@ FASTDDS_PROFILE = Path(__file__).with_name('fastdds_profile.xml')
 # default; 232 overflows port 65535 at 64 participants). Tests and `il tournament` take their domains from it.
 SAFE_DOMAINS = (*range(1, 101), *range(215, 232))
 
-# Waits, s of wall time. In sync mode the simulator waits for the players' commands at most
-# SYNC_COMMAND_TIMEOUT_S, and a player node for its own inputs half as long: long enough that only a node dead or
-# hung makes a wait run out (a match reproduces its seed only while none does), short enough that a live skill
-# node still gets its command in. In real time a node waits well inside a cycle (il match sets it there).
+# Waits, s of wall time. In sync mode each wait is long enough that only a node dead or hung makes it run out (a
+# match reproduces its seed only while none does), and a layer waits longer than the layer above it, which
+# waits too: the simulator for the players' commands SYNC_COMMAND_TIMEOUT_S, a skill node for its skill request
+# three quarters of that (its individual-strategy node may itself be waiting out a stalled captain), the
+# individual-strategy and captain nodes for their inputs half of it. In real time a node waits well inside a
+# cycle (il match sets it there).
 SYNC_COMMAND_TIMEOUT_S = 4.0
+SYNC_REQUEST_TIMEOUT_S = SYNC_COMMAND_TIMEOUT_S * 3 / 4
 SYNC_INPUT_TIMEOUT_S = SYNC_COMMAND_TIMEOUT_S / 2
 REALTIME_INPUT_TIMEOUT_S = 0.04
 
