@@ -67,7 +67,7 @@ def add_parser(sub) -> None:
     p.add_argument('--seed', type=seed_flag, default=0,
                    help='seed of the match: in sync mode the same seed gives the same match (default 0)')
     p.add_argument('--command-timeout', type=float, default=contract.SYNC_COMMAND_TIMEOUT_S,
-                   help="sync mode: the simulator's longest wait for the players' commands, s; each player node "
+                   help="sync mode: the simulator's longest wait for the players' commands, s; "
                         "a skill node waits three quarters of it for its request, the other player nodes half of it "
                         f"for their inputs (default {contract.SYNC_COMMAND_TIMEOUT_S:g})")
     for side, team in (('left', 'learned'), ('right', 'scripted')):
