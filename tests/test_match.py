@@ -107,7 +107,8 @@ def test_the_same_seed_gives_the_same_match_though_nodes_stall(tmp_path):
     have the same ground truth at every cycle, across a half-time and every layer's decisions, though in the
     second a skill node, an individual-strategy node and a captain each stall for 1.2 s (SIGSTOP), longer than
     a wait of the simulator's used to be (1 s) and than the nodes' own waits (0.5 s), and well inside the
-    nodes' 2 s now (a skill node's 3 s): a stalled node may have waited a while already, and needs time to catch up."""
+    nodes' 2 s now (a skill node's 3 s): a stalled node may have waited a while already, and needs time to
+    catch up."""
     logs = [tmp_path / f'run{i}.jsonl' for i in (1, 2)]
     procs = [il('--players', '3', '--half-time', '120', '--seed', '4', '--log', str(log),
                 '--json', env_domain=fresh_domain()) for log in logs]

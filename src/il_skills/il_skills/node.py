@@ -39,7 +39,7 @@ class SkillNode(Node):
         self.declare_parameter('unum', 1)
         self.declare_parameter('weights_dir', '')       # '' = the shipped weights
         self.declare_parameter('key_file', '')          # this player's command key (il_msgs_py.auth); '' = unsigned
-        self.declare_parameter('input_timeout', contract.SYNC_REQUEST_TIMEOUT_S)  # longest wait for the request, wall s
+        self.declare_parameter('input_timeout', contract.SYNC_REQUEST_TIMEOUT_S)  # longest wait for a request, s
         self.side = self.get_parameter('side').value
         self.unum = int(self.get_parameter('unum').value)
         contract.player_namespace(self.side, self.unum)  # validates both, with a clear error
