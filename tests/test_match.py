@@ -107,7 +107,7 @@ def test_the_same_seed_gives_the_same_match_though_nodes_stall(tmp_path):
     have the same ground truth at every cycle, across a half-time and every layer's decisions, though in the
     second a skill node, an individual-strategy node and a captain each stall for 1.2 s (SIGSTOP), longer than
     a wait of the simulator's used to be (1 s) and than the nodes' own waits (0.5 s), and well inside the
-    nodes' 2 s now (a skill node's 3 s): a stalled node may have waited a while already, and needs time to
+    nodes' 4 s now (a skill node's 6 s): a stalled node may have waited a while already, and needs time to
     catch up."""
     logs = [tmp_path / f'run{i}.jsonl' for i in (1, 2)]
     procs = [il('--players', '3', '--half-time', '120', '--seed', '4', '--log', str(log),
@@ -176,7 +176,7 @@ def test_a_node_killed_mid_match_is_reported_and_the_match_finishes():
     os.kill(node_pid(proc, 'il_individual.node', '/left/p2'), signal.SIGKILL)
     stalled = node_pid(proc, 'il_individual.node', '/right/p1')
     os.kill(stalled, signal.SIGSTOP)
-    try:    # until its skill node's wait (3 s) has run out, however loaded the machine
+    try:    # until its skill node's wait (6 s) has run out, however loaded the machine
         end = time.monotonic() + 60
         while b'no request of cycle' not in (logs / 'right.p1.skills.log').read_bytes() and time.monotonic() < end:
             time.sleep(0.2)

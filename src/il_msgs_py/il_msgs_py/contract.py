@@ -36,9 +36,10 @@ SAFE_DOMAINS = (*range(1, 101), *range(215, 232))
 # match reproduces its seed only while none does), and a layer waits longer than the layer above it, which
 # waits too: the simulator for the players' commands SYNC_COMMAND_TIMEOUT_S, a skill node for its skill request
 # three quarters of that (its individual-strategy node may itself be waiting out a stalled captain), the
-# individual-strategy and captain nodes for their inputs half of it. In real time a node waits well inside a
-# cycle (il match sets it there).
-SYNC_COMMAND_TIMEOUT_S = 4.0
+# individual-strategy and captain nodes for their inputs half of it. 4 s covers a stall of a second or two and
+# the catch-up after it (up to a second on a loaded machine: with 2 s, a captain stopped for 1.2 s made its
+# players' waits run out). In real time a node waits well inside a cycle (il match sets it there).
+SYNC_COMMAND_TIMEOUT_S = 8.0
 SYNC_REQUEST_TIMEOUT_S = SYNC_COMMAND_TIMEOUT_S * 3 / 4
 SYNC_INPUT_TIMEOUT_S = SYNC_COMMAND_TIMEOUT_S / 2
 REALTIME_INPUT_TIMEOUT_S = 0.04
