@@ -44,10 +44,11 @@ def test_the_readmes_commands_started_one_by_one_play_il_matchs_match(ros_graph,
                                  stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     try:
         worlds = {}
-        ros_graph.node.create_subscription(
-            String, contract.WORLD_TOPIC, lambda m: worlds.setdefault(WorldState.decode(m).cycle,
-                                                                      WorldState.decode(m).to_dict()),
-            topic_qos('world'))
+
+        def on_world(m):
+            world = WorldState.decode(m)
+            worlds.setdefault(world.cycle, world.to_dict())
+        ros_graph.node.create_subscription(String, contract.WORLD_TOPIC, on_world, topic_qos('world'))
         started = [ros_graph.start(f'by_hand_{i}_{Path(argv[0]).name}', argv)   # in the README's order
                    for i, argv in enumerate(commands)]
         ros_graph.spin_until(lambda: CYCLES in worlds or any(p.popen.poll() is not None for p in started),

@@ -37,7 +37,7 @@ def test_nodes_started_by_hand_list_their_parameters_and_wait_as_long_as_il_matc
     match_defaults = build_parser().parse_args(['match'])
     for name, *_ in NODES:
         client = AsyncParameterClient(ros_graph.node, name)
-        ros_graph.spin_until(lambda: client.services_are_ready(), timeout=60, what=f'the parameter services of {name}')
+        ros_graph.spin_until(client.services_are_ready, timeout=60, what=f'the parameter services of {name}')
         listed = set(_result(ros_graph, client.list_parameters(), f'{name} parameter list').result.names)
         assert DOCUMENTED[name] <= listed, (name, DOCUMENTED[name] - listed)
         timeout = 'command_timeout' if name == '/sim' else 'input_timeout'

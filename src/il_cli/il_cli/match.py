@@ -162,8 +162,8 @@ def plan(args, keys_dir: Path) -> list[tuple[str, list[str]]]:
     captain = min(6, n)
     # a player node's longest wait for a cycle's inputs, as the nodes' defaults (il_msgs_py.contract) relate them
     if args.mode == 'sync':
-        request_timeout = args.command_timeout * 3 / 4
-        input_timeout = args.command_timeout / 2
+        request_timeout = args.command_timeout * contract.SYNC_REQUEST_SHARE
+        input_timeout = args.command_timeout * contract.SYNC_INPUT_SHARE
     else:
         request_timeout = input_timeout = contract.REALTIME_INPUT_TIMEOUT_S
     teams = sides(args)

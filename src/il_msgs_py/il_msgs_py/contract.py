@@ -40,8 +40,10 @@ SAFE_DOMAINS = (*range(1, 101), *range(215, 232))
 # the catch-up after it (up to a second on a loaded machine: with 2 s, a captain stopped for 1.2 s made its
 # players' waits run out). In real time a node waits well inside a cycle (il match sets it there).
 SYNC_COMMAND_TIMEOUT_S = 8.0
-SYNC_REQUEST_TIMEOUT_S = SYNC_COMMAND_TIMEOUT_S * 3 / 4
-SYNC_INPUT_TIMEOUT_S = SYNC_COMMAND_TIMEOUT_S / 2
+SYNC_REQUEST_SHARE = 0.75           # a skill node's wait, of the command timeout
+SYNC_INPUT_SHARE = 0.5              # an individual-strategy or captain node's wait, of the command timeout
+SYNC_REQUEST_TIMEOUT_S = SYNC_COMMAND_TIMEOUT_S * SYNC_REQUEST_SHARE
+SYNC_INPUT_TIMEOUT_S = SYNC_COMMAND_TIMEOUT_S * SYNC_INPUT_SHARE
 REALTIME_INPUT_TIMEOUT_S = 0.04
 
 
