@@ -105,16 +105,17 @@ def test_a_short_3v3_match_with_an_external_layer_keeps_the_rules(tmp_path):
 def test_the_same_seed_gives_the_same_match_though_nodes_stall(tmp_path):
     """Sync mode is reproducible: two matches with one seed, run at the same time (so scheduled differently),
     have the same ground truth at every cycle, across a half-time and every layer's decisions, though in the
-    second a skill node, an individual-strategy node and a captain each stall for 1.2 s (SIGSTOP), longer than
-    a wait of the simulator's used to be (1 s) and than the nodes' own waits (0.5 s), and well inside the
-    nodes' 4 s now (a skill node's 6 s): a stalled node may have waited a while already, and needs time to
-    catch up."""
+    second a skill node, an individual-strategy node and (three times) a captain stall for 1.2 s (SIGSTOP),
+    longer than a wait of the simulator's used to be (1 s) and than the nodes' own waits (0.5 s). After a stall
+    a node gets what came meanwhile in no order between topics: the captain's next percept before its
+    player's command of the cycle before, now and then (two in twenty 1.2 s stalls, measured), which it took
+    for a wait run out until percepts waited their turn."""
     logs = [tmp_path / f'run{i}.jsonl' for i in (1, 2)]
     procs = [il('--players', '3', '--half-time', '120', '--seed', '4', '--log', str(log),
                 '--json', env_domain=fresh_domain()) for log in logs]
     read_until(procs[1], 'play_on')                 # a progress line: past the kick-off
     for module, namespace in (('il_skills.node', '/left/p1'), ('il_individual.node', '/right/p2'),
-                              ('il_team.node', '/left')):
+                              ('il_team.node', '/left'), ('il_team.node', '/left'), ('il_team.node', '/left')):
         pid = node_pid(procs[1], module, namespace)
         os.kill(pid, signal.SIGSTOP)
         try:

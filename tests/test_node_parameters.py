@@ -18,10 +18,10 @@ NODES = (
 DOCUMENTED = {
     '/sim': {'players_left', 'players_right', 'mode', 'cycle_period', 'command_timeout', 'seed', 'half_time',
              'wait_for_players', 'wait_for_readers', 'keys_dir'},
-    '/left/p1/skills': {'side', 'unum', 'weights_dir', 'key_file', 'input_timeout'},
-    '/left/p1/individual': {'side', 'unum', 'policy', 'formation', 'formations_dir', 'weights_dir', 'seed',
+    '/left/p1/skills': {'side', 'unum', 'weights_dir', 'key_file', 'mode', 'input_timeout'},
+    '/left/p1/individual': {'side', 'unum', 'policy', 'formation', 'formations_dir', 'weights_dir', 'seed', 'mode',
                             'input_timeout'},
-    '/left/captain': {'side', 'captain', 'policy', 'policy_path', 'decision_period', 'formations_dir', 'seed',
+    '/left/captain': {'side', 'captain', 'policy', 'policy_path', 'decision_period', 'formations_dir', 'seed', 'mode',
                       'input_timeout'},
 }
 

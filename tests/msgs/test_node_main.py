@@ -1,13 +1,15 @@
 """node_main.close: a node that every il process spins under the EventsExecutor leaves the ROS graph when it is
-closed, not only when rclpy shuts down."""
+closed, not only when rclpy shuts down. node_main.CycleInputs: the order a player node acts on its percepts in
+and which of its waits run out, whatever order DDS brings its messages in."""
 import time
+from types import SimpleNamespace
 
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
 from std_msgs.msg import String  # noqa: E402
 
-from il_msgs_py import node_main  # noqa: E402
+from il_msgs_py import contract, node_main  # noqa: E402
 
 TOPIC = '/il_test/node_main_close'
 
@@ -31,5 +33,104 @@ def test_close_takes_a_spun_node_off_the_graph(ros_domain):
         assert watch.count_subscribers(TOPIC) == 0
         assert 'leaving' not in watch.get_node_names()
         watch.destroy_node()
+    finally:
+        context.try_shutdown()
+
+
+class FakeTimer:
+    def __init__(self):
+        self.running = False
+
+    def reset(self):
+        self.running = True
+
+    def cancel(self):
+        self.running = False
+
+
+class FakeNode:
+    """What CycleInputs asks of a node: a timer it fires by hand, a logger, publishers on every stream."""
+    def __init__(self):
+        self.timer, self.warnings = FakeTimer(), []
+
+    def create_timer(self, _period, callback, clock):
+        self.timer.fire = callback
+        return self.timer
+
+    def get_logger(self):
+        return SimpleNamespace(warning=self.warnings.append)
+
+
+def player_inputs(realtime: bool):
+    """A captain's inputs (the command of the cycle before), recording the order of its turns and actions."""
+    node, events = FakeNode(), []
+    inputs = node_main.CycleInputs(node, 4.0, lambda p: events.append(('act', p.cycle)),
+                                   on_turn=lambda p: events.append(('turn', p.cycle)),
+                                   newer_percept_ends_wait=realtime)
+    inputs.add('command', SimpleNamespace(get_publisher_count=lambda: 1))
+    return node, inputs, events
+
+
+def percept(cycle):
+    return SimpleNamespace(cycle=cycle)
+
+
+def test_in_sync_mode_a_percept_that_comes_first_waits_its_turn():
+    """After a stall DDS may bring percept 6 before the command of cycle 4 that percept 5 waits for: percept 5
+    still acts only once that command is in, then percept 6 begins its own wait, and no wait ran out."""
+    node, inputs, events = player_inputs(realtime=False)
+    inputs.put('command', 3, 'c3')
+    inputs.wait(percept(5), {'command': 4})
+    inputs.wait(percept(6), {'command': 5})
+    assert events == [('turn', 5)] and node.timer.running
+    inputs.put('command', 4, 'c4')
+    assert events == [('turn', 5), ('act', 5), ('turn', 6)] and node.timer.running
+    inputs.put('command', 5, 'c5')
+    assert events[-1] == ('act', 6) and not node.timer.running
+    assert inputs.timeouts == {'command': 0} and node.warnings == []
+
+
+def test_in_sync_mode_percepts_queued_behind_a_wait_that_runs_out_all_act_in_order():
+    node, inputs, events = player_inputs(realtime=False)
+    inputs.put('command', 3, 'c3')
+    inputs.wait(percept(5), {'command': 4})
+    inputs.wait(percept(6), {'command': 5})
+    inputs.wait(percept(7), {'command': 6})
+    node.timer.fire()       # 4 s without the command of cycle 4: the stream is dead until its next message
+    assert events == [('turn', 5), ('act', 5), ('turn', 6), ('act', 6), ('turn', 7), ('act', 7)]
+    assert inputs.timeouts == {'command': 1} and not node.timer.running
+    assert len(node.warnings) == 1 and 'no command of cycle 4 in time (4.0 s)' in node.warnings[0]
+
+
+def test_in_real_time_a_newer_percept_ends_the_wait():
+    """Percept 6 ends percept 5's wait, which ran out; percept 6 does not wait for a stream that ran out until
+    its next message, and percept 7 waits again."""
+    node, inputs, events = player_inputs(realtime=True)
+    inputs.wait(percept(5), {'command': 4})
+    inputs.wait(percept(6), {'command': 5})
+    assert events == [('turn', 5), ('act', 5), ('turn', 6), ('act', 6)]
+    assert inputs.timeouts == {'command': 1} and 'or the next percept first' in node.warnings[0]
+    inputs.put('command', 5, 'c5')
+    inputs.wait(percept(7), {'command': 6})
+    assert events[-1] == ('turn', 7) and node.timer.running
+    inputs.put('command', 6, 'c6')
+    assert events[-1] == ('act', 7) and inputs.timeouts == {'command': 1}
+
+
+def test_a_player_node_takes_its_mode_and_refuses_an_unknown_one(ros_domain):
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=ros_domain)
+    try:
+        for mode, timeout, ends in (('sync', 4.0, False), ('realtime', contract.REALTIME_INPUT_TIMEOUT_S, True)):
+            node = rclpy.create_node('player', context=context, parameter_overrides=[
+                rclpy.parameter.Parameter('mode', value=mode)])
+            inputs = node_main.cycle_inputs(node, 4.0, lambda p: None)
+            assert (inputs.timeout_s, inputs.newer_percept_ends_wait) == (timeout, ends), mode
+            node.destroy_node()
+        node = rclpy.create_node('player', context=context, parameter_overrides=[
+            rclpy.parameter.Parameter('mode', value='fast')])
+        with pytest.raises(ValueError, match="mode must be one of sync, realtime, got 'fast'"):
+            node_main.cycle_inputs(node, 4.0, lambda p: None)
+        node.destroy_node()
     finally:
         context.try_shutdown()

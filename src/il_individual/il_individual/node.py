@@ -26,7 +26,7 @@ from rclpy.node import Node
 from std_msgs.msg import String
 
 from il_msgs_py import contract, node_main
-from il_msgs_py.node_main import STALE_S, WALL, CycleInputs, SayOnce
+from il_msgs_py.node_main import STALE_S, WALL, SayOnce, cycle_inputs
 from il_msgs_py.messages import Command, IndividualDecision, SkillRequest, TeamStrategy
 from il_msgs_py.qos import topic_qos
 from il_msgs_py.rejections import Rejections
@@ -68,7 +68,6 @@ class IndividualNode(Node):
         self.declare_parameter('formations_dir', '')    # '' = the built-in formations
         self.declare_parameter('weights_dir', '')       # '' = the shipped weights
         self.declare_parameter('seed', 0)
-        self.declare_parameter('input_timeout', contract.SYNC_INPUT_TIMEOUT_S)  # longest wait for inputs, wall s
         g = lambda name: self.get_parameter(name).value  # noqa: E731
         self.side, self.unum = g('side'), int(g('unum'))
         contract.player_namespace(self.side, self.unum)
@@ -93,7 +92,7 @@ class IndividualNode(Node):
         self.skill_pub = self.create_publisher(String, contract.skill_topic(s, u), topic_qos('skill'))
         self.decision_pub = self.create_publisher(String, contract.decision_topic(s, u), topic_qos('decision'))
         self.create_subscription(String, contract.percept_topic(s, u), self.on_percept, topic_qos('percept'))
-        self.inputs = CycleInputs(self, float(g('input_timeout')), self.decide)
+        self.inputs = cycle_inputs(self, contract.SYNC_INPUT_TIMEOUT_S, self.decide)  # mode, input_timeout (s)
         self.inputs.add('command', self.create_subscription(
             String, contract.command_topic(s, u), self.on_command, topic_qos('command')))
         self.inputs.add('strategy', self.create_subscription(

@@ -46,6 +46,9 @@ SYNC_REQUEST_TIMEOUT_S = SYNC_COMMAND_TIMEOUT_S * SYNC_REQUEST_SHARE
 SYNC_INPUT_TIMEOUT_S = SYNC_COMMAND_TIMEOUT_S * SYNC_INPUT_SHARE
 REALTIME_INPUT_TIMEOUT_S = 0.04
 
+# the simulator's modes, which its player nodes are told too: sync (a cycle when every command is in) | realtime
+MODES = ('sync', 'realtime')
+
 
 def _check_side(side) -> str:
     if side not in SIDES:

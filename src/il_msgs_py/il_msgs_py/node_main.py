@@ -2,6 +2,7 @@
 clear start-up errors."""
 from __future__ import annotations
 
+import collections
 import gc
 import signal
 import sys
@@ -14,6 +15,8 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.signals import SignalHandlerOptions
+
+from . import contract
 
 # a parameter a node refuses: a value out of range (ValueError) or of the wrong type for its declaration
 # (rclpy's InvalidParameterTypeException, e.g. `-p half_time:=1.5`, or `-p cycle_period:=1` for a double)
@@ -131,6 +134,19 @@ class SayOnce:
         self.said.discard(key)
 
 
+def cycle_inputs(node, sync_timeout_s: float, on_ready, on_turn=None) -> CycleInputs:
+    """Declare a player node's `mode` (sync | realtime, as the simulator's) and `input_timeout` (wall s; by
+    default `sync_timeout_s` in sync mode and contract.REALTIME_INPUT_TIMEOUT_S in real time) and make the
+    node's CycleInputs with them."""
+    node.declare_parameter('mode', 'sync')
+    mode = node.get_parameter('mode').value
+    if mode not in contract.MODES:
+        raise ValueError(f'mode must be one of {", ".join(contract.MODES)}, got {mode!r}')
+    node.declare_parameter('input_timeout', sync_timeout_s if mode == 'sync' else contract.REALTIME_INPUT_TIMEOUT_S)
+    return CycleInputs(node, float(node.get_parameter('input_timeout').value), on_ready, on_turn=on_turn,
+                       newer_percept_ends_wait=mode == 'realtime')
+
+
 class CycleInputs:
     """The cycle-stamped messages a node takes from other nodes, and the wait for the ones a percept needs.
 
@@ -138,21 +154,27 @@ class CycleInputs:
     node acts on a percept only once every input that cycle depends on has arrived: the skill node on this
     cycle's skill request, the individual and captain nodes on the command of the cycle before (to replay it
     in their world models) and the individual node on the team strategy of the cycle before. `wait(percept,
-    needs)` calls `on_ready(percept)` as soon as each needed stream has a message of at least the cycle named,
-    or after `timeout_s` of wall time, or when the next percept comes first. A stream is only waited for while
-    something publishes on it (a matched publisher), and not again after a timeout until its next message: a
-    dead node costs one timeout, not one per cycle. A wait that runs out is counted (`timeouts`, logged as the
-    node exits and read by il match) and the first one of each stream is logged with its cycle: from there on
-    a sync-mode match may differ from another with the same seed. In real-time mode the same wait keeps a node
-    from acting on the last cycle's input."""
+    needs)` calls `on_turn(percept)` when the percept's turn comes, then `on_ready(percept)` as soon as each
+    needed stream has a message of at least the cycle named, or after `timeout_s` of wall time. A stream is
+    only waited for while something publishes on it (a matched publisher), and not again after a timeout until
+    its next message: a dead node costs one timeout, not one per cycle. A wait that runs out is counted
+    (`timeouts`, logged as the node exits and read by il match) and the first one of each stream is logged
+    with its cycle: from there on a sync-mode match may differ from another with the same seed.
+
+    A percept that comes while another waits: in sync mode it waits its turn, since DDS keeps no order between
+    topics (after a stall a node gets its next percept before the command of the cycle before, measured), and
+    acting without that command would make the match differ from its seed's. In real time
+    (`newer_percept_ends_wait`) it ends the other's wait, which then counts as run out: acting late is worse
+    than acting without."""
 
     KEEP = 8            # messages kept per stream (a few cycles back)
 
-    def __init__(self, node, timeout_s: float, on_ready):
+    def __init__(self, node, timeout_s: float, on_ready, on_turn=None, newer_percept_ends_wait: bool = False):
         if not timeout_s > 0:
             raise ValueError(f'input_timeout must be > 0 s, got {timeout_s}')
-        self.on_ready = on_ready
+        self.on_ready, self.on_turn = on_ready, on_turn
         self.timeout_s = timeout_s
+        self.newer_percept_ends_wait = newer_percept_ends_wait
         self.say_once = SayOnce(node.get_logger().warning)
         self.streams: dict[str, dict[int, object]] = {}
         self.subscriptions = {}
@@ -160,6 +182,7 @@ class CycleInputs:
         self.timeouts: dict[str, int] = {}      # per stream: waits that ran out
         self.waiting = None                     # the percept waiting for its inputs
         self.needs: dict[str, int] = {}
+        self.queued: collections.deque = collections.deque()    # (percept, needs) whose turn is to come
         self.timer = node.create_timer(timeout_s, self._timed_out, clock=WALL)
         self.timer.cancel()
 
@@ -181,20 +204,12 @@ class CycleInputs:
         cycles = [c for c in self.streams[name] if c <= at_most]
         return self.streams[name][max(cycles)] if cycles else None
 
-    def flush(self) -> None:
-        """Act now on a percept still waiting, as on a timeout (a newer percept has come)."""
-        if self.waiting is not None:
-            self._timed_out()
-
     def wait(self, percept, needs: dict[str, int]) -> None:
-        self.flush()
-        self.waiting = percept
-        self.needs = {name: c for name, c in needs.items()
-                      if self.live[name] and self.subscriptions[name].get_publisher_count() > 0}
-        if self._satisfied():
-            self._fire()
-        else:
-            self.timer.reset()
+        if self.waiting is not None and self.newer_percept_ends_wait:
+            self._timed_out()
+        self.queued.append((percept, needs))
+        if self.waiting is None:
+            self._next()
 
     def _satisfied(self) -> bool:
         return all(max(self.streams[name], default=-1) >= c for name, c in self.needs.items())
@@ -206,12 +221,32 @@ class CycleInputs:
             if max(self.streams[name], default=-1) < c:
                 self.live[name] = False
                 self.timeouts[name] += 1
-                self.say_once(name, f'no {name} of cycle {c} in time ({self.timeout_s} s, or the next percept '
-                              f'first): acting without it; a sync-mode match may differ from here on from '
-                              f'another with the same seed (further ones are counted)')
+                self.say_once(name, f'no {name} of cycle {c} in time ({self.timeout_s} s'
+                              + (', or the next percept first' if self.newer_percept_ends_wait else '')
+                              + '): acting without it; a sync-mode match may differ from here on from '
+                              'another with the same seed (further ones are counted)')
         self._fire()
 
     def _fire(self) -> None:
+        """Act on the waiting percept, then on to the next one queued."""
+        self._act()
+        self._next()
+
+    def _act(self) -> None:
         self.timer.cancel()
         percept, self.waiting = self.waiting, None
         self.on_ready(percept)
+
+    def _next(self) -> None:
+        """Begin the waits of the queued percepts in turn, acting on each whose inputs are in already."""
+        while self.waiting is None and self.queued:
+            percept, needs = self.queued.popleft()
+            if self.on_turn is not None:
+                self.on_turn(percept)
+            self.waiting = percept
+            self.needs = {name: c for name, c in needs.items()
+                          if self.live[name] and self.subscriptions[name].get_publisher_count() > 0}
+            if self._satisfied():
+                self._act()
+        if self.waiting is not None:
+            self.timer.reset()

@@ -72,8 +72,8 @@ class SimNode(Node):
             raise ValueError(f'players_left/players_right must be 0..11 with at least one player, '
                              f'got {n_left}/{n_right}')
         self.mode = g('mode')
-        if self.mode not in ('sync', 'realtime'):
-            raise ValueError(f"mode must be 'sync' or 'realtime', got {self.mode!r}")
+        if self.mode not in contract.MODES:
+            raise ValueError(f'mode must be one of {", ".join(contract.MODES)}, got {self.mode!r}')
         value = {name: g(name) for name in (*ABOVE_ZERO, *AT_LEAST)}
         problems = [f'{n} must be above 0, got {value[n]}' for n in ABOVE_ZERO if not value[n] > 0]
         problems += [f'{n} must be at least {low}, got {value[n]}' for n, low in AT_LEAST.items()

@@ -18,7 +18,7 @@ from rclpy.node import Node
 from std_msgs.msg import String
 
 from il_msgs_py import auth, contract, node_main
-from il_msgs_py.node_main import STALE_S, WALL, CycleInputs, SayOnce
+from il_msgs_py.node_main import STALE_S, WALL, SayOnce, cycle_inputs
 from il_msgs_py.messages import Command, SkillRequest, WorldModelSummary
 from il_msgs_py.qos import topic_qos
 from il_msgs_py.rejections import Rejections
@@ -39,7 +39,6 @@ class SkillNode(Node):
         self.declare_parameter('unum', 1)
         self.declare_parameter('weights_dir', '')       # '' = the shipped weights
         self.declare_parameter('key_file', '')          # this player's command key (il_msgs_py.auth); '' = unsigned
-        self.declare_parameter('input_timeout', contract.SYNC_REQUEST_TIMEOUT_S)  # longest wait for a request, s
         self.side = self.get_parameter('side').value
         self.unum = int(self.get_parameter('unum').value)
         contract.player_namespace(self.side, self.unum)  # validates both, with a clear error
@@ -57,7 +56,8 @@ class SkillNode(Node):
         self.command_pub = self.create_publisher(String, contract.command_topic(s, u), topic_qos('command'))
         self.summary_pub = self.create_publisher(String, contract.world_model_topic(s, u), topic_qos('world_model'))
         self.create_subscription(String, contract.percept_topic(s, u), self.on_percept, topic_qos('percept'))
-        self.inputs = CycleInputs(self, float(self.get_parameter('input_timeout').value), self.act)
+        # mode, input_timeout: the longest wait for a request (wall s)
+        self.inputs = cycle_inputs(self, contract.SYNC_REQUEST_TIMEOUT_S, self.act, on_turn=self.update)
         self.inputs.add('request', self.create_subscription(
             String, contract.skill_topic(s, u), self.on_skill, topic_qos('skill')))
         self.last_percept_wall: float | None = None
@@ -90,11 +90,13 @@ class SkillNode(Node):
         if percept is None:
             return
         self.last_percept_wall = time.monotonic()
-        # the world model is brought up to date while the individual-strategy node decides (it needs only
-        # this node's own last command), so that only the skill itself waits for the request
-        self.inputs.flush()
-        self.wm.update(percept, self.last_command)
         self.inputs.wait(percept, {'request': percept.cycle})
+
+    def update(self, percept) -> None:
+        """The world model brought up to the percept as its turn comes: while the individual-strategy node
+        decides (it needs only this node's own last command), so that only the skill itself waits for the
+        request."""
+        self.wm.update(percept, self.last_command)
 
     def act(self, percept) -> None:
         """Run the latest request (this cycle's, once in) on the world model of this cycle and send the

@@ -23,7 +23,7 @@ from std_msgs.msg import String
 from il_individual import formations
 from il_msgs_py import contract, node_main
 from il_msgs_py.messages import CaptainDecision, Command, TeamStrategy
-from il_msgs_py.node_main import CycleInputs
+from il_msgs_py.node_main import cycle_inputs
 from il_msgs_py.qos import topic_qos
 from il_msgs_py.rejections import Rejections
 from il_skills import nets
@@ -61,7 +61,6 @@ class CaptainNode(Node):
         self.declare_parameter('decision_period', 100)     # cycles between decisions
         self.declare_parameter('formations_dir', '')       # '' = the built-in formations
         self.declare_parameter('seed', 0)
-        self.declare_parameter('input_timeout', contract.SYNC_INPUT_TIMEOUT_S)  # longest wait for the command, wall s
         g = lambda name: self.get_parameter(name).value  # noqa: E731
         self.side, self.unum = g('side'), int(g('captain'))
         if not 1 <= self.unum <= contract.MAX_PLAYERS:
@@ -85,7 +84,7 @@ class CaptainNode(Node):
         self.decision_pub = self.create_publisher(String, contract.captain_decision_topic(s),
                                                   topic_qos('captain_decision'))
         self.create_subscription(String, contract.percept_topic(s, u), self.on_percept, topic_qos('percept'))
-        self.inputs = CycleInputs(self, float(g('input_timeout')), self.on_ready)
+        self.inputs = cycle_inputs(self, contract.SYNC_INPUT_TIMEOUT_S, self.on_ready)  # mode, input_timeout (s)
         self.inputs.add('command', self.create_subscription(
             String, contract.command_topic(s, u), self.on_command, topic_qos('command')))
         self.get_logger().info(f'{s} captain {u}: {self.policy.name}, a decision every {self.period} cycles, '
