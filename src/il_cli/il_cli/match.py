@@ -160,13 +160,13 @@ def plan(args, keys_dir: Path) -> list[tuple[str, list[str]]]:
     keys_dir/<side>-p<n>.key: the simulator refuses commands not signed with it."""
     n = args.players
     captain = min(6, n)
-    # a player node's longest wait for a cycle's inputs: as the nodes' defaults (il_msgs_py.contract) relate
-    # them to the command timeout in sync mode, their realtime default in real time
-    if args.mode == 'sync':
-        request_timeout = args.command_timeout * contract.SYNC_REQUEST_SHARE
-        input_timeout = args.command_timeout * contract.SYNC_INPUT_SHARE
-    else:
-        request_timeout = input_timeout = contract.REALTIME_INPUT_TIMEOUT_S
+
+    def waits(share: float) -> dict:
+        """A player node's mode and, in sync mode, its longest wait for a cycle's inputs: its share of the
+        command timeout, as the nodes' defaults (il_msgs_py.contract) relate them (in real time: their default)."""
+        sync = {'input_timeout': args.command_timeout * share} if args.mode == 'sync' else {}
+        return {'mode': args.mode, **sync}
+
     teams = sides(args)
     # the percept readers the simulator waits for before cycle 0: every built-in node reads its player's
     # (an external node may not)
@@ -192,20 +192,20 @@ def plan(args, keys_dir: Path) -> list[tuple[str, list[str]]]:
                 nodes.append((f'{ns}/chase', python_node('il_skills.chase', 'chase', ns, {**base, 'key_file': key_file})))
             else:
                 nodes.append((f'{ns}/skills', python_node('il_skills.node', 'skills', ns, {
-                    **base, 'key_file': key_file, 'mode': args.mode, 'input_timeout': request_timeout})))
+                    **base, 'key_file': key_file, **waits(contract.SYNC_REQUEST_SHARE)})))
             if s.individual.startswith('cmd:'):
                 nodes.append((f'{ns}/individual', _external(s.individual, f'--{s.name}-individual', **fill)))
             elif s.individual != 'none':
                 nodes.append((f'{ns}/individual', python_node('il_individual.node', 'individual', ns, {
-                    **base, 'policy': s.individual, 'seed': args.seed, 'mode': args.mode,
-                    'input_timeout': input_timeout})))
+                    **base, 'policy': s.individual, 'seed': args.seed,
+                    **waits(contract.SYNC_INPUT_SHARE)})))
         fill = dict(side=s.name, unum=captain, ns=f'/{s.name}', captain=captain, key_file='')
         if s.captain.startswith('cmd:'):
             nodes.append((f'/{s.name}/captain', _external(s.captain, f'--{s.name}-captain', **fill)))
         elif s.captain != 'none':
             nodes.append((f'/{s.name}/captain', python_node('il_team.node', 'captain', f'/{s.name}', {
-                'side': s.name, 'captain': captain, 'policy': s.captain, 'seed': args.seed, 'mode': args.mode,
-                'input_timeout': input_timeout})))
+                'side': s.name, 'captain': captain, 'policy': s.captain, 'seed': args.seed,
+                **waits(contract.SYNC_INPUT_SHARE)})))
         nodes[first:] = [(name, s.host + argv) for name, argv in nodes[first:]]
     return nodes
 

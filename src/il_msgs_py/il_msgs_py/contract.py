@@ -50,6 +50,13 @@ REALTIME_INPUT_TIMEOUT_S = 0.04
 MODES = ('sync', 'realtime')
 
 
+def check_mode(mode) -> str:
+    """The mode, or a ValueError naming the modes (the simulator's and each player node's `mode` parameter)."""
+    if mode not in MODES:
+        raise ValueError(f'mode must be one of {", ".join(MODES)}, got {mode!r}')
+    return mode
+
+
 def _check_side(side) -> str:
     if side not in SIDES:
         raise ValueError(f'side must be one of {SIDES}, got {side!r}')

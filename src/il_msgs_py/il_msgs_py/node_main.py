@@ -139,9 +139,7 @@ def cycle_inputs(node, sync_timeout_s: float, on_ready, on_turn=None) -> CycleIn
     default `sync_timeout_s` in sync mode and contract.REALTIME_INPUT_TIMEOUT_S in real time) and make the
     node's CycleInputs with them."""
     node.declare_parameter('mode', 'sync')
-    mode = node.get_parameter('mode').value
-    if mode not in contract.MODES:
-        raise ValueError(f'mode must be one of {", ".join(contract.MODES)}, got {mode!r}')
+    mode = contract.check_mode(node.get_parameter('mode').value)
     node.declare_parameter('input_timeout', sync_timeout_s if mode == 'sync' else contract.REALTIME_INPUT_TIMEOUT_S)
     return CycleInputs(node, float(node.get_parameter('input_timeout').value), on_ready, on_turn=on_turn,
                        newer_percept_ends_wait=mode == 'realtime')

@@ -71,9 +71,7 @@ class SimNode(Node):
         if not (0 <= n_left <= 11 and 0 <= n_right <= 11 and n_left + n_right > 0):
             raise ValueError(f'players_left/players_right must be 0..11 with at least one player, '
                              f'got {n_left}/{n_right}')
-        self.mode = g('mode')
-        if self.mode not in contract.MODES:
-            raise ValueError(f'mode must be one of {", ".join(contract.MODES)}, got {self.mode!r}')
+        self.mode = contract.check_mode(g('mode'))
         value = {name: g(name) for name in (*ABOVE_ZERO, *AT_LEAST)}
         problems = [f'{n} must be above 0, got {value[n]}' for n in ABOVE_ZERO if not value[n] > 0]
         problems += [f'{n} must be at least {low}, got {value[n]}' for n, low in AT_LEAST.items()
