@@ -70,8 +70,14 @@ class Hosts:
             raise RuntimeError('needs nftables (Debian package nftables)')
         sh(*self.exec(host), 'nft', '-f', '-', stdin=f'''
 table inet loss {{
-  chain input {{ type filter hook input priority 0; iifname "net0" meta l4proto udp numgen random mod 100 < {percent} drop; }}
-  chain output {{ type filter hook output priority 0; oifname "net0" meta l4proto udp numgen random mod 100 < {percent} drop; }}
+  chain input {{
+    type filter hook input priority 0;
+    iifname "net0" meta l4proto udp numgen random mod 100 < {percent} drop;
+  }}
+  chain output {{
+    type filter hook output priority 0;
+    oifname "net0" meta l4proto udp numgen random mod 100 < {percent} drop;
+  }}
 }}''')
 
     def down(self) -> list[int]:

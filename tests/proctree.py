@@ -21,4 +21,5 @@ def descendants(pid: int) -> set[int]:
 
 
 def alive(pids) -> set[int]:
-    return {p for p in pids if Path(f'/proc/{p}').exists() and 'Z' not in Path(f'/proc/{p}/stat').read_text().split()[2]}
+    return {p for p in pids
+            if Path(f'/proc/{p}').exists() and 'Z' not in Path(f'/proc/{p}/stat').read_text().split()[2]}

@@ -10,12 +10,14 @@ def test_every_players_cycle_is_timed_once_per_kind():
     r = measure(players=4, cycles=150, seed=3)
     rows = {row['what']: row for row in r['rows']}
     assert r['rows'][0]['what'] == BASELINE and rows[BASELINE]['calls'] == 8 * 150    # every player, every cycle
-    assert rows['individual decision, left (learned)']['calls'] == rows['individual decision, right (scripted)']['calls'] == 600
+    assert rows['individual decision, left (learned)']['calls'] == 600
+    assert rows['individual decision, right (scripted)']['calls'] == 600
     skills = {w: row for w, row in rows.items() if w.startswith('skill ')}
     assert sum(row['calls'] for row in skills.values()) == 8 * 150                      # one command each
     assert {'skill intercept', 'skill dribble', 'skill pass'} <= set(skills)
     assert rows[BASELINE]['median_vs_baseline'] == 1.0
-    assert 0 < rows[VISUAL]['calls'] < rows[BASELINE]['calls'] and rows[VISUAL]['median_us'] > rows[BASELINE]['median_us']
+    assert 0 < rows[VISUAL]['calls'] < rows[BASELINE]['calls']
+    assert rows[VISUAL]['median_us'] > rows[BASELINE]['median_us']
     assert 0 < rows[CHOICE]['calls'] < skills['skill dribble']['calls'] + skills['skill pass']['calls']
     for row in rows.values():
         assert 0.0 < row['median_us'] <= row['p99_us'] <= row['max_us']

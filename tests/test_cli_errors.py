@@ -140,7 +140,8 @@ def test_an_unknown_captain_policy_stops_the_node_clearly():
      "sim: bad parameter: Trying to set parameter 'cycle_period' to '1' of type 'INTEGER', expecting type 'DOUBLE'"),
     ('il_skills.node', 'skills', {'unum': 1.5},
      "il_skills: bad parameter: Trying to set parameter 'unum' to '1.5' of type 'DOUBLE'"),
-    ('il_team.node', 'captain', {'captain': 0}, 'il_team: bad parameter: captain must be a uniform number in 1..11, got 0'),
+    ('il_team.node', 'captain', {'captain': 0},
+     'il_team: bad parameter: captain must be a uniform number in 1..11, got 0'),
     ('il_team.node', 'captain', {'policy': 'fixed:'},      # YAML reads `fixed:` as a map: rcl refuses it
      "il_team: failed to initialize rcl: Couldn't parse parameter override rule: '-p policy:=fixed:'"),
     ('il_sim.node', 'sim', {'mode': 'sync:'},

@@ -45,16 +45,19 @@ def test_the_last_summary_in_a_log_is_read_back_and_a_log_without_one_gives_none
                       "reason {'skill:cycle': 1}\n")
     assert restarted.inputs_taken() == {'percept': 300, 'skill': 298}
     assert _node(tmp_path, '/left/p2/skills', '[WARN] [1.0] [x]: killed before it could say\n').inputs_taken() is None
-    assert _node(tmp_path, '/left/p3/skills', "[INFO] [1.0] [x]: accepted {'percept': 3,; rejected\n").inputs_taken() is None
+    garbled = _node(tmp_path, '/left/p3/skills', "[INFO] [1.0] [x]: accepted {'percept': 3,; rejected\n")
+    assert garbled.inputs_taken() is None
     assert NodeProcess(name='/x', argv=[], log_path=tmp_path / 'absent.log').inputs_taken() is None
 
 
 def test_inputs_without_messages_names_them_but_not_those_of_a_layer_run_as_none(tmp_path):
     class Group:
-        nodes = [_node(tmp_path, '/left/p1/skills', "[INFO] [1] [a]: accepted {'percept': 9, 'skill': 0}; rejected 0\n"),
+        nodes = [_node(tmp_path, '/left/p1/skills',
+                       "[INFO] [1] [a]: accepted {'percept': 9, 'skill': 0}; rejected 0\n"),
                  _node(tmp_path, '/left/p1/individual',
                        "[INFO] [1] [b]: accepted {'percept': 9, 'strategy': 9, 'command': 9}; rejected 0\n"),
-                 _node(tmp_path, '/right/p1/skills', "[INFO] [1] [c]: accepted {'percept': 9, 'skill': 0}; rejected 0\n"),
+                 _node(tmp_path, '/right/p1/skills',
+                       "[INFO] [1] [c]: accepted {'percept': 9, 'skill': 0}; rejected 0\n"),
                  _node(tmp_path, '/right/p1/individual',
                        "[INFO] [1] [d]: accepted {'percept': 0, 'strategy': 0, 'command': 9}; rejected 0\n"),
                  _node(tmp_path, '/right/p1/external', 'an external node logs what it likes\n')]

@@ -14,7 +14,8 @@ setup(
     zip_safe=True,
     maintainer='il team',
     maintainer_email='il@example.org',
-    description='The il soccer simulator node: a RoboCup-style 2D field simulation publishing world state and markers over ROS 2.',
+    description='The il soccer simulator node: a RoboCup-style 2D field simulation publishing world state '
+                'and markers over ROS 2.',
     license='Apache-2.0',
     entry_points={'console_scripts': ['sim = il_sim.node:main']},
 )

@@ -86,7 +86,8 @@ def test_added_features_come_from_the_learners_own_model():
     assert f['rec_opp'] == pytest.approx(3.0)                      # the opponent 3 m behind the receiver
     # the closest known opponent: 45 degrees left of the goal direction (the unsure one behind doesn't count)
     assert f['opp_dist'] == pytest.approx(math.hypot(4, 4), rel=1e-5)
-    assert f['opp_sin'] == pytest.approx(math.sqrt(0.5), rel=1e-4) and f['opp_cos'] == pytest.approx(math.sqrt(0.5), rel=1e-4)
+    assert f['opp_sin'] == pytest.approx(math.sqrt(0.5), rel=1e-4)
+    assert f['opp_cos'] == pytest.approx(math.sqrt(0.5), rel=1e-4)
     assert f['ahead_dist'] == pytest.approx(math.hypot(4, 4), rel=1e-5)
     assert f['goal_dist'] == dp.FAR                                # 52.5 m away: capped
     wm.me = Me(x=30.0, y=0.0, body=0.0)

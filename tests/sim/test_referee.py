@@ -68,7 +68,8 @@ def test_corner_when_the_defenders_touched_it_last():
     run_until_change(sim2, Actions.idle(1, 2))
     assert mode(sim2) == 'corner_kick_l'
     m = P.corner_kick_margin
-    assert sim2.world.ball_pos[0].tolist() == pytest.approx([P.field.pitch_length / 2 - m, -(P.field.pitch_width / 2 - m)])
+    corner = [P.field.pitch_length / 2 - m, -(P.field.pitch_width / 2 - m)]
+    assert sim2.world.ball_pos[0].tolist() == pytest.approx(corner)
 
 
 def test_kick_in_to_the_other_side_at_the_crossing_point():

@@ -96,7 +96,8 @@ def test_reward_ordering():
 def _model(learner, teammates=(), opponents=()):
     """A stand-in world model: the passer (left 2) at P facing +x, the learner and the others where given."""
     passer = SimpleNamespace(unum=2, x=P[0], y=P[1], body=0.0, side='us')
-    mates = [passer] + [SimpleNamespace(unum=3 + i, x=x, y=y, body=None, side='us') for i, (x, y) in enumerate(teammates)]
+    mates = [passer] + [SimpleNamespace(unum=3 + i, x=x, y=y, body=None, side='us')
+                        for i, (x, y) in enumerate(teammates)]
     opps = [SimpleNamespace(unum=1 + i, x=x, y=y, body=None, side='them') for i, (x, y) in enumerate(opponents)]
     me = SimpleNamespace(x=learner[0], y=learner[1])
     return SimpleNamespace(me=me, teammates=mates, players=mates + opps), passer
@@ -197,8 +198,9 @@ def test_unvisited_states_use_the_coarse_table(trained):
     antic = skill.load(out)
     unvisited = np.flatnonzero(antic.table.visits.sum(1) == 0)
     assert unvisited.size > 0
+    coarse = skill.fallback_table(antic.table.q, antic.table.visits)
     for s in unvisited[:50]:
-        assert antic.best(int(s)) == int(np.argmax(skill.fallback_table(antic.table.q, antic.table.visits)[skill.coarse_key(int(s))]))
+        assert antic.best(int(s)) == int(np.argmax(coarse[skill.coarse_key(int(s))]))
 
 
 def test_weights_errors(tmp_path):
@@ -207,6 +209,7 @@ def test_weights_errors(tmp_path):
     (tmp_path / 'anticipate.npz').write_bytes(b'\x00garbage')
     with pytest.raises(nets.WeightsError, match='anticipate.npz'):
         skill.load(tmp_path)
-    nets.QTable(q=np.zeros((10, 4), np.float32), visits=np.zeros((10, 4), np.int64), meta={}).save(tmp_path / 'anticipate.npz')
+    nets.QTable(q=np.zeros((10, 4), np.float32), visits=np.zeros((10, 4), np.int64),
+                meta={}).save(tmp_path / 'anticipate.npz')
     with pytest.raises(nets.WeightsError, match='anticipate'):
         skill.load(tmp_path)

@@ -122,7 +122,8 @@ def test_weights_errors(tmp_path, trained):
     with pytest.raises(nets.WeightsError, match='dribble.npz'):
         skill.load(tmp_path)
     # a Q-table of the wrong shape
-    nets.QTable(q=np.zeros((3, 5), np.float32), visits=np.zeros((3, 5), np.int64), meta={}).save(tmp_path / 'dribble.npz')
+    nets.QTable(q=np.zeros((3, 5), np.float32), visits=np.zeros((3, 5), np.int64),
+                meta={}).save(tmp_path / 'dribble.npz')
     with pytest.raises(nets.WeightsError, match='dribble'):
         skill.load(tmp_path)
 

@@ -53,7 +53,8 @@ def test_each_requested_skill_drives_the_player(ros_graph):
         box['served'].append((summary.cycle, summary.skill))
         if box['asked'] is not None:
             box['last_request'] = summary.cycle + 1
-            requests.publish(SkillRequest(cycle=summary.cycle + 1, skill=box['asked'][0], args=box['asked'][1]).encode())
+            requests.publish(SkillRequest(cycle=summary.cycle + 1, skill=box['asked'][0],
+                                          args=box['asked'][1]).encode())
     g.node.create_subscription(String, contract.command_topic('left', 1),
                                lambda m: box['commands'].append(Command.decode(m)), topic_qos('command'))
     g.node.create_subscription(String, contract.world_model_topic('left', 1), on_summary, topic_qos('world_model'))

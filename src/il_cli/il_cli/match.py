@@ -189,7 +189,8 @@ def plan(args, keys_dir: Path) -> list[tuple[str, list[str]]]:
             if s.skills.startswith('cmd:'):
                 nodes.append((f'{ns}/skills', _external(s.skills, f'--{s.name}-skills', **fill)))
             elif s.skills == 'chase':
-                nodes.append((f'{ns}/chase', python_node('il_skills.chase', 'chase', ns, {**base, 'key_file': key_file})))
+                nodes.append((f'{ns}/chase', python_node('il_skills.chase', 'chase', ns,
+                                                         {**base, 'key_file': key_file})))
             else:
                 nodes.append((f'{ns}/skills', python_node('il_skills.node', 'skills', ns, {
                     **base, 'key_file': key_file, **waits(contract.SYNC_REQUEST_SHARE)})))

@@ -85,7 +85,8 @@ def table(results: list[dict]) -> dict:
                     'draws': sum(d == 0 for d in diffs), 'losses': sum(d < 0 for d in diffs),
                     'goals_for': sum(r['score'][0] for r in rs if r['score']),
                     'goals_against': sum(r['score'][1] for r in rs if r['score']),
-                    'goal_diff_mean': round(mean, 3), 'goal_diff_interval': [round(mean - half, 3), round(mean + half, 3)],
+                    'goal_diff_mean': round(mean, 3),
+                    'goal_diff_interval': [round(mean - half, 3), round(mean + half, 3)],
                     'failed': len(rs) - n, 'not_reproducible': sum(r['score'] is not None and not r['reproducible']
                                                                    for r in rs)}
     return out

@@ -330,7 +330,8 @@ class SimNode(Node):
         wall = time.monotonic() - started
         lat = sorted(self.latencies) or [float('nan')]
         self.get_logger().info(
-            f'ran {self.stats["cycles"]} cycles in {wall:.1f} s: {self.stats["cycles"] / max(wall, 1e-9):.1f} cycles/s; '
+            f'ran {self.stats["cycles"]} cycles in {wall:.1f} s: '
+            f'{self.stats["cycles"] / max(wall, 1e-9):.1f} cycles/s; '
             f'percept-to-command latency median {1e3 * lat[len(lat) // 2]:.2f} ms, '
             f'p99 {1e3 * lat[min(len(lat) - 1, int(len(lat) * 0.99))]:.2f} ms')
         self.get_logger().info(

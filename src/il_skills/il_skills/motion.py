@@ -103,7 +103,8 @@ def kick_to(wm, x: float, y: float, end_speed: float = 0.0, max_power: float = 1
     ax = speed * dx / max(dist, 1e-6) - b.vx
     ay = speed * dy / max(dist, 1e-6) - b.vy
     ball_dist, ball_dir = wm.ball_relative()
-    eff = 1.0 - 0.25 * abs(ball_dir) / 180.0 - 0.25 * max(ball_dist - p.player_size - p.ball_size, 0.0) / p.kickable_margin
+    eff = (1.0 - 0.25 * abs(ball_dir) / 180.0
+           - 0.25 * max(ball_dist - p.player_size - p.ball_size, 0.0) / p.kickable_margin)
     power = min(math.hypot(ax, ay) / max(p.kick_power_rate * eff, 1e-6), max_power)
     direction = normalize(math.degrees(math.atan2(ay, ax)) - wm.me.body)
     return Kick(power, direction)

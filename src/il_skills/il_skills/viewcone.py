@@ -128,7 +128,8 @@ def viewcone(passer: Point, facing: float, learner: Point, teammates: Iterable[P
 def state_index(arcs: Iterable[int], learner_arc: int) -> int:
     """The state number (0 .. N_STATES - 1) of six arc weights and the learner's place."""
     arcs = tuple(arcs)
-    if len(arcs) != N_ARCS or any(w not in (EMPTY, TEAMMATE, OPPONENT) for w in arcs) or not 0 <= learner_arc < N_PLACES:
+    if (len(arcs) != N_ARCS or any(w not in (EMPTY, TEAMMATE, OPPONENT) for w in arcs)
+            or not 0 <= learner_arc < N_PLACES):
         raise ValueError(f'bad viewcone: arcs {arcs}, learner_arc {learner_arc}')
     code = 0
     for w in reversed(arcs):

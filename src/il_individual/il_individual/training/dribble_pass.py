@@ -145,9 +145,10 @@ class Config(Hyperparameters):
                 ordered(self, 'opp_min', 'opp_max')]
 
 
+# the settings the play-outs depend on (the rest: the labels, the net)
 SCENARIO = ('seed', 'skills_dir', 'configurations', 'batch', 'warmup', 'horizon', 'repeats', 'support', 'x_min',
             'x_max', 'y_max', 'body_spread', 'view_spread', 'mates_in_view', 'opps_in_view', 'mate_min',
-            'mate_max', 'opp_min', 'opp_max')      # the settings the play-outs depend on (the rest: the labels, the net)
+            'mate_max', 'opp_min', 'opp_max')
 
 
 # ---------------------------------------------------------------------------------------------------------

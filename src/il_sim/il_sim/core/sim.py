@@ -171,6 +171,7 @@ class Simulator:
                         effort=r3(w.effort[b, q]), recovery=r3(w.recovery[b, q]),
                         view_width=VIEW_WIDTHS[w.view_width[b, q]])
             for q, (s, u) in enumerate(zip(w.side, w.unum)))
-        ball = BallTruth(x=r3(w.ball_pos[b, 0]), y=r3(w.ball_pos[b, 1]), vx=r3(w.ball_vel[b, 0]), vy=r3(w.ball_vel[b, 1]))
+        ball = BallTruth(x=r3(w.ball_pos[b, 0]), y=r3(w.ball_pos[b, 1]),
+                         vx=r3(w.ball_vel[b, 0]), vy=r3(w.ball_vel[b, 1]))
         return WorldState(cycle=int(w.cycle[b]), play_mode=PLAY_MODES[w.play_mode[b]],
                           score_left=int(w.score[b, 0]), score_right=int(w.score[b, 1]), ball=ball, players=players)

@@ -18,7 +18,8 @@ Actions: five dribble directions relative to the goal direction, ACTIONS = (-90,
 dribble step is a soft kick in that direction (motion.kick_to a point KICK_DIST ahead of the ball arriving at
 about KICK_END_SPEED, i.e. at about the speed the player runs) and then dashes after the ball (to its
 interception point) until it is kickable again. At play time there are no Q updates: whenever the ball is
-at the feet (`controlled`: kickable with a margin for the model's error), act() picks argmax Q of the current state and kicks; otherwise it chases the ball.
+at the feet (`controlled`: kickable with a margin for the model's error), act() picks argmax Q of the current
+state and kicks; otherwise it chases the ball.
 """
 from __future__ import annotations
 

@@ -312,8 +312,8 @@ def train(cfg: Config) -> dict:
         'iterations': it, 'qtable': {'states': viewcone.N_STATES, 'actions': N_ACTIONS,
                                      'states_visited': int((visits.sum(1) > 0).sum()),
                                      'state_actions_visited': int((visits > 0).sum())},
-        'curve': {'iteration': curve_it, 'mean_reward': rounded(curve_r), 'unobstructed_rate': rounded(curve_unobstructed),
-                  'epsilon': rounded(curve_eps)},
+        'curve': {'iteration': curve_it, 'mean_reward': rounded(curve_r),
+                  'unobstructed_rate': rounded(curve_unobstructed), 'epsilon': rounded(curve_eps)},
         'paper': {'iterations': 28000, 'states': 5103, 'improvement_over_random': 0.7},
         'train_seconds': round(train_s, 1),
     }

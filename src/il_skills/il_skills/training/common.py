@@ -171,7 +171,8 @@ def train_mlp(x: np.ndarray, y: np.ndarray, *, hidden: tuple[int, ...], output: 
         z = model(xt[idx])
         if output == 'sigmoid':
             m = mt[idx]
-            loss = (torch.nn.functional.binary_cross_entropy_with_logits(z, yt[idx], reduction='none') * m).sum() / m.sum().clamp(min=1)
+            bce = torch.nn.functional.binary_cross_entropy_with_logits(z, yt[idx], reduction='none')
+            loss = (bce * m).sum() / m.sum().clamp(min=1)
             err = (((z > 0).float() != yt[idx]).float() * m).sum() / m.sum().clamp(min=1)
         else:
             loss = torch.nn.functional.cross_entropy(z, yt[idx])

@@ -369,7 +369,8 @@ def train(cfg: Config) -> dict:
         'qtable': {'states': skill.N_STATES, 'actions': N_ACTIONS,
                    'states_visited': int((learner.visits.sum(1) > 0).sum()),
                    'state_actions_visited': int((learner.visits > 0).sum())},
-        'per_epoch': {'min': rounded(mins, 3), 'mean': rounded(means, 3), 'max': rounded(maxs, 3), 'kept_rate': rounded(kept, 3)},
+        'per_epoch': {'min': rounded(mins, 3), 'mean': rounded(means, 3), 'max': rounded(maxs, 3),
+                      'kept_rate': rounded(kept, 3)},
         'paper': {'epochs_to_stop': 400, 'min_threshold_m': 20},
         'train_seconds': round(train_s, 1),
     }
