@@ -8,6 +8,7 @@ from std_msgs.msg import String
 from il_cli.processes import python_node
 from il_msgs_py import contract
 from il_msgs_py.messages import WorldState
+from il_msgs_py.node_main import STALE_S
 from il_msgs_py.qos import topic_qos
 from il_sim.core.sim import Simulator
 
@@ -54,11 +55,19 @@ def test_sim_killed_players_notice_and_a_new_sim_resumes(ros_graph, tmp_path):
     g.executor.spin_once(timeout_sec=0.2)
     worlds['killed'] = True
     t0 = time.monotonic()
-    g.spin_until(lambda: all(b'is the simulator gone' in p.log_path.read_bytes() or b'world model is stale'
-                             in p.log_path.read_bytes() for p in players), timeout=10, what='players to notice')
-    noticed = time.monotonic() - t0
-    print(f'players noticed the simulator gone within {noticed:.2f} s')
-    assert noticed < 2.0
+    noticed = {}
+
+    def all_noticed() -> bool:
+        for p in players:
+            text = p.log_path.read_bytes()
+            if p.name not in noticed and (b'is the simulator gone' in text or b'world model is stale' in text):
+                noticed[p.name] = time.monotonic() - t0
+        return len(noticed) == len(players)
+    g.spin_until(all_noticed, timeout=10, what='players to notice')
+    print('players noticed the simulator gone after ' + ', '.join(f'{n} {s:.2f} s' for n, s in noticed.items()))
+    # each node's timer (every STALE_S / 4) says it once STALE_S has passed with no percept: about 0.9 s here,
+    # once 2.1 s on a loaded CI machine; the slack keeps this a check of the rule, not of the machine's speed
+    assert max(noticed.values()) < STALE_S + 3.0, noticed
     time.sleep(1.5)
     for p in players:
         text = p.log_path.read_bytes()

@@ -61,12 +61,12 @@ class FakeNode:
         return SimpleNamespace(warning=self.warnings.append)
 
 
-def player_inputs(realtime: bool):
+def player_inputs(newer_percept_ends_wait: bool):
     """A captain's inputs (the command of the cycle before), recording the order of its turns and actions."""
     node, events = FakeNode(), []
     inputs = node_main.CycleInputs(node, 4.0, lambda p: events.append(('act', p.cycle)),
                                    on_turn=lambda p: events.append(('turn', p.cycle)),
-                                   newer_percept_ends_wait=realtime)
+                                   newer_percept_ends_wait=newer_percept_ends_wait)
     inputs.add('command', SimpleNamespace(get_publisher_count=lambda: 1))
     return node, inputs, events
 
@@ -78,7 +78,7 @@ def percept(cycle):
 def test_in_sync_mode_a_percept_that_comes_first_waits_its_turn():
     """After a stall DDS may bring percept 6 before the command of cycle 4 that percept 5 waits for: percept 5
     still acts only once that command is in, then percept 6 begins its own wait, and no wait ran out."""
-    node, inputs, events = player_inputs(realtime=False)
+    node, inputs, events = player_inputs(newer_percept_ends_wait=False)
     inputs.put('command', 3, 'c3')
     inputs.wait(percept(5), {'command': 4})
     inputs.wait(percept(6), {'command': 5})
@@ -91,7 +91,7 @@ def test_in_sync_mode_a_percept_that_comes_first_waits_its_turn():
 
 
 def test_in_sync_mode_percepts_queued_behind_a_wait_that_runs_out_all_act_in_order():
-    node, inputs, events = player_inputs(realtime=False)
+    node, inputs, events = player_inputs(newer_percept_ends_wait=False)
     inputs.put('command', 3, 'c3')
     inputs.wait(percept(5), {'command': 4})
     inputs.wait(percept(6), {'command': 5})
@@ -105,7 +105,7 @@ def test_in_sync_mode_percepts_queued_behind_a_wait_that_runs_out_all_act_in_ord
 def test_in_real_time_a_newer_percept_ends_the_wait():
     """Percept 6 ends percept 5's wait, which ran out; percept 6 does not wait for a stream that ran out until
     its next message, and percept 7 waits again."""
-    node, inputs, events = player_inputs(realtime=True)
+    node, inputs, events = player_inputs(newer_percept_ends_wait=True)
     inputs.wait(percept(5), {'command': 4})
     inputs.wait(percept(6), {'command': 5})
     assert events == [('turn', 5), ('act', 5), ('turn', 6), ('act', 6)]
@@ -117,20 +117,40 @@ def test_in_real_time_a_newer_percept_ends_the_wait():
     assert events[-1] == ('act', 7) and inputs.timeouts == {'command': 1}
 
 
+def test_a_node_the_simulator_stopped_waiting_for_keeps_up_with_its_percepts():
+    """A node the simulator waits for (as a skill or individual-strategy node; here with a captain's stream)
+    whose input for percept 5 never comes: the simulator, whose own wait for its player is shorter, goes on
+    without it. Percept 6 ends the wait of percept 5, and as the stream that ran out is not
+    waited for again until its next message, the ones after act as they come, without the timer (a queue
+    would keep them all behind percept 5's 4 s wait while the simulator runs ahead)."""
+    node, inputs, events = player_inputs(newer_percept_ends_wait=True)
+    inputs.put('command', 4, 'c4')
+    for cycle in range(5, 105):
+        inputs.wait(percept(cycle), {'command': cycle})
+    assert [c for what, c in events if what == 'act'] == list(range(5, 105))
+    assert not node.timer.running and not inputs.queued and inputs.waiting is None
+    assert inputs.timeouts == {'command': 1} and len(node.warnings) == 1
+    inputs.put('command', 105, 'c105')              # the stream is back: waited for again
+    inputs.wait(percept(106), {'command': 106})
+    assert events[-1] == ('turn', 106) and node.timer.running
+
+
 def test_a_player_node_takes_its_mode_and_refuses_an_unknown_one(ros_domain):
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=ros_domain)
     try:
-        for mode, timeout, ends in (('sync', 4.0, False), ('realtime', contract.REALTIME_INPUT_TIMEOUT_S, True)):
+        for mode, waits, timeout, ends in (('sync', False, 4.0, False), ('sync', True, 4.0, True),
+                                           ('realtime', False, contract.REALTIME_INPUT_TIMEOUT_S, True),
+                                           ('realtime', True, contract.REALTIME_INPUT_TIMEOUT_S, True)):
             node = rclpy.create_node('player', context=context, parameter_overrides=[
                 rclpy.parameter.Parameter('mode', value=mode)])
-            inputs = node_main.cycle_inputs(node, 4.0, lambda p: None)
-            assert (inputs.timeout_s, inputs.newer_percept_ends_wait) == (timeout, ends), mode
+            inputs = node_main.cycle_inputs(node, 4.0, lambda p: None, simulator_waits=waits)
+            assert (inputs.timeout_s, inputs.newer_percept_ends_wait) == (timeout, ends), (mode, waits)
             node.destroy_node()
         node = rclpy.create_node('player', context=context, parameter_overrides=[
             rclpy.parameter.Parameter('mode', value='fast')])
         with pytest.raises(ValueError, match="mode must be one of sync, realtime, got 'fast'"):
-            node_main.cycle_inputs(node, 4.0, lambda p: None)
+            node_main.cycle_inputs(node, 4.0, lambda p: None, simulator_waits=True)
         node.destroy_node()
     finally:
         context.try_shutdown()

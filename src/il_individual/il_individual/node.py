@@ -92,7 +92,8 @@ class IndividualNode(Node):
         self.skill_pub = self.create_publisher(String, contract.skill_topic(s, u), topic_qos('skill'))
         self.decision_pub = self.create_publisher(String, contract.decision_topic(s, u), topic_qos('decision'))
         self.create_subscription(String, contract.percept_topic(s, u), self.on_percept, topic_qos('percept'))
-        self.inputs = cycle_inputs(self, contract.SYNC_INPUT_TIMEOUT_S, self.decide)  # mode, input_timeout (s)
+        self.inputs = cycle_inputs(self, contract.SYNC_INPUT_TIMEOUT_S, self.decide,  # mode, input_timeout (s)
+                                   simulator_waits=True)
         self.inputs.add('command', self.create_subscription(
             String, contract.command_topic(s, u), self.on_command, topic_qos('command')))
         self.inputs.add('strategy', self.create_subscription(

@@ -134,15 +134,17 @@ class SayOnce:
         self.said.discard(key)
 
 
-def cycle_inputs(node, sync_timeout_s: float, on_ready, on_turn=None) -> CycleInputs:
+def cycle_inputs(node, sync_timeout_s: float, on_ready, *, simulator_waits: bool, on_turn=None) -> CycleInputs:
     """Declare a player node's `mode` (sync | realtime, as the simulator's) and `input_timeout` (wall s; by
     default `sync_timeout_s` in sync mode and contract.REALTIME_INPUT_TIMEOUT_S in real time) and make the
-    node's CycleInputs with them."""
+    node's CycleInputs with them. `simulator_waits`: the simulator's next cycle waits for this node (for its
+    command, or for the request its skill node waits for), so that a newer percept ends a wait in sync mode
+    too (CycleInputs)."""
     node.declare_parameter('mode', 'sync')
     mode = contract.check_mode(node.get_parameter('mode').value)
     node.declare_parameter('input_timeout', sync_timeout_s if mode == 'sync' else contract.REALTIME_INPUT_TIMEOUT_S)
     return CycleInputs(node, float(node.get_parameter('input_timeout').value), on_ready, on_turn=on_turn,
-                       newer_percept_ends_wait=mode == 'realtime')
+                       newer_percept_ends_wait=mode == 'realtime' or simulator_waits)
 
 
 class CycleInputs:
@@ -159,11 +161,15 @@ class CycleInputs:
     (`timeouts`, logged as the node exits and read by il match) and the first one of each stream is logged
     with its cycle: from there on a sync-mode match may differ from another with the same seed.
 
-    A percept that comes while another waits: in sync mode it waits its turn, since DDS keeps no order between
-    topics (after a stall a node gets its next percept before the command of the cycle before, measured), and
-    acting without that command would make the match differ from its seed's. In real time
-    (`newer_percept_ends_wait`) it ends the other's wait, which then counts as run out: acting late is worse
-    than acting without."""
+    A percept that comes while another waits either waits its turn (a queue) or ends the other's wait, which
+    then counts as run out (`newer_percept_ends_wait`). A captain in sync mode queues: the simulator does not
+    wait for it, and DDS keeps no order between topics (after a stall a captain got its next percept before
+    its player's command of the cycle before, measured), so acting without that command would make the match
+    differ from its seed's. The skill and individual-strategy nodes end the wait: the simulator sends the next
+    percept only once their player's command is in or its own wait for it has run out, so a newer percept
+    means the match is no longer its seed's already, and a queue would only leave the player further and
+    further behind a simulator that has stopped waiting for it. In real time every node ends the wait: acting
+    late is worse than acting without."""
 
     KEEP = 8            # messages kept per stream (a few cycles back)
 

@@ -57,7 +57,8 @@ class SkillNode(Node):
         self.summary_pub = self.create_publisher(String, contract.world_model_topic(s, u), topic_qos('world_model'))
         self.create_subscription(String, contract.percept_topic(s, u), self.on_percept, topic_qos('percept'))
         # mode, input_timeout: the longest wait for a request (wall s)
-        self.inputs = cycle_inputs(self, contract.SYNC_REQUEST_TIMEOUT_S, self.act, on_turn=self.update)
+        self.inputs = cycle_inputs(self, contract.SYNC_REQUEST_TIMEOUT_S, self.act, simulator_waits=True,
+                                   on_turn=self.update)
         self.inputs.add('request', self.create_subscription(
             String, contract.skill_topic(s, u), self.on_skill, topic_qos('skill')))
         self.last_percept_wall: float | None = None

@@ -84,7 +84,8 @@ class CaptainNode(Node):
         self.decision_pub = self.create_publisher(String, contract.captain_decision_topic(s),
                                                   topic_qos('captain_decision'))
         self.create_subscription(String, contract.percept_topic(s, u), self.on_percept, topic_qos('percept'))
-        self.inputs = cycle_inputs(self, contract.SYNC_INPUT_TIMEOUT_S, self.on_ready)  # mode, input_timeout (s)
+        self.inputs = cycle_inputs(self, contract.SYNC_INPUT_TIMEOUT_S, self.on_ready,  # mode, input_timeout (s)
+                                   simulator_waits=False)
         self.inputs.add('command', self.create_subscription(
             String, contract.command_topic(s, u), self.on_command, topic_qos('command')))
         self.get_logger().info(f'{s} captain {u}: {self.policy.name}, a decision every {self.period} cycles, '
