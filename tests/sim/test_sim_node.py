@@ -6,7 +6,7 @@ from std_msgs.msg import String
 
 from il_cli.processes import python_node
 from il_msgs_py import contract
-from il_msgs_py.messages import Command, Dash, Percept, SimStats, WorldState
+from il_msgs_py.messages import Command, Dash, Percept, SimStats, Turn, WorldState
 from il_msgs_py.qos import topic_qos
 
 pytestmark = [pytest.mark.node, pytest.mark.timeout(120)]
@@ -112,3 +112,32 @@ def test_commands_move_the_player(ros_graph):
     assert me.vx == pytest.approx(0.4, abs=0.05)
     assert box['last'].body.counts['dash'] >= 35
     assert box['last'].body.stamina < box['first'].body.stamina
+
+
+def test_a_late_body_command_gives_way_to_the_one_made_for_the_cycle(ros_graph):
+    """Our own publisher drives left 1 and, at every percept, first sends a late turn (stamped with the cycle
+    before, as a node that fell behind would) and then the dash made for this cycle: the dash is what the
+    player does, and each late turn it replaced is counted."""
+    g = ros_graph
+    g.start('/sim', python_node('il_sim.node', 'sim', '', {
+        'players_left': 1, 'players_right': 0, 'seed': 1, 'command_timeout': 0.2, 'kick_off_wait': 1,
+        'noise_motion': False, 'noise_turn': False, 'wait_for_players': 1}))
+    g.spin_until(lambda: '/sim' in g.node_names(), what='the sim')
+    pub = g.node.create_publisher(String, contract.command_topic('left', 1), topic_qos('command'))
+
+    def on_percept(msg):
+        p = Percept.decode(msg)
+        if p.play_mode == 'play_on' or p.play_mode.startswith('kick_off'):
+            pub.publish(Command(cycle=p.cycle - 1, body=Turn(90.0)).encode())
+            pub.publish(Command(cycle=p.cycle, body=Dash(100.0)).encode())
+        else:
+            pub.publish(Command(cycle=p.cycle).encode())
+    g.node.create_subscription(String, contract.percept_topic('left', 1), on_percept, topic_qos('percept'))
+    worlds = latest(g, contract.WORLD_TOPIC, WorldState, 'world')
+    stats = latest(g, contract.SIM_STATS_TOPIC, SimStats, 'sim_stats')
+    g.spin_until(lambda: 'world' in worlds and worlds['world'].cycle >= 40 and 'sim_stats' in stats
+                 and stats['sim_stats'].cycles >= 40, what='40 cycles')
+    me = worlds['world'].players[0]
+    assert me.vx == pytest.approx(0.4, abs=0.05) and abs(me.vy) < 0.05      # dashing along +x, never turned
+    s = stats['sim_stats']
+    assert s.rejected.get('late_body_superseded', 0) >= 30 and 'second_body_command' not in s.rejected

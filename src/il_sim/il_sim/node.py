@@ -173,8 +173,13 @@ class SimNode(Node):
         if p in self.pending:
             before = self.pending[p]
             if before.body is not None and cmd.body is not None:
-                self.reject(who, 'second_body_command', f'at cycle {now}')
-                return
+                if cmd.cycle <= before.cycle:
+                    self.reject(who, 'second_body_command', f'for cycle {cmd.cycle} at cycle {now}')
+                    return
+                # a late command (made for a cycle before) gives way to the one made for this cycle
+                self.reject(who, 'late_body_superseded', f'for cycle {before.cycle} at cycle {now}')
+                before = Command(cycle=before.cycle, turn_neck=before.turn_neck, change_view=before.change_view,
+                                 say=before.say)
             # an external node may send a player's commands in parts (say, a body command and a turn_neck)
             cmd = Command(cycle=max(before.cycle, cmd.cycle), body=before.body or cmd.body,
                           turn_neck=cmd.turn_neck if cmd.turn_neck is not None else before.turn_neck,
