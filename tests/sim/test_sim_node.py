@@ -29,6 +29,14 @@ def latest(graph, topic, cls, key):
     return box
 
 
+def drive_left_1(graph, **extra):
+    """A 1 v 0 simulator whose one player, left 1, the test drives: the publisher on its command topic."""
+    graph.start('/sim', python_node('il_sim.node', 'sim', '', {
+        'players_left': 1, 'players_right': 0, 'seed': 1, 'command_timeout': 0.2, 'kick_off_wait': 1,
+        'noise_motion': False, 'wait_for_players': 1, **extra}))
+    graph.spin_until(lambda: '/sim' in graph.node_names(), what='the sim')
+    return graph.node.create_publisher(String, contract.command_topic('left', 1), topic_qos('command'))
+
 def test_contracted_topics_percepts_commands_and_garbage(ros_graph):
     g = ros_graph
     start_match(g)
@@ -91,11 +99,7 @@ def test_contracted_topics_percepts_commands_and_garbage(ros_graph):
 def test_commands_move_the_player(ros_graph):
     """Our own command publisher drives left 1 (no chase player for it): dashing moves it along +x."""
     g = ros_graph
-    g.start('/sim', python_node('il_sim.node', 'sim', '', {
-        'players_left': 1, 'players_right': 0, 'seed': 1, 'command_timeout': 0.2, 'kick_off_wait': 1,
-        'noise_motion': False, 'wait_for_players': 1}))
-    g.spin_until(lambda: '/sim' in g.node_names(), what='the sim')
-    pub = g.node.create_publisher(String, contract.command_topic('left', 1), topic_qos('command'))
+    pub = drive_left_1(g)
     box = {}
 
     def on_percept(msg):
@@ -119,11 +123,7 @@ def test_a_late_body_command_gives_way_to_the_one_made_for_the_cycle(ros_graph):
     before, as a node that fell behind would) and then the dash made for this cycle: the dash is what the
     player does, and each late turn it replaced is counted."""
     g = ros_graph
-    g.start('/sim', python_node('il_sim.node', 'sim', '', {
-        'players_left': 1, 'players_right': 0, 'seed': 1, 'command_timeout': 0.2, 'kick_off_wait': 1,
-        'noise_motion': False, 'noise_turn': False, 'wait_for_players': 1}))
-    g.spin_until(lambda: '/sim' in g.node_names(), what='the sim')
-    pub = g.node.create_publisher(String, contract.command_topic('left', 1), topic_qos('command'))
+    pub = drive_left_1(g, noise_turn=False)
 
     def on_percept(msg):
         p = Percept.decode(msg)
