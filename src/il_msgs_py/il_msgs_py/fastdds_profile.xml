@@ -43,5 +43,10 @@
         </builtin>
       </rtps>
     </participant>
+    <data_writer profile_name="il_writer" is_default_profile="true">
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>250000000</nanosec></heartbeatPeriod>
+      </times>
+    </data_writer>
   </profiles>
 </dds>
