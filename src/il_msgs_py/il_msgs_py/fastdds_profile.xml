@@ -20,7 +20,14 @@
      participant every 1 s instead of every 3 s, so a node that starts late or is restarted is matched within
      about a second (a restarted skill node plays again 9-13 cycles after it is up, against 12-21 with 3 s); a
      dead one is dropped after 10 s instead of 20. Announcing every 0.25 s matched a little sooner (6-10
-     cycles) but cost an 11 v 11 match about a fifth of its speed. -->
+     cycles) but cost an 11 v 11 match about a fifth of its speed.
+
+     Repairs. A reliable writer sends a heartbeat every 0.25 s instead of every 3 s, so a sample that a reader
+     missed is resent within a quarter of a second. After a captain was stalled for 1.2 s (SIGSTOP), a
+     message between it and its players now and then came only seconds later, and the 4 s input waits of
+     sync mode ran out: in 2 of 10 same-seed stall tests with either wait rule (twentieth session, interleaved
+     runs), 0 of 10 with this period; the cause, a lost sample repaired at the next heartbeat, fits the delay
+     but is not proven. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
     <transport_descriptors>
