@@ -22,12 +22,19 @@
      dead one is dropped after 10 s instead of 20. Announcing every 0.25 s matched a little sooner (6-10
      cycles) but cost an 11 v 11 match about a fifth of its speed.
 
-     Repairs. A reliable writer sends a heartbeat every 0.25 s instead of every 3 s, so a sample that a reader
-     missed is resent within a quarter of a second. After a captain was stalled for 1.2 s (SIGSTOP), a
-     message between it and its players now and then came only seconds later, and the 4 s input waits of
-     sync mode ran out: in 2 of 10 same-seed stall tests with either wait rule (twentieth session, interleaved
-     runs), 0 of 10 with this period; the cause, a lost sample repaired at the next heartbeat, fits the delay
-     but is not proven. -->
+     Repairs. A reliable writer sends a heartbeat every 0.25 s instead of every 3 s. A reader that is stalled
+     (SIGSTOP, a loaded machine) while a writer sends a lot (~1 MB in a second here; ~0.1 MB lost nothing)
+     loses some samples, and the reliable reader holds back every later sample until the lost one is repaired.
+     Each new sample carries a heartbeat, so a writer that keeps sending repairs at once; but in sync mode the
+     writers soon wait for the stalled node and send nothing, and the repair waits for the periodic heartbeat.
+     Measured (tests/test_dds_repair.py, 20 percept-sized topics, 1 s at 30 Hz while the reader is stopped):
+     with 3 s the burst's last sample came 0.9-1.9 s after the reader resumed, or not within 1.5 s, in most
+     stalls; with 0.25 s, 0.05-0.27 s in each, also beside a running match. In the same-seed stall test a
+     captain stalled for 1.2 s had its players' 4 s waits run out in 2 of 10 runs with 3 s, 0 of 10 with
+     0.25 s. A writer sends a periodic heartbeat only while a reader has not acknowledged a sample (Fast DDS's
+     StatefulWriter::send_periodic_heartbeat). Cost (bench/README.md, "The writers' heartbeat period"): sync
+     mode as fast; in real time about 2% more CPU, and more runs with one cycle in which nearly every player's
+     command is late. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
     <transport_descriptors>
