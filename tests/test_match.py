@@ -111,7 +111,7 @@ def test_the_same_seed_gives_the_same_match_though_nodes_stall(tmp_path):
     player's command of the cycle before, now and then (two in twenty 1.2 s stalls, measured), which it took
     for a wait run out until percepts waited their turn."""
     logs = [tmp_path / f'run{i}.jsonl' for i in (1, 2)]
-    procs = [il('--players', '3', '--half-time', '120', '--seed', '4', '--log', str(log),
+    procs = [il('--players', '3', '--half-time', '300', '--seed', '4', '--log', str(log),
                 '--json', env_domain=fresh_domain()) for log in logs]
     read_until(procs[1], 'play_on')                 # a progress line: past the kick-off
     for module, namespace in (('il_skills.node', '/left/p1'), ('il_individual.node', '/right/p2'),
@@ -131,7 +131,7 @@ def test_the_same_seed_gives_the_same_match_though_nodes_stall(tmp_path):
         assert 'not reproducible' not in out, out[-3000:]
     assert [r['waits_ran_out'] for r in results] == [{}, {}]
     truths = [ground_truth(log) for log in logs]
-    assert len(truths[0]) == 241 and truths[0][-1]['cycle'] == 240
+    assert len(truths[0]) == 601 and truths[0][-1]['cycle'] == 600
     assert first_difference(*truths) is None, first_difference(*truths)
     moved = {(p['x'], p['y']) for p in truths[0][-1]['players']} != {(p['x'], p['y']) for p in truths[0][0]['players']}
     assert moved
