@@ -31,8 +31,11 @@ def test_checkpoint_round_trip_keeps_everything(tmp_path):
 def test_sim_killed_players_notice_and_a_new_sim_resumes(ros_graph, tmp_path):
     g = ros_graph
     ckpt = tmp_path / 'game.ckpt'
+    # all four percept readers matched before cycle 0 (as il match has it): a node that never had a percept has
+    # nothing to go stale, and this 1 v 1 plays its 70 cycles in under a second
     sim_params = {'players_left': 1, 'players_right': 1, 'seed': 5, 'command_timeout': 0.3, 'half_time': 100000,
-                  'wait_for_players': 2, 'checkpoint': str(ckpt), 'checkpoint_period': 20, 'resume': True}
+                  'wait_for_players': 2, 'wait_for_readers': 4, 'checkpoint': str(ckpt), 'checkpoint_period': 20,
+                  'resume': True}
     sim = g.start('/sim', python_node('il_sim.node', 'sim', '', sim_params))
     players = [p for side in contract.SIDES for p in g.start_players(side, 1, policy='scripted')]
     worlds = {}

@@ -111,7 +111,8 @@ def test_the_same_seed_gives_the_same_match_though_nodes_stall(tmp_path):
     player's command of the cycle before, now and then (two in twenty 1.2 s stalls, measured), which it took
     for a wait run out until percepts waited their turn."""
     logs = [tmp_path / f'run{i}.jsonl' for i in (1, 2)]
-    procs = [il('--players', '3', '--half-time', '300', '--seed', '4', '--log', str(log),
+    # 1000 cycles: the five stalls take 8.5 s, and a quiet machine plays about 100 cycles a second between them
+    procs = [il('--players', '3', '--half-time', '500', '--seed', '4', '--log', str(log),
                 '--json', env_domain=fresh_domain()) for log in logs]
     read_until(procs[1], 'play_on')                 # a progress line: past the kick-off
     for module, namespace in (('il_skills.node', '/left/p1'), ('il_individual.node', '/right/p2'),
@@ -131,7 +132,7 @@ def test_the_same_seed_gives_the_same_match_though_nodes_stall(tmp_path):
         assert 'not reproducible' not in out, out[-3000:]
     assert [r['waits_ran_out'] for r in results] == [{}, {}]
     truths = [ground_truth(log) for log in logs]
-    assert len(truths[0]) == 601 and truths[0][-1]['cycle'] == 600
+    assert len(truths[0]) == 1001 and truths[0][-1]['cycle'] == 1000
     assert first_difference(*truths) is None, first_difference(*truths)
     moved = {(p['x'], p['y']) for p in truths[0][-1]['players']} != {(p['x'], p['y']) for p in truths[0][0]['players']}
     assert moved
@@ -170,7 +171,8 @@ def test_ctrl_c_while_the_nodes_start_is_an_interruption_not_an_error():
 def test_a_node_killed_mid_match_is_reported_and_the_match_finishes():
     """The match goes on without a killed node, and says that it is no replay of its seed once a node has
     waited in vain: here a skill node whose individual-strategy node stalls for longer than that wait."""
-    proc = il('--players', '2', '--half-time', '120', '--json', env_domain=fresh_domain())
+    # 1200 cycles: at 2 v 2 a quiet machine plays 120 cycles a second, and progress lines come 2 s apart
+    proc = il('--players', '2', '--half-time', '600', '--json', env_domain=fresh_domain())
     logs = Path(re.search(r'logs in (\S+)', ''.join(read_until(proc, 'logs in '))).group(1))
     read_until(proc, 'cycle ')
     read_until(proc, 'cycle ')                      # the second progress line: the match is under way
@@ -186,7 +188,7 @@ def test_a_node_killed_mid_match_is_reported_and_the_match_finishes():
     out, _ = proc.communicate(timeout=200)
     result = played(proc.returncode, out)
     assert 'node /left/p2/individual exited with code -9' in out
-    assert result['cycles'] == 240
+    assert result['cycles'] == 1200
     ran_out = result['waits_ran_out']
     assert ran_out['/right/p1/skills'] == {'request': 1}, out
     # the killed node's skill node may have waited for it once; the stalled node catching up may have acted
