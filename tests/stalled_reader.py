@@ -7,12 +7,13 @@ again, as a writer of sync mode does while it waits. It prints `ready` once ever
 The reader logs `<receive time> <topic> <seq>` a line for every sample it takes.
 """
 import sys
+import threading
 import time
 
 import rclpy
-from rclpy.experimental import EventsExecutor
 from std_msgs.msg import String
 
+from il_msgs_py import node_main
 from il_msgs_py.qos import topic_qos
 
 BURST_S = 1.0
@@ -55,10 +56,7 @@ def reader(n: int, path: str) -> None:
 
     for i, topic in enumerate(topics(n)):
         node.create_subscription(String, topic, logger(i), topic_qos('percept'))
-    ex = EventsExecutor(context=node.context)
-    ex.add_node(node)
-    while rclpy.ok():
-        ex.spin_once(timeout_sec=0.1)          # EventsExecutor.spin() busy-loops here (il_msgs_py.node_main)
+    node_main.spin(node_main.executor(node), threading.Event())     # as every il node spins; until killed
 
 
 if __name__ == '__main__':
