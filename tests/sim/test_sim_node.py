@@ -37,6 +37,7 @@ def drive_left_1(graph, **extra):
     graph.spin_until(lambda: '/sim' in graph.node_names(), what='the sim')
     return graph.node.create_publisher(String, contract.command_topic('left', 1), topic_qos('command'))
 
+
 def test_contracted_topics_percepts_commands_and_garbage(ros_graph):
     g = ros_graph
     start_match(g)
