@@ -31,8 +31,7 @@ def test_checkpoint_round_trip_keeps_everything(tmp_path):
 def test_sim_killed_players_notice_and_a_new_sim_resumes(ros_graph, tmp_path):
     g = ros_graph
     ckpt = tmp_path / 'game.ckpt'
-    # all four percept readers matched before cycle 0 (as il match has it): a node that never had a percept has
-    # nothing to go stale, and this 1 v 1 plays its 70 cycles in under a second
+    # all four percept readers matched before cycle 0, as il match has it
     sim_params = {'players_left': 1, 'players_right': 1, 'seed': 5, 'command_timeout': 0.3, 'half_time': 100000,
                   'wait_for_players': 2, 'wait_for_readers': 4, 'checkpoint': str(ckpt), 'checkpoint_period': 20,
                   'resume': True}
@@ -46,12 +45,16 @@ def test_sim_killed_players_notice_and_a_new_sim_resumes(ros_graph, tmp_path):
         if 'killed' in worlds:
             after_kill.append(worlds['w'].cycle)
     g.node.create_subscription(String, contract.WORLD_TOPIC, on_world, topic_qos('world'))
-    deciding = set()          # an individual node that never had a percept has nothing to go stale
+    # a node that never had a percept has nothing to go stale: every node must have acted on one (a skill node
+    # sends a command, an individual node a decision) before the kill. The sim's writer matching a reader is
+    # not enough: on a loaded machine a skill node once had no percept in the whole 70 cycles (under a second)
+    acted = set()
     for side in contract.SIDES:
-        g.node.create_subscription(String, contract.decision_topic(side, 1), lambda _m, s=side: deciding.add(s),
-                                   topic_qos('decision'))
-    g.spin_until(lambda: len(deciding) == 2 and 'w' in worlds and worlds['w'].cycle > 70, timeout=120,
-                 what='70 cycles with both individual nodes deciding')
+        for key, topic in (('command', contract.command_topic(side, 1)),
+                           ('decision', contract.decision_topic(side, 1))):
+            g.node.create_subscription(String, topic, lambda _m, k=(side, key): acted.add(k), topic_qos(key))
+    g.spin_until(lambda: len(acted) == 4 and 'w' in worlds and worlds['w'].cycle > 70, timeout=120,
+                 what='70 cycles with every skill and individual node acting')
     sim.popen.send_signal(signal.SIGKILL)
     sim.popen.wait()
     killed_at = worlds['w'].cycle
