@@ -57,7 +57,8 @@ def test_a_process_that_imports_il_computes_with_the_pinned_kernels():
     as_node = probe('il_first')                     # no kernel settings of its own, as `ros2 run` starts it
     assert as_node == probe('numpy_first', **pinned)                # the pinned kernels named outright
     assert not {'X86_V4', 'AVX512_ICL', 'AVX512_SPR'} & set(as_node['dispatch'])
-    # a user's own choice wins
-    mine = probe('il_first', NPY_DISABLE_CPU_FEATURES='X86_V3 X86_V4', OPENBLAS_CORETYPE='Nehalem')
-    assert mine['dispatch'] == [] and mine == probe('numpy_first', NPY_DISABLE_CPU_FEATURES='X86_V3 X86_V4',
-                                                    OPENBLAS_CORETYPE='Nehalem')
+    # a user's own choice wins; here the baseline kernels, all of whose names are needed: numpy does not count
+    # AVX512_ICL and AVX512_SPR as part of X86_V4 (a machine with them dispatched to them)
+    baseline = pinned_kernels(V3 - {'avx2'})
+    mine = probe('il_first', **baseline)
+    assert mine['dispatch'] == [] and mine == probe('numpy_first', **baseline)
