@@ -1,5 +1,6 @@
 """The simulator node and one scripted player per side, as separate processes, seen through the ROS graph."""
 import json
+import re
 
 import pytest
 from std_msgs.msg import String
@@ -124,7 +125,7 @@ def test_a_late_body_command_gives_way_to_the_one_made_for_the_cycle(ros_graph):
     before, as a node that fell behind would) and then the dash made for this cycle: the dash is what the
     player does, and each late turn it replaced is counted."""
     g = ros_graph
-    pub = drive_left_1(g, noise_turn=False)
+    pub = drive_left_1(g, noise_turn=False, max_cycles=60)
 
     def on_percept(msg):
         p = Percept.decode(msg)
@@ -142,3 +143,8 @@ def test_a_late_body_command_gives_way_to_the_one_made_for_the_cycle(ros_graph):
     assert me.vx == pytest.approx(0.4, abs=0.05) and abs(me.vy) < 0.05      # dashing along +x, never turned
     s = stats['sim_stats']
     assert s.rejected.get('late_body_superseded', 0) >= 30 and 'second_body_command' not in s.rejected
+    # the sim's last line says where the late commands came: one a cycle, not bunched
+    sim = next(n for n in g.processes.nodes if n.name == '/sim')
+    assert sim.popen.wait(timeout=30) == 0
+    late = re.search(rb'(\d+) late \(in (\d+) cycles; most in cycle \d+: (\d+)\)', sim.log_path.read_bytes())
+    assert late and int(late[1]) == int(late[2]) >= 30 and int(late[3]) == 1, late

@@ -126,6 +126,7 @@ class SimNode(Node):
         self.last_accepted = [-1] * len(self.players)   # cycle of each player's last authenticated command
         self.published_at = time.monotonic()        # when this cycle's percepts went out
         self.latencies: list[float] = []            # percept out -> that cycle's command in, seconds
+        self.late_at = Counter()                    # cycle -> commands that came in during it, made for one before
         self.stats = Counter()
         self.rejected = Counter()
         self.logged = set()                         # (player, reason) already logged once
@@ -168,6 +169,7 @@ class SimNode(Node):
             return
         if cmd.cycle < now:
             self.stats['late'] += 1
+            self.late_at[now] += 1
         elif cmd.body is not None:
             self.latencies.append(time.monotonic() - self.published_at)
         if p in self.pending:
@@ -219,6 +221,14 @@ class SimNode(Node):
             self.world_pub.publish(sim.world_state(0).encode())
         if cycle % self.markers_period == 0:
             self.markers_pub.publish(world_markers(sim.world_state(0)))
+
+    def late_summary(self) -> str:
+        """Where the late commands came: spread over the match (a slow machine) or bunched in a few cycles
+        (a pause that held every player up at once)."""
+        if not self.late_at:
+            return ''
+        cycle, most = self.late_at.most_common(1)[0]
+        return f' (in {len(self.late_at)} cycles; most in cycle {cycle}: {most})'
 
     def publish_stats(self) -> None:
         s = self.stats
@@ -341,7 +351,7 @@ class SimNode(Node):
             f'p99 {1e3 * lat[min(len(lat) - 1, int(len(lat) * 0.99))]:.2f} ms')
         self.get_logger().info(
             f'finished at cycle {g.cycle} ({g.play_mode}), score {g.score_left}:{g.score_right}; '
-            f'{self.stats["commands_received"]} commands, {self.stats["late"]} late, '
+            f'{self.stats["commands_received"]} commands, {self.stats["late"]} late{self.late_summary()}, '
             f'{sum(self.rejected.values())} rejected {dict(self.rejected)}, {self.stats["timeouts"]} timeouts')
 
 
