@@ -1,13 +1,15 @@
 """The simulator node and one scripted player per side, as separate processes, seen through the ROS graph."""
 import json
 import re
+import signal
+import time
 
 import pytest
 from std_msgs.msg import String
 
 from il_cli.processes import python_node
 from il_msgs_py import contract
-from il_msgs_py.messages import Command, Dash, Percept, SimStats, Turn, WorldState
+from il_msgs_py.messages import Command, Dash, GameState, Percept, SimStats, Turn, WorldState
 from il_msgs_py.qos import topic_qos
 
 pytestmark = [pytest.mark.node, pytest.mark.timeout(120)]
@@ -148,3 +150,31 @@ def test_a_late_body_command_gives_way_to_the_one_made_for_the_cycle(ros_graph):
     assert sim.popen.wait(timeout=30) == 0
     late = re.search(rb'(\d+) late \(in (\d+) cycles; most in cycle \d+: (\d+)\)', sim.log_path.read_bytes())
     assert late and int(late[1]) == int(late[2]) >= 30 and int(late[3]) == 1, late
+
+
+def test_realtime_a_late_cycle_is_followed_by_a_whole_one_not_by_catch_up_cycles(ros_graph):
+    """The simulator stopped for 0.6 s in real time (a loaded machine): as the soccer server's timer, it then
+    steps once and gives the next cycle a whole period, instead of stepping the six cycles it missed at once
+    (in which no player could have answered); its last line says how late it stepped."""
+    g = ros_graph
+    sim = g.start('/sim', python_node('il_sim.node', 'sim', '', {
+        'players_left': 1, 'players_right': 0, 'seed': 1, 'mode': 'realtime', 'max_cycles': 60}))
+    arrived = []                                                        # (wall time, cycle) of each /game
+    g.node.create_subscription(String, contract.GAME_TOPIC,
+                               lambda m: arrived.append((time.monotonic(), GameState.decode(m).cycle)),
+                               topic_qos('game'))
+    g.spin_until(lambda: len(arrived) >= 10, what='10 cycles')
+    sim.popen.send_signal(signal.SIGSTOP)
+    time.sleep(0.6)
+    sim.popen.send_signal(signal.SIGCONT)
+    g.spin_until(lambda: sim.popen.poll() is not None, what='the sim to finish its 60 cycles')
+    g.executor.spin_once(timeout_sec=0.2)
+    times = [t for t, _ in arrived]
+    gap = max(range(1, len(times)), key=lambda i: times[i] - times[i - 1])
+    assert times[gap] - times[gap - 1] > 0.5                           # the stop
+    after = [t - times[gap] for t in times[gap:]]
+    assert sum(a < 0.15 for a in after) <= 2, after[:8]               # no burst of catch-up cycles
+    assert 8 <= sum(a < 1.0 for a in after) <= 11, after[:12]          # and 10 cycles a second again
+    late = re.search(rb'(\d+) cycles stepped late \(the clock restarted\), by up to (\d+) ms',
+                     sim.log_path.read_bytes())
+    assert late and int(late[1]) >= 1 and int(late[2]) >= 500, late

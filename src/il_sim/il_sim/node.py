@@ -3,7 +3,8 @@
 Every cycle it publishes /clock, each player's percept, /game and the ground truth, then gathers the
 players' commands for the next step. In `sync` mode the next cycle starts as soon as every connected player
 (one whose command topic has a publisher) has sent its command for this cycle, or at the command timeout; in
-`realtime` mode one cycle runs per period and a command that arrives late applies to the next cycle.
+`realtime` mode one cycle runs per period and a command that arrives late applies to the next cycle; as in the
+soccer server, a cycle that steps late (a loaded machine) is followed by a whole period, not by catch-up cycles.
 """
 from __future__ import annotations
 
@@ -31,6 +32,7 @@ from .core.params import NoiseConfig, ServerParams
 from .core.sim import Simulator
 from .core.state import LEFT, RIGHT, SIDE_NAMES
 
+TICK_SLACK_S = 0.01         # realtime: a step this late after its tick restarts the clock (the server's timer step)
 READERS_WAIT_S = 10.0       # longest wait for the percept readers named by wait_for_readers, wall seconds
 # the numeric parameters and their least values, checked before anything starts (every problem named at once)
 ABOVE_ZERO = ('cycle_period', 'command_timeout')
@@ -127,6 +129,7 @@ class SimNode(Node):
         self.published_at = time.monotonic()        # when this cycle's percepts went out
         self.latencies: list[float] = []            # percept out -> that cycle's command in, seconds
         self.late_at = Counter()                    # cycle -> commands that came in during it, made for one before
+        self.behind: list[float] = []               # realtime: how long after its tick each cycle stepped, s
         self.stats = Counter()
         self.rejected = Counter()
         self.logged = set()                         # (player, reason) already logged once
@@ -272,6 +275,12 @@ class SimNode(Node):
         return (self.max_cycles and int(w.cycle[0]) >= self.max_cycles) or \
             contract.PLAY_MODES[w.play_mode[0]] == 'time_over'
 
+    def take_arrived(self, executor) -> None:
+        """Take in the messages that have arrived, without waiting: as the soccer server reads its clients'
+        messages before each step."""
+        for _ in range(len(self.connected) + 1):
+            executor.spin_once(timeout_sec=0.0)
+
     def run(self, executor, stop) -> None:
         """The main loop: publish, gather commands (sync: until all in or timeout; realtime: one period),
         step, until time is over or `stop` (Ctrl-C) is set."""
@@ -304,10 +313,8 @@ class SimNode(Node):
         while live() and not self.finished():
             if self.mode == 'sync':
                 deadline = time.monotonic() + self.timeout
-                # take in what has arrived even when nobody is waited for (a missing player's commands say
-                # it is back)
-                for _ in range(len(self.connected) + 1):
-                    executor.spin_once(timeout_sec=0.0)
+                # even when nobody is waited for: a missing player's commands say it is back
+                self.take_arrived(executor)
                 while not self.all_in() and time.monotonic() < deadline:
                     executor.spin_once(timeout_sec=min(0.01, max(0.0, deadline - time.monotonic())))
                 late = self.waited_for()
@@ -324,7 +331,12 @@ class SimNode(Node):
             else:
                 while time.monotonic() < next_tick:
                     executor.spin_once(timeout_sec=max(0.0, next_tick - time.monotonic()))
-                next_tick += self.period
+                now = time.monotonic()
+                self.behind.append(now - next_tick)
+                # as the soccer server's timer: a cycle that steps late is followed by a whole one, not by short
+                # catch-up cycles that no player could answer in time; the match then runs behind the clock
+                next_tick = next_tick + self.period if now - next_tick < TICK_SLACK_S else now + self.period
+                self.take_arrived(executor)         # a late tick left no time to spin above
             actions, says = self.actions()
             report = self.sim.step(actions, says)
             self.stats['cycles'] += 1
@@ -348,7 +360,9 @@ class SimNode(Node):
             f'ran {self.stats["cycles"]} cycles in {wall:.1f} s: '
             f'{self.stats["cycles"] / max(wall, 1e-9):.1f} cycles/s; '
             f'percept-to-command latency median {1e3 * lat[len(lat) // 2]:.2f} ms, '
-            f'p99 {1e3 * lat[min(len(lat) - 1, int(len(lat) * 0.99))]:.2f} ms')
+            f'p99 {1e3 * lat[min(len(lat) - 1, int(len(lat) * 0.99))]:.2f} ms'
+            + (f'; {sum(b >= TICK_SLACK_S for b in self.behind)} cycles stepped late (the clock restarted), '
+               f'by up to {1e3 * max(self.behind):.0f} ms' if self.behind else ''))
         self.get_logger().info(
             f'finished at cycle {g.cycle} ({g.play_mode}), score {g.score_left}:{g.score_right}; '
             f'{self.stats["commands_received"]} commands, {self.stats["late"]} late{self.late_summary()}, '
