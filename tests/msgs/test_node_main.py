@@ -1,6 +1,9 @@
 """node_main.close: a node that every il process spins under the EventsExecutor leaves the ROS graph when it is
-closed, not only when rclpy shuts down. node_main.CycleInputs: the order a player node acts on its percepts in
-and which of its waits run out, whatever order DDS brings its messages in."""
+closed, not only when rclpy shuts down; node_main.shut_down ends a process whose teardown hangs.
+node_main.CycleInputs: the order a player node acts on its percepts in and which of its waits run out, whatever
+order DDS brings its messages in."""
+import subprocess
+import sys
 import time
 from types import SimpleNamespace
 
@@ -35,6 +38,28 @@ def test_close_takes_a_spun_node_off_the_graph(ros_domain):
         watch.destroy_node()
     finally:
         context.try_shutdown()
+
+
+# a process whose node's teardown hangs, as Fast DDS's deadlock does (node_main.SHUTDOWN_TIMEOUT_S)
+HANGING_TEARDOWN = """
+import time
+from il_msgs_py import node_main
+node_main.SHUTDOWN_TIMEOUT_S = 1.0
+class NodeWhoseTeardownHangs:
+    def destroy_node(self):
+        time.sleep(60)
+node_main.init()
+node_main.shut_down(NodeWhoseTeardownHangs(), None)
+print('shut_down returned')
+"""
+
+
+def test_a_teardown_that_hangs_ends_the_process_with_every_threads_traceback():
+    t0 = time.monotonic()
+    done = subprocess.run([sys.executable, '-c', HANGING_TEARDOWN], capture_output=True, text=True, timeout=30)
+    assert time.monotonic() - t0 < 15                   # 1 s of watchdog, not the 60 s of the hang
+    assert done.returncode == 1 and 'shut_down returned' not in done.stdout
+    assert 'Timeout' in done.stderr and 'in destroy_node' in done.stderr, done.stderr
 
 
 class FakeTimer:

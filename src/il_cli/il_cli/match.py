@@ -15,7 +15,6 @@ keys/ folder) to sign its commands with; the simulator refuses commands without 
 """
 from __future__ import annotations
 
-import faulthandler
 import json
 import os
 import shlex
@@ -43,11 +42,6 @@ LAYERS = ('skills', 'individual', 'captain')
 # processes started at once) and, in real time, for the burst of discovery work of 47 processes finding
 # each other to pass, which otherwise makes the first cycles' commands late
 START_DELAY_S = 2.0
-# Fast DDS 2.14 can deadlock tearing down this process's participant (seen once in ~20 11 v 11 matches: the
-# main thread in DataWriterImpl's destructor, the event thread in PDP::check_remote_participant_liveliness,
-# while 47 participants left at once). By then the match is over and reported; a hang that long ends the
-# process (exit code 1, with the threads' tracebacks on stderr) instead of never returning.
-ROS_SHUTDOWN_TIMEOUT_S = 20.0
 MAX_RESTARTS = 3        # per node: one that keeps dying (a broken weights file) is not restarted for ever
 IMPLEMENTATIONS = {
     'skills': ('learned', 'chase'),
@@ -271,7 +265,6 @@ def waits_ran_out(group: ProcessGroup, sim_timeouts: int) -> dict[str, dict[str,
 
 
 def run(args) -> int:
-    import rclpy
     from rclpy.node import Node
     from std_msgs.msg import String
 
@@ -386,7 +379,7 @@ def run(args) -> int:
     executor = node_main.executor(node)
     sim_process = None
     was_interrupted = False
-    try:     # whatever ends the match, il match tears its own node down under the watchdog below
+    try:     # whatever ends the match, il match tears its own node down (node_main.shut_down)
         try:
             for name, argv in planned:
                 try:
@@ -493,9 +486,5 @@ def run(args) -> int:
                               'waits_ran_out': ran_out}), flush=True)
         return 130 if was_interrupted else 0
     finally:
-        # faulthandler's watchdog is a C thread: it fires even while the main thread holds the GIL in C++
-        faulthandler.dump_traceback_later(ROS_SHUTDOWN_TIMEOUT_S, exit=True)
-        node_main.close(node, executor)
-        rclpy.try_shutdown()
-        faulthandler.cancel_dump_traceback_later()
+        node_main.shut_down(node, executor)
 

@@ -3,6 +3,7 @@ clear start-up errors."""
 from __future__ import annotations
 
 import collections
+import faulthandler
 import gc
 import signal
 import sys
@@ -51,8 +52,7 @@ def run(make_node, prog: str, fatal: tuple = (), args=None) -> int:
                 node.get_logger().info(node.rejections.summary())
             if hasattr(node, 'inputs'):
                 node.get_logger().info(f'waits for inputs that ran out: {node.inputs.timeouts}')
-            close(node, ex)
-        rclpy.try_shutdown()
+        shut_down(node, ex)
     return 0
 
 
@@ -110,6 +110,26 @@ def close(node, ex: EventsExecutor | None) -> None:
     if ex is not None:
         ex.shutdown()
     node.destroy_node()
+
+
+# Fast DDS 2.14 can deadlock tearing a participant down while many others leave at once
+# (eProsima/Fast-DDS#6502, open): a receive thread, removing a departed participant's endpoint, holds the PDP
+# mutex and waits for the event thread; the event thread, checking participants' liveliness, waits for that
+# mutex; the main thread, destroying a writer, waits for the event thread. Seen in il match's process and in
+# the simulator's at the end of an 11 v 11 match (47 participants leaving), about once in a few hundred matches.
+SHUTDOWN_TIMEOUT_S = 20.0
+
+
+def shut_down(node, ex: EventsExecutor | None) -> None:
+    """close() the node (None: there is none) and shut rclpy down. A teardown that hangs SHUTDOWN_TIMEOUT_S
+    ends the process instead (exit code 1, every thread's traceback on stderr): by then its work is done and
+    said, and a process that never exits would hold up whoever waits for it (il match, for the simulator)."""
+    # faulthandler's watchdog is a C thread: it fires even while the main thread waits inside C++
+    faulthandler.dump_traceback_later(SHUTDOWN_TIMEOUT_S, exit=True)
+    if node is not None:
+        close(node, ex)
+    rclpy.try_shutdown()
+    faulthandler.cancel_dump_traceback_later()
 
 
 # Player nodes' timers run on wall time: with use_sim_time the ROS clock stops whenever the simulator waits or

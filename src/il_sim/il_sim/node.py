@@ -389,9 +389,7 @@ def main(args=None) -> int:
     except ExternalShutdownException:
         pass
     finally:
-        if node is not None:
-            node_main.close(node, executor)
-        rclpy.try_shutdown()
+        node_main.shut_down(node, executor)
     return 0
 
 
