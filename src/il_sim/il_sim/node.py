@@ -226,7 +226,7 @@ class SimNode(Node):
             self.markers_pub.publish(world_markers(sim.world_state(0)))
 
     def late_summary(self) -> str:
-        """Where the late commands came: spread over the match (a slow machine) or bunched in a few cycles
+        """Where the late commands came: spread over the match (slow players) or bunched in a few cycles
         (a pause that held every player up at once)."""
         if not self.late_at:
             return ''
