@@ -173,8 +173,10 @@ def test_realtime_a_late_cycle_is_followed_by_a_whole_one_not_by_catch_up_cycles
     gap = max(range(1, len(times)), key=lambda i: times[i] - times[i - 1])
     assert times[gap] - times[gap - 1] > 0.5                           # the stop
     after = [t - times[gap] for t in times[gap:]]
-    assert sum(a < 0.15 for a in after) <= 2, after[:8]               # no burst of catch-up cycles
-    assert 8 <= sum(a < 1.0 for a in after) <= 11, after[:12]          # and 10 cycles a second again
+    # no burst of the cycles missed (catching up, 7 came in 0.15 s), and about 10 cycles a second again (with
+    # room for a loaded machine: catching up, 16 came in the second)
+    assert sum(a < 0.15 for a in after) <= 3, after[:8]
+    assert 6 <= sum(a < 1.0 for a in after) <= 11, after[:12]
     late = re.search(rb'(\d+) cycles stepped late \(the clock restarted\), by up to (\d+) ms',
                      sim.log_path.read_bytes())
-    assert late and int(late[1]) >= 1 and int(late[2]) >= 500, late
+    assert late and int(late[1]) >= 1 and int(late[2]) >= 400, late      # stopped 0.6 s, its tick <= 0.1 s away
