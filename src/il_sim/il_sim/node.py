@@ -333,10 +333,13 @@ class SimNode(Node):
                     executor.spin_once(timeout_sec=max(0.0, next_tick - time.monotonic()))
                 now = time.monotonic()
                 self.behind.append(now - next_tick)
-                # as the soccer server's timer: a cycle that steps late is followed by a whole one, not by short
-                # catch-up cycles that no player could answer in time; the match then runs behind the clock
-                next_tick = next_tick + self.period if now - next_tick < TICK_SLACK_S else now + self.period
-                self.take_arrived(executor)         # a late tick left no time to spin above
+                if now - next_tick < TICK_SLACK_S:
+                    next_tick += self.period
+                else:
+                    # as the soccer server's timer: a cycle that steps late is followed by a whole one, not by
+                    # short catch-up cycles that no player could answer in time; the match runs behind the clock
+                    next_tick = now + self.period
+                    self.take_arrived(executor)     # the late tick left no time to spin above
             actions, says = self.actions()
             report = self.sim.step(actions, says)
             self.stats['cycles'] += 1
