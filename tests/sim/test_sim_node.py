@@ -9,7 +9,7 @@ from std_msgs.msg import String
 
 from il_cli.processes import python_node
 from il_msgs_py import contract
-from il_msgs_py.messages import Command, Dash, GameState, Percept, SimStats, Turn, WorldState
+from il_msgs_py.messages import Command, Dash, Percept, SimStats, Turn, WorldState
 from il_msgs_py.qos import topic_qos
 
 pytestmark = [pytest.mark.node, pytest.mark.timeout(120)]
@@ -159,17 +159,15 @@ def test_realtime_a_late_cycle_is_followed_by_a_whole_one_not_by_catch_up_cycles
     g = ros_graph
     sim = g.start('/sim', python_node('il_sim.node', 'sim', '', {
         'players_left': 1, 'players_right': 0, 'seed': 1, 'mode': 'realtime', 'max_cycles': 60}))
-    arrived = []                                                        # (wall time, cycle) of each /game
-    g.node.create_subscription(String, contract.GAME_TOPIC,
-                               lambda m: arrived.append((time.monotonic(), GameState.decode(m).cycle)),
+    times = []                                                          # wall time of each /game
+    g.node.create_subscription(String, contract.GAME_TOPIC, lambda _m: times.append(time.monotonic()),
                                topic_qos('game'))
-    g.spin_until(lambda: len(arrived) >= 10, what='10 cycles')
+    g.spin_until(lambda: len(times) >= 10, what='10 cycles')
     sim.popen.send_signal(signal.SIGSTOP)
     time.sleep(0.6)
     sim.popen.send_signal(signal.SIGCONT)
     g.spin_until(lambda: sim.popen.poll() is not None, what='the sim to finish its 60 cycles')
     g.executor.spin_once(timeout_sec=0.2)
-    times = [t for t, _ in arrived]
     gap = max(range(1, len(times)), key=lambda i: times[i] - times[i - 1])
     assert times[gap] - times[gap - 1] > 0.5                           # the stop
     after = [t - times[gap] for t in times[gap:]]
