@@ -62,15 +62,17 @@ def test_a_new_strategy_switches_every_players_home_area(ros_graph):
         'wait_for_players': n, 'kick_off_wait': 100000}))
     players = g.start_players('left', n, policy='scripted', formation='defensive')
     seen = {}
+    first = {}       # unum -> its first decision's cycle: a node that starts late counts a missing strategy from there
 
     def on_decision(msg):
         d = IndividualDecision.decode(msg)
         seen[d.unum] = (d.cycle, d.formation, d.args)
+        first.setdefault(d.unum, d.cycle)
     for unum in range(1, n + 1):
         g.node.create_subscription(String, contract.decision_topic('left', unum), on_decision, topic_qos('decision'))
     from il_individual.node import STRATEGY_STALE_CYCLES
-    g.spin_until(lambda: len(seen) == n and all(f == 'defensive' and c > STRATEGY_STALE_CYCLES + 10
-                                                for c, f, _ in seen.values()), timeout=120,
+    g.spin_until(lambda: len(seen) == n and all(f == 'defensive' and c - first[u] > STRATEGY_STALE_CYCLES + 10
+                                                for u, (c, f, _) in seen.items()), timeout=120,
                  what='every player in the defensive formation, past the cycles a strategy may be missing')
     for p in players:              # no captain yet: each individual node has said it plays its parameter's
         if p.name.endswith('/individual'):
