@@ -46,7 +46,7 @@ def pytest_terminal_summary(terminalreporter):
 
 def played(returncode: int, out: str) -> dict:
     """The result of an `il match --json` that played its match to the end: exit code 0, or 1 where, after the
-    result, il match's watchdog ended a hang in ROS's own teardown (rclpy / Fast DDS; README, "il match").
+    result, il match's watchdog ended a hang in ROS's own teardown (rclpy / Fast DDS; README, "Teardown").
     That hang is upstream's and rare (once in some 140 matches): it is a warning here, so that the test
     session's summary shows each one, not a failure."""
     from il_cli.tournament import match_result
