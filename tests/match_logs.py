@@ -2,13 +2,12 @@
 import json
 from pathlib import Path
 
-LAYER_KEYS = ('strategy', 'decisions')     # what the match node saw of the layers, as it arrived: not compared
+from il_cli import render
 
 
 def ground_truth(log: Path) -> list[dict]:
     """Every cycle's ground truth, play mode and score from a match log, without the layers' decisions."""
-    return [{k: v for k, v in json.loads(line).items() if k not in LAYER_KEYS}
-            for line in log.read_text().splitlines()]
+    return [render.ground_truth(json.loads(line)) for line in log.read_text().splitlines()]
 
 
 def first_difference(a: list[dict], b: list[dict]) -> str | None:

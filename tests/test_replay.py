@@ -1,5 +1,6 @@
-"""`il replay`: a match log's summary (score, goals, skills chosen), its pictures, and clear refusals of
-cycles or a view the log does not hold, and of a picture that cannot be written."""
+"""`il replay`: a match log's summary (score, goals, skills chosen, the digest of its ground truth), its
+pictures, and clear refusals of cycles or a view the log does not hold, and of a picture that cannot be
+written."""
 import json
 import subprocess
 import sys
@@ -45,6 +46,27 @@ def test_the_summary_tells_the_score_the_goals_and_the_skills(log):
     text = il(log).stdout
     assert 'final score 1:1' in text and 'goal for left at cycle 12 -> 1:0' in text
     assert 'left skills chosen (player-cycles): dribble 30, pass 11' in text
+
+
+def test_the_ground_truth_digest_tells_two_matches_apart_and_leaves_the_layers_out(log, tmp_path):
+    """Two runs of one match may log the layers' decisions as they arrived in another order: one digest for
+    both. One coordinate of one cycle otherwise is another match."""
+    lines = log.read_text().splitlines()
+    other_layers = tmp_path / 'other_layers.jsonl'
+    other_layers.write_text('\n'.join(json.dumps({**json.loads(line), 'decisions': {}, 'strategy': {}})
+                                      for line in lines) + '\n')
+    moved = [json.loads(line) for line in lines]
+    moved[25]['ball']['y'] = 1e-9
+    other_match = tmp_path / 'other_match.jsonl'
+    other_match.write_text('\n'.join(json.dumps(r) for r in moved) + '\n')
+    digests = {}
+    for path in (log, other_layers, other_match):
+        out = il(path, '--json')
+        assert out.returncode == 0, out.stderr
+        digests[path.stem] = json.loads(out.stdout)['ground_truth_sha256']
+    assert len(digests['match']) == 64 and int(digests['match'], 16) >= 0
+    assert digests['other_layers'] == digests['match'] != digests['other_match']
+    assert f"ground truth sha256 (every cycle's state, score and play mode): {digests['match']}" in il(log).stdout
 
 
 def test_render_writes_the_snapshots_and_the_replay(log, tmp_path):

@@ -5,6 +5,7 @@ of one chosen player, and the home areas of the formation the left captain chose
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 from pathlib import Path
@@ -26,6 +27,24 @@ def read_log(path: Path) -> list[dict]:
             except json.JSONDecodeError:
                 break
     return records
+
+
+# what il match saw of the layers, as it arrived (ROS delivery order): not the simulator's state of the cycle
+LAYER_KEYS = ('strategy', 'decisions')
+
+
+def ground_truth(record: dict) -> dict:
+    """A log record's ground truth, play mode and score: the record without the layers' decisions."""
+    return {k: v for k, v in record.items() if k not in LAYER_KEYS}
+
+
+def ground_truth_sha256(records: list[dict]) -> str:
+    """One digest of every cycle's ground truth: two matches (two runs, two machines) are the same match,
+    cycle for cycle, when their digests are equal."""
+    h = hashlib.sha256()
+    for r in records:
+        h.update(json.dumps(ground_truth(r), sort_keys=True, separators=(',', ':')).encode() + b'\n')
+    return h.hexdigest()
 
 
 def _field(ax) -> None:
@@ -115,7 +134,8 @@ def render(records: list[dict], out: Path, cycles: list[int] | None = None, view
 
 
 def summary(records: list[dict]) -> dict:
-    """What happened: cycles, final score, each goal's cycle, play-mode and skill counts per side."""
+    """What happened: cycles, final score, each goal's cycle, play-mode and skill counts per side, and the
+    digest of the ground truth."""
     goals, modes, skills = [], {}, {'left': {}, 'right': {}}
     prev = (0, 0)
     for r in records:
@@ -131,4 +151,5 @@ def summary(records: list[dict]) -> dict:
                 skills[side][d['skill']] = skills[side].get(d['skill'], 0) + 1
     last = records[-1] if records else {'cycle': 0, 'score_left': 0, 'score_right': 0, 'play_mode': '-'}
     return {'cycles': last['cycle'], 'score': [last['score_left'], last['score_right']],
-            'final_play_mode': last['play_mode'], 'goals': goals, 'play_modes': modes, 'skills': skills}
+            'final_play_mode': last['play_mode'], 'goals': goals, 'play_modes': modes, 'skills': skills,
+            'ground_truth_sha256': ground_truth_sha256(records)}

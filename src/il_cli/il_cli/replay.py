@@ -39,6 +39,7 @@ def run(args) -> int:
             if counts:
                 top = ', '.join(f'{k} {v}' for k, v in sorted(counts.items(), key=lambda kv: -kv[1]))
                 print(f'  {side} skills chosen (player-cycles): {top}')
+        print(f"  ground truth sha256 (every cycle's state, score and play mode): {s['ground_truth_sha256']}")
     if args.render:
         for path in render(records, args.render, args.cycles, args.view):
             print(f'wrote {path}')
