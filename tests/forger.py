@@ -7,7 +7,7 @@ import rclpy
 from rclpy.qos import QoSProfile
 from std_msgs.msg import String
 
-from il_msgs_py import contract
+from il_msgs_py import contract, node_main
 from il_msgs_py.messages import Command, Turn
 from il_msgs_py.qos import topic_qos
 
@@ -37,7 +37,7 @@ def main():
         pub.publish(Command(cycle=cycle, body=Turn(90.0), tag='f' * 64).encode())
         pub.publish(Command(cycle=cycle, body=Turn(-90.0)).encode())
         time.sleep(0.005)
-    rclpy.try_shutdown()
+    node_main.shut_down(node, None)     # as every il node ends: a teardown that hangs ends the process
 
 
 if __name__ == '__main__':

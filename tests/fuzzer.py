@@ -9,6 +9,7 @@ import rclpy
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
+from il_msgs_py import node_main
 from il_msgs_py.qos import topic_qos
 
 TEMPLATES = {   # a well-formed message of each topic's type, to break in the ways above
@@ -65,7 +66,7 @@ def main():
             sent[name] += 1
         time.sleep(0.002)
     print(json.dumps(sent))
-    rclpy.try_shutdown()
+    node_main.shut_down(node, None)     # as every il node ends: a teardown that hangs ends the process
 
 
 if __name__ == '__main__':
