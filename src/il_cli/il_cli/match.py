@@ -73,7 +73,8 @@ def add_parser(sub) -> None:
             p.add_argument(f'--{side}-{layer}', default=None, metavar='IMPL',
                            help=f'override the {side} team\'s {layer} layer: {"|".join(IMPLEMENTATIONS[layer])}'
                                 + ('|fixed:<formation>' if layer == 'captain' else '') + '|cmd:<command>')
-    p.add_argument('--log', type=Path, default=None, help='match log (JSON lines); default runs/<time>/match.jsonl')
+    p.add_argument('--log', type=Path, default=None,
+                   help='match log (JSON lines); default runs/<time>-seed<seed>/match.jsonl')
     p.add_argument('--restart-dead', action='store_true',
                    help=f'restart a player node that dies (the simulator excepted; at most {MAX_RESTARTS} times '
                         'each) and report the cycles lost')

@@ -146,7 +146,7 @@ TOPICS = {
         CLOCK_TOPIC, 'rosgraph_msgs/msg/Clock', 'clock', 'sim', ('tools, nodes run with use_sim_time',), None,
         'Simulated time: cycle * cycle period (100 ms).'),
     'game': TopicSpec(
-        GAME_TOPIC, _STRING, 'latched', 'sim', ('every player node',), 'GameState',
+        GAME_TOPIC, _STRING, 'latched', 'sim', ('loggers', 'tools'), 'GameState',
         'Referee state: play mode, score, half, team sizes.'),
     'world': TopicSpec(
         WORLD_TOPIC, _STRING, 'world', 'sim', ('loggers', 'renderers', 'tests'), 'WorldState',
@@ -159,7 +159,8 @@ TOPICS = {
         'Running command counters of the simulator.'),
     'percept': TopicSpec(
         '/{side}/p{unum}/percept', _STRING, 'percept', 'sim',
-        ("that player's skill node", "that player's individual-strategy node"), 'Percept',
+        ("that player's skill node", "that player's individual-strategy node",
+         "its side's captain node (for the captain)"), 'Percept',
         'What one player senses this cycle: body, visual (every 1-3 cycles), aural.'),
     'command': TopicSpec(
         '/{side}/p{unum}/command', _STRING, 'command', "that player's skill node",
@@ -179,6 +180,6 @@ TOPICS = {
         '/{side}/captain/decision', _STRING, 'debug', "the side's captain node", ('people', 'loggers'),
         'CaptainDecision', 'The state the captain saw, its Q-values and the formation it chose.'),
     'strategy': TopicSpec(
-        '/{side}/strategy', _STRING, 'strategy', "the side's captain", ('every player node of that side',),
+        '/{side}/strategy', _STRING, 'strategy', "the side's captain", ("that side's individual-strategy nodes",),
         'TeamStrategy', 'Team formation, who is captain and when it chose; sent every cycle.'),
 }
