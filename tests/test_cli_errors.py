@@ -24,6 +24,8 @@ def il(*args, timeout=60, cwd=None):
     (['match', '--no-such-flag'], 'unrecognized arguments'),
     (['match', '--mode', 'fast'], "invalid choice: 'fast'"),
     (['match', '--command-timeout', '0'], '--command-timeout must be in (0, 60]'),
+    (['match', '--startup-timeout', 'nan'], '--startup-timeout must be a number of seconds > 0, got nan'),
+    (['match', '--startup-timeout', '-5'], '--startup-timeout must be a number of seconds > 0, got -5.0'),
     (['match', '--left-host', "'unclosed"], '--left-host: cannot read'),
     (['match', '--right-individual', 'cmd:my_node {bogus}'], '--right-individual: bad placeholder'),
     (['match', '--left-skills', 'cmd:'], "--left-skills: 'cmd:' names no program to run"),

@@ -48,6 +48,20 @@ def test_the_summary_tells_the_score_the_goals_and_the_skills(log):
     assert 'left skills chosen (player-cycles): dribble 30, pass 11' in text
 
 
+def test_lines_damaged_anywhere_are_skipped_and_counted_and_every_other_cycle_kept(log, tmp_path):
+    """A log damaged on disk (a line of garbage, of bytes that are not UTF-8, of JSON that is no cycle's record)
+    loses those lines only: the cycles after them still count, and il replay says how many it skipped."""
+    lines = log.read_bytes().splitlines()
+    damaged = tmp_path / 'damaged.jsonl'
+    damaged.write_bytes(b'\n'.join(lines[:10] + [b'{"cycle": 10, "pla', b'\xff\xfe garbage', b'5', b'{"cycle": "x"}']
+                                   + lines[14:]) + b'\n{"cut short by a cr')
+    out = il(damaged, '--json')
+    assert out.returncode == 0, out.stderr
+    s = json.loads(out.stdout)
+    assert s['cycles'] == 40 and s['score'] == [1, 1] and len(s['goals']) == 2
+    assert 'skipped 5 line(s)' in out.stderr
+
+
 def test_the_ground_truth_digest_tells_two_matches_apart_and_leaves_the_layers_out(log, tmp_path):
     """Two runs of one match may log the layers' decisions as they arrived in another order: one digest for
     both. One coordinate of one cycle otherwise is another match."""

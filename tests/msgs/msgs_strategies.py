@@ -8,11 +8,12 @@ from il_msgs_py.field import FLAG_NAMES, LINE_NAMES
 
 FAST = settings(max_examples=200, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow])
 
-nums = st.floats(allow_nan=False, allow_infinity=False)
+nums = st.floats(-m.NUMBER_MAX, m.NUMBER_MAX)     # every finite number a message may carry
 opt_nums = st.none() | nums
 dists = st.floats(min_value=0.0, max_value=200.0)
 cycles = st.integers(0, 10**6)
 counters = st.integers(0, 10**9)
+ints = st.integers(-m.INT_MAX, m.INT_MAX)
 unums = st.integers(1, MAX_PLAYERS)
 sides = st.sampled_from(SIDES)
 views = st.sampled_from(VIEW_WIDTHS)
@@ -48,14 +49,14 @@ world_states = st.builds(m.WorldState, cycles, play_modes, counters, counters, s
 sim_stats = st.builds(m.SimStats, counters, counters, counters, counters,
                       st.dictionaries(names, counters, **small), counters)
 skill_requests = st.builds(m.SkillRequest, cycles, names,
-                           st.dictionaries(names, nums | st.integers() | names, **small), st.none() | says)
+                           st.dictionaries(names, nums | ints | names, **small), st.none() | says)
 team_strategies = st.builds(m.TeamStrategy, cycles, sides, names, unums, cycles)
 
 world_model_summaries = st.builds(m.WorldModelSummary, cycles, sides, unums, names,
                                   st.sampled_from(('none', *m.BODY_COMMANDS)), nums, nums, nums, nums,
                                   opt_nums, opt_nums, nums, counters, counters)
 
-arg_maps = st.dictionaries(names, nums | st.integers() | names, **small)
+arg_maps = st.dictionaries(names, nums | ints | names, **small)
 individual_decisions = st.builds(m.IndividualDecision, cycles, sides, unums, names, names, names, arg_maps,
                                  arg_maps, names)
 

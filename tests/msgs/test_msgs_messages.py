@@ -48,12 +48,14 @@ def test_round_trip(msg):
 @FAST
 @given(st.one_of(st.builds(m.Dash, st.floats(-1e3, 1e3)), st.builds(m.Kick, st.floats(), st.floats()),
                  st.builds(m.SeenBall, st.floats(0, 1), st.floats(), st.none(), st.none(), st.booleans())))
-def test_nested_parts_round_trip_or_refuse_non_finite(part):
+def test_nested_parts_round_trip_or_refuse_non_finite_or_huge(part):
     text = json.dumps({'v': 1, 'type': type(part).__name__, **part.to_dict()})
     try:
         assert type(part).decode(text) == part
     except m.ContractError as e:
-        assert e.reason == 'not finite' and not math.isfinite(getattr(part, e.field))
+        value = getattr(part, e.field)
+        assert (e.reason == 'not finite' and not math.isfinite(value)) or \
+            (e.reason.startswith('beyond') and abs(value) > m.NUMBER_MAX)
 
 
 def test_encoding_is_compact_and_versioned():
@@ -139,6 +141,36 @@ def test_decode_rejects(text, field):
     assert str(error).startswith(field + ': ')
     if field == 'data' and len(text) > MAX_MESSAGE_CHARS:
         assert error.reason.startswith('too large')
+
+
+def test_numbers_beyond_what_a_receiver_can_compute_with_are_refused():
+    """1e300 is finite, but a receiver squaring it (a speed, a distance) gets inf and then NaN: every number is
+    bounded by NUMBER_MAX and every integer (a cycle) by INT_MAX."""
+    d = _percept_dict()
+    d['body']['speed'] = 1e300
+    assert _decode_error(m.Percept, d).field == 'body.speed'
+    d = _percept_dict()
+    d['see']['players'][0]['dist'] = m.NUMBER_MAX * 1.01
+    assert _decode_error(m.Percept, d).field == 'see.players[0].dist'
+    d = _percept_dict()
+    d['cycle'] = m.INT_MAX + 1
+    assert _decode_error(m.Percept, d).field == 'cycle'
+    d['cycle'], d['body']['speed'] = m.INT_MAX, m.NUMBER_MAX
+    assert m.Percept.decode(json.dumps(d)).body.speed == m.NUMBER_MAX
+    assert _decode_error(m.SkillRequest, {'v': 1, 'type': 'SkillRequest', 'cycle': 1, 'skill': 'pass',
+                                          'args': {'target': 10 ** 30}}).field == 'args.target'
+
+
+def test_an_unknown_key_is_named_in_printable_ascii():
+    """Receivers count refusals by the error's field and publish the counts (SimStats.rejected, whose keys must
+    be printable ASCII): a key of any characters is named escaped, and cut short."""
+    error = _decode_error(m.Command, '{"v":1,"type":"Command","cycle":1,"body":{"kind":"dash","power":1,'
+                                     '"\u00e9\\n\u2603":1}}')
+    assert error.field.startswith('body.') and error.reason == 'unknown key'
+    assert all(' ' <= c <= '~' for c in error.field)
+    stats = m.SimStats(1, 0, 0, 0, {'malformed:' + error.field: 1}, 0)
+    assert m.SimStats.decode(stats.encode()) == stats
+    assert len(_decode_error(m.Command, {'v': 1, 'type': 'Command', 'cycle': 1, 'x' * 500: 1}).field) == 40
 
 
 def test_schema_version_message():

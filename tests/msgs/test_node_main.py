@@ -2,6 +2,8 @@
 closed, not only when rclpy shuts down; node_main.shut_down ends a process whose teardown hangs.
 node_main.CycleInputs: the order a player node acts on its percepts in and which of its waits run out, whatever
 order DDS brings its messages in."""
+import math
+import os
 import subprocess
 import sys
 import time
@@ -158,6 +160,60 @@ def test_a_node_the_simulator_stopped_waiting_for_keeps_up_with_its_percepts():
     inputs.put('command', 105, 'c105')              # the stream is back: waited for again
     inputs.wait(percept(106), {'command': 106})
     assert events[-1] == ('turn', 106) and node.timer.running
+
+
+def test_a_message_stamped_far_beyond_the_percepts_is_refused_and_counted():
+    """A command stamped 10^12 (forged, or a broken node) would end every later wait at once and, eight of
+    them, push every genuine command out of the stream: it is refused, counted, and the waits go on as before.
+    Before the first percept nothing can be judged yet: such a message is dropped when that percept comes."""
+    node, inputs, events = player_inputs(newer_percept_ends_wait=False)
+    inputs.put('command', 10 ** 12, 'forged before any percept')
+    inputs.put('command', 4, 'c4')
+    inputs.wait(percept(5), {'command': 4})
+    assert events == [('turn', 5), ('act', 5)]
+    for k in range(8):
+        inputs.put('command', 10 ** 12 + k, 'forged')
+    inputs.put('command', 5 + inputs.AHEAD + 1, 'too far ahead')
+    assert inputs.latest('command', 10 ** 13) == 'c4'
+    inputs.wait(percept(6), {'command': 5})
+    assert events[-1] == ('turn', 6) and node.timer.running        # waits for the genuine command of cycle 5
+    inputs.put('command', 5, 'c5')
+    assert events[-1] == ('act', 6) and inputs.timeouts == {'command': 0}
+    inputs.put('command', 6 + inputs.AHEAD, 'within reach')
+    assert inputs.latest('command', 10 ** 13) == 'within reach'
+    assert inputs.rejections.counts == {'command:cycle_ahead': 10}
+    assert len(node.warnings) == 1 and 'beyond the first percept' in node.warnings[0]
+
+
+def test_an_input_timeout_that_is_not_a_positive_number_of_seconds_is_refused():
+    for bad in (0.0, -1.0, math.inf, math.nan):
+        with pytest.raises(ValueError, match='input_timeout must be a number of seconds > 0'):
+            node_main.CycleInputs(FakeNode(), bad, lambda p: None)
+
+
+RUNTIME_ERROR = '''
+import sys
+from rclpy.node import Node
+from il_msgs_py import node_main
+
+class Failing(Node):
+    def __init__(self):
+        super().__init__('failing')
+        self.create_timer(0.05, self.tick)
+
+    def tick(self):
+        raise ValueError('a bug while running')
+
+sys.exit(node_main.run(Failing, 'failing'))
+'''
+
+
+def test_an_error_while_the_node_runs_is_its_traceback_not_a_bad_parameter(ros_domain):
+    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_domain))
+    done = subprocess.run([sys.executable, '-c', RUNTIME_ERROR], capture_output=True, text=True, timeout=60, env=env)
+    assert done.returncode == 1, done.stderr
+    assert 'Traceback' in done.stderr and 'ValueError: a bug while running' in done.stderr
+    assert 'bad parameter' not in done.stderr
 
 
 def test_a_player_node_takes_its_mode_and_refuses_an_unknown_one(ros_domain):

@@ -24,6 +24,11 @@ def test_mark_runs_to_the_point_between_the_opponent_and_our_goal():
     assert not isinstance(Mark().act(wm, {'opponent': 9}).body, Dash)
     # without an argument it marks the known opponent closest to our goal
     assert Mark.opponent(wm, {}).unum == 9
+    # a uniform number is a whole number: 9.0 is player 9, 9.5 none (not 9), nor 12
+    assert Mark.opponent(wm, {'opponent': 9.0}).unum == 9
+    for bad in (9.5, 12, True, 'nine'):
+        with pytest.raises(SkillError, match="'opponent'"):
+            Mark().act(wm, {'opponent': bad})
 
 
 def test_clear_kicks_forward_and_away_from_opponents():

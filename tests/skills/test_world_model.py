@@ -246,6 +246,40 @@ def test_confidence_decays_out_of_view_and_last_opponent_is_remembered():
     assert dropped_at == math.ceil(math.log(wm.conf_floor) / math.log(decay))
 
 
+def test_a_percept_far_ahead_or_behind_in_time_is_taken_in_at_once_and_sensibly():
+    """A percept stamped 10^12 cycles on (a forged stamp, or a simulator resumed from a checkpoint) costs one
+    bounded prediction, not a loop over every cycle of the gap; the clock going back keeps every age, so that
+    no confidence rises above 1 (nor 0.95 ** -10^12 overflows a float)."""
+    import time
+    from dataclasses import replace as with_fields
+    sim = idle_world(seed=6)
+    me = sim.world.index(LEFT, 1)
+    sim.place_player(LEFT, 1, 0.0, 0.0, 0.0)
+    sim.place_player(RIGHT, 2, 10.0, 2.0, 180.0)
+    sim.place_ball(5.0, -1.0)
+    wm = WorldModel('left', 1)
+    for _ in range(4):
+        step_with(sim, {})
+        wm.update(sim.percept_messages(0)[me])
+    assert wm.ball is not None and wm.ball.conf == 1.0 and any(t.unum == 2 for t in wm.opponents)
+    step_with(sim, {})
+    far = sim.percept_messages(0)[me]
+    t0 = time.perf_counter()
+    wm.update(with_fields(far, cycle=far.cycle + 10 ** 12, see=None))
+    assert time.perf_counter() - t0 < 0.5          # a loop over the gap: hours
+    assert wm.cycle == far.cycle + 10 ** 12 and wm.me.conf < 1e-6
+    step_with(sim, {})
+    back = sim.percept_messages(0)[me]
+    wm.update(back)                                 # the clock went back by 10^12 - 1 cycles
+    assert wm.cycle == back.cycle
+    ball = wm.ball
+    assert ball is not None and 0.0 <= ball.conf <= 1.0
+    assert 0.0 <= wm.me.conf <= 1.0 and all(0.0 <= t.conf <= 1.0 for t in wm.opponents + wm.teammates)
+    step_with(sim, {})
+    wm.update(sim.percept_messages(0)[me])
+    assert abs(wm.me.x) < 1.0 and abs(wm.me.y) < 1.0 and wm.me.conf >= 0.9      # and it plays on as before
+
+
 def test_dead_reckoning_without_visuals():
     """Three cycles of dashing and turning on the body sense and the commands alone."""
     worst = 0.0

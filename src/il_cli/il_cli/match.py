@@ -16,6 +16,7 @@ keys/ folder) to sign its commands with; the simulator refuses commands without 
 from __future__ import annotations
 
 import json
+import math
 import os
 import shlex
 import time
@@ -128,6 +129,8 @@ def _check(args) -> None:
         raise CliError('--cycles must be >= 0 and --half-time >= 1')
     if not 0 < args.command_timeout <= 60:
         raise CliError(f'--command-timeout must be in (0, 60] s, got {args.command_timeout}')
+    if not 0 < args.startup_timeout < math.inf:
+        raise CliError(f'--startup-timeout must be a number of seconds > 0, got {args.startup_timeout}')
 
 
 def _split(option: str, text: str) -> list[str]:
@@ -479,7 +482,7 @@ def run(args) -> int:
               flush=True)
         if args.render:
             from .render import read_log, render
-            for path in render(read_log(log.path), args.render):
+            for path in render(read_log(log.path)[0], args.render):
                 print(f'wrote {path}', flush=True)
         if args.json:
             print(json.dumps({'score': [g.score_left, g.score_right], 'cycles': g.cycle, 'log': str(log.path),

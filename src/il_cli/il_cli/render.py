@@ -17,16 +17,25 @@ COLOURS = {'left': '#f4d03f', 'right': '#5dade2'}
 VIEW_WIDTH = {'narrow': 45.0, 'normal': 90.0, 'wide': 180.0}
 
 
-def read_log(path: Path) -> list[dict]:
-    """The records of a match log; a last line cut short by a crash is skipped."""
-    records = []
-    with open(path) as f:
+# what every cycle's record holds, and of which JSON type (the rest is optional: the layers' decisions)
+RECORD_KEYS = {'cycle': int, 'play_mode': str, 'score_left': int, 'score_right': int, 'ball': dict, 'players': list}
+
+
+def read_log(path: Path) -> tuple[list[dict], int]:
+    """The records of a match log, and how many lines were not a cycle's record (a last line cut short by a
+    crash, a line damaged on disk): those are skipped, and every cycle on either side of them kept."""
+    records, skipped = [], 0
+    with open(path, encoding='utf-8', errors='replace') as f:
         for line in f:
             try:
-                records.append(json.loads(line))
+                record = json.loads(line)
             except json.JSONDecodeError:
-                break
-    return records
+                record = None
+            if isinstance(record, dict) and all(type(record.get(k)) is t for k, t in RECORD_KEYS.items()):
+                records.append(record)
+            else:
+                skipped += 1
+    return records, skipped
 
 
 # what il match saw of the layers, as it arrived (ROS delivery order): not the simulator's state of the cycle

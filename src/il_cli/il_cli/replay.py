@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 from .main import CliError, int_list_flag, output_folder
@@ -22,9 +23,11 @@ def run(args) -> int:
     from .render import read_log, render, summary
     if not args.log.is_file():
         raise CliError(f'no match log at {args.log}')
-    records = read_log(args.log)
+    records, skipped = read_log(args.log)
     if not records:
         raise CliError(f'{args.log} holds no readable cycle')
+    if skipped:
+        print(f'{args.log}: skipped {skipped} line(s) that are not a cycle\'s record', file=sys.stderr)
     if args.render:
         _check_render_flags(args, records)
         output_folder(args.render.parent, '--render')

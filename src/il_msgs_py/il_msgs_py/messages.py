@@ -16,6 +16,11 @@ from .field import FLAG_NAMES, LINE_NAMES
 
 MAX_STR_CHARS = 64
 SAY_MAX_CHARS = 10
+# Bounds on every number and integer of every message: far beyond any real value (positions of a few hundred
+# metres, a match of some thousands of cycles, counters of millions), near enough that a receiver's arithmetic
+# on a value (squares, products, loops over a cycle gap: 1e300 squared is inf, and inf - inf NaN) stays finite.
+NUMBER_MAX = 1e9
+INT_MAX = 2 ** 53       # integers that JSON readers of every language hold exactly
 TAG_MAX_CHARS = 128
 SENDERS = ('referee',) + SIDES
 COUNT_KEYS = ('kick', 'dash', 'turn', 'catch', 'move', 'turn_neck', 'change_view', 'say')
@@ -47,6 +52,13 @@ def _join(path: str, key: str) -> str:
     return f'{path}.{key}' if path else key
 
 
+def _key(k) -> str:
+    """An unknown key as it goes into an error's field path: escaped to printable ASCII and cut short, since
+    receivers count refusals by that path and publish the counts (SimStats.rejected, whose keys are
+    strings of the contract)."""
+    return str(k).encode('unicode_escape').decode('ascii')[:40] or "''"
+
+
 def _obj(v, p) -> dict:
     if not isinstance(v, dict):
         raise ContractError(p or 'data', f'expected an object, got {_show(v)}')
@@ -62,16 +74,18 @@ def _num(v, p, lo=-math.inf) -> float:
         f = math.inf
     if not math.isfinite(f):
         raise ContractError(p, 'not finite')
+    if abs(f) > NUMBER_MAX:
+        raise ContractError(p, f'beyond +-{NUMBER_MAX:g}')
     if f < lo:
         raise ContractError(p, f'{f} is below {lo}')
     return f
 
 
-def _int(v, p, lo=0, hi=None) -> int:
+def _int(v, p, lo=0, hi=INT_MAX) -> int:
     if isinstance(v, bool) or not isinstance(v, int):
         raise ContractError(p, f'expected an integer, got {_show(v)}')
-    if v < lo or (hi is not None and v > hi):
-        raise ContractError(p, f'{v} is outside {lo}..{hi if hi is not None else ""}')
+    if v < lo or v > hi:
+        raise ContractError(p, f'{_show(v)} is outside {lo}..{hi}')
     return v
 
 
@@ -104,7 +118,7 @@ def _map(v, p, value, keys=None) -> dict:
     _obj(v, p)
     wrong = sorted(set(keys) ^ set(v), key=str) if keys is not None else ()
     if wrong:
-        raise ContractError(f'{p}.{str(wrong[0])[:40]}', 'missing' if wrong[0] in keys else 'unknown key')
+        raise ContractError(_join(p, _key(wrong[0])), 'missing' if wrong[0] in keys else 'unknown key')
     return {_str(k, p): value(x, f'{p}.{k}') for k, x in v.items()}
 
 
@@ -113,7 +127,7 @@ def _arg(v, p):
     if isinstance(v, str):
         return _str(v, p)
     if isinstance(v, int) and not isinstance(v, bool):
-        return v
+        return _int(v, p, lo=-INT_MAX)
     return _num(v, p)
 
 
@@ -136,7 +150,7 @@ class _Fields:
         self.defaults = _defaults(cls)
         for k in self.d:
             if k not in self.defaults:
-                raise ContractError(_join(path, str(k)[:40]), 'unknown key')
+                raise ContractError(_join(path, _key(k)), 'unknown key')
 
     def __call__(self, key, check, *args, opt=False, **kw):
         """check(value, path, *args, **kw); opt: null means None."""

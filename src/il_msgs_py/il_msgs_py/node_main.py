@@ -5,6 +5,7 @@ from __future__ import annotations
 import collections
 import faulthandler
 import gc
+import math
 import signal
 import sys
 import threading
@@ -18,6 +19,7 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.signals import SignalHandlerOptions
 
 from . import contract
+from .rejections import Rejections
 
 # a parameter a node refuses: a value out of range (ValueError) or of the wrong type for its declaration
 # (rclpy's InvalidParameterTypeException, e.g. `-p half_time:=1.5`, or `-p cycle_period:=1` for a double)
@@ -28,22 +30,24 @@ RCLError = _rclpy.RCLError
 def run(make_node, prog: str, fatal: tuple = (), args=None) -> int:
     """Build the node with make_node() and spin it. A `fatal` error at start-up (a missing weights file, a
     broken formation file) is one line on stderr and exit code 1; a BAD_PARAMETER, or arguments rcl cannot
-    parse, exit code 2.
+    parse, exit code 2. Only start-up is judged so: an error while the node runs is a bug, and goes out as
+    its traceback (exit code 1), not as a bad parameter.
     On the way out the node's count of refused messages (its `rejections`, if it has one) and of the waits
     for its inputs that ran out (its `inputs`) are logged."""
     stop = init_node_process(args, prog)
     node = ex = None
     try:
-        node = make_node()
+        try:
+            node = make_node()
+        except fatal as e:
+            print(f'{prog}: {e}', file=sys.stderr)
+            return 1
+        except BAD_PARAMETER as e:
+            print(f'{prog}: bad parameter: {e}', file=sys.stderr)
+            return 2
         settle()
         ex = executor(node)
         spin(ex, stop)
-    except fatal as e:
-        print(f'{prog}: {e}', file=sys.stderr)
-        return 1
-    except BAD_PARAMETER as e:
-        print(f'{prog}: bad parameter: {e}', file=sys.stderr)
-        return 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
@@ -164,7 +168,8 @@ def cycle_inputs(node, sync_timeout_s: float, on_ready, *, simulator_waits: bool
     mode = contract.check_mode(node.get_parameter('mode').value)
     node.declare_parameter('input_timeout', sync_timeout_s if mode == 'sync' else contract.REALTIME_INPUT_TIMEOUT_S)
     return CycleInputs(node, float(node.get_parameter('input_timeout').value), on_ready, on_turn=on_turn,
-                       newer_percept_ends_wait=mode == 'realtime' or simulator_waits)
+                       newer_percept_ends_wait=mode == 'realtime' or simulator_waits,
+                       rejections=getattr(node, 'rejections', None))
 
 
 class CycleInputs:
@@ -189,13 +194,20 @@ class CycleInputs:
     percept only once their player's command is in or its own wait for it has run out, so a newer percept
     means the match is no longer its seed's already, and a queue would only leave the player further and
     further behind a simulator that has stopped waiting for it. In real time every node ends the wait: acting
-    late is worse than acting without."""
+    late is worse than acting without. A message stamped more than AHEAD cycles beyond the newest percept is
+    refused (counted in the node's rejections as `<stream>:cycle_ahead`)."""
 
     KEEP = 8            # messages kept per stream (a few cycles back)
+    # A message stamped more cycles than this beyond the newest percept cannot come from a node acting on a
+    # percept (every node gets each cycle's percept at about the same time; in sync mode the others are at most
+    # one cycle ahead): it is refused (counted), so that a forged or broken stamp neither ends every later wait
+    # at once nor pushes the genuine messages out of the stream.
+    AHEAD = KEEP
 
-    def __init__(self, node, timeout_s: float, on_ready, on_turn=None, newer_percept_ends_wait: bool = False):
-        if not timeout_s > 0:
-            raise ValueError(f'input_timeout must be > 0 s, got {timeout_s}')
+    def __init__(self, node, timeout_s: float, on_ready, on_turn=None, newer_percept_ends_wait: bool = False,
+                 rejections: Rejections | None = None):
+        if not 0 < timeout_s < math.inf:
+            raise ValueError(f'input_timeout must be a number of seconds > 0, got {timeout_s}')
         self.on_ready, self.on_turn = on_ready, on_turn
         self.timeout_s = timeout_s
         self.newer_percept_ends_wait = newer_percept_ends_wait
@@ -204,6 +216,8 @@ class CycleInputs:
         self.subscriptions = {}
         self.live: dict[str, bool] = {}
         self.timeouts: dict[str, int] = {}      # per stream: waits that ran out
+        self.rejections = rejections or Rejections(node.get_logger().warning)
+        self.newest: int | None = None          # the cycle of the percept that came last
         self.waiting = None                     # the percept waiting for its inputs
         self.needs: dict[str, int] = {}
         self.queued: collections.deque = collections.deque()    # (percept, needs) whose turn is to come
@@ -215,6 +229,10 @@ class CycleInputs:
         self.live[name], self.timeouts[name] = True, 0
 
     def put(self, name: str, cycle: int, message) -> None:
+        if self.newest is not None and cycle > self.newest + self.AHEAD:
+            self.rejections.reject(name, 'cycle_ahead', f'cycle {cycle}, {cycle - self.newest} cycles beyond the '
+                                   f'newest percept')
+            return
         stream = self.streams[name]
         stream[cycle] = message
         if len(stream) > self.KEEP:
@@ -229,6 +247,12 @@ class CycleInputs:
         return self.streams[name][max(cycles)] if cycles else None
 
     def wait(self, percept, needs: dict[str, int]) -> None:
+        if self.newest is None:     # the first percept: what came before it is judged now
+            for name, stream in self.streams.items():
+                for cycle in [c for c in stream if c > percept.cycle + self.AHEAD]:
+                    del stream[cycle]
+                    self.rejections.reject(name, 'cycle_ahead', f'cycle {cycle}, beyond the first percept')
+        self.newest = percept.cycle
         if self.waiting is not None and self.newer_percept_ends_wait:
             self._timed_out()
         self.queued.append((percept, needs))

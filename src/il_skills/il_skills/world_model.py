@@ -49,6 +49,11 @@ _DEG = math.pi / 180.0
 _RAD = 180.0 / math.pi
 _BIG = 1e6          # variance of what is not known at all (m^2, deg^2)
 _UNIFORM = 1.0 / 12.0   # variance of a rounding error, per squared step
+# The longest gap between two percepts predicted step by step. By then every velocity has decayed to nothing
+# (the ball's by 0.94^300 < 1e-8) and every estimate is as uncertain as it gets, so a longer gap (a simulator
+# restarted from a checkpoint, or a percept with a forged cycle) is predicted as this one instead of costing a
+# loop over all its cycles.
+MAX_GAP_CYCLES = 300
 
 
 def normalize_angle(a: float) -> float:
@@ -205,7 +210,9 @@ class WorldModel:
     def update(self, percept: Percept, last_command: Command | None = None) -> None:
         """Take in this cycle's percept; last_command: what the player sent in the previous cycle."""
         bs = percept.body
-        dt = 1 if self.cycle < 0 else max(0, percept.cycle - self.cycle)
+        dt = 1 if self.cycle < 0 else min(max(0, percept.cycle - self.cycle), MAX_GAP_CYCLES)
+        if 0 <= percept.cycle < self.cycle:
+            self._rewind(self.cycle - percept.cycle)
         if self._counts is None:
             done = None                 # first percept: believe the command was carried out
         else:
@@ -240,6 +247,17 @@ class WorldModel:
             self._see_players(see)
         self._forget(see)
         self._cache = {}
+
+    def _rewind(self, by: int) -> None:
+        """The clock went back (a simulator restarted from an earlier checkpoint, or a percept with a forged
+        cycle before): move every stamp back with it, so that ages stay what they were instead of turning
+        negative (a confidence decay ** -age above 1, or beyond a float's range)."""
+        if self._last_fix is not None:
+            self._last_fix -= by
+        if self._ball_seen is not None:
+            self._ball_seen -= by
+        for t in self._tracks:
+            t.last_seen -= by
 
     # -- self ---------------------------------------------------------------------------------------------------
     def _neck_and_velocity(self, bs) -> None:

@@ -7,7 +7,7 @@ import math
 from il_msgs_py.messages import Catch, Command, Move
 
 from .. import motion
-from .base import SkillError, hold, number
+from .base import SkillError, hold, number, player
 
 
 class Mark:
@@ -32,7 +32,7 @@ class Mark:
     def opponent(wm, args: dict):
         known = [o for o in wm.opponents if o.conf > 0.1]
         if 'opponent' in args:
-            unum = int(number(args, 'opponent', lo=1, hi=11))
+            unum = player(args, 'opponent')
             return next((o for o in known if o.unum == unum), None)
         gx, gy = wm.own_goal
         return min(known, key=lambda o: math.hypot(o.x - gx, o.y - gy), default=None)

@@ -40,7 +40,7 @@ import numpy as np
 from il_msgs_py.messages import Command, Turn
 
 from .. import motion, nets, viewcone
-from .base import SkillError, hold, number
+from .base import SkillError, hold, player
 
 NAME = 'anticipate'
 ACTIONS = ('stay', 'dash_to_passer', 'turn_right_dash', 'turn_left_dash')
@@ -199,7 +199,7 @@ class Anticipate:
     def act(self, wm, args: dict) -> Command:
         if not isinstance(args, dict):
             raise SkillError(f'anticipate arguments must be a dict, got {type(args).__name__}')
-        unum = int(number(args, 'passer', lo=1, hi=11)) if 'passer' in args else None
+        unum = player(args, 'passer') if 'passer' in args else None
         p = find_passer(wm, unum)
         if p is None:
             return hold(wm)

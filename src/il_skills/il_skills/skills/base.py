@@ -1,6 +1,7 @@
 """What every skill shares: the request arguments and the safe fallback behaviour."""
 from __future__ import annotations
 
+from il_msgs_py.contract import MAX_PLAYERS
 from il_msgs_py.messages import Command, Turn
 
 from .. import motion
@@ -16,6 +17,14 @@ def number(args: dict, key: str, default: float | None = None, lo: float = -1e9,
     if v is None or isinstance(v, bool) or not isinstance(v, (int, float)) or not lo <= v <= hi:
         raise SkillError(f'argument {key!r} must be a number in [{lo:g}, {hi:g}], got {v!r}')
     return float(v)
+
+
+def player(args: dict, key: str) -> int:
+    """A uniform-number argument of a skill request: a whole number 1..MAX_PLAYERS (5.9 is no player, not 5)."""
+    v = number(args, key, lo=1, hi=MAX_PLAYERS)
+    if v != int(v):
+        raise SkillError(f'argument {key!r} must be a uniform number, got {args[key]!r}')
+    return int(v)
 
 
 def hold(wm) -> Command:

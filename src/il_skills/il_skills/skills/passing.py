@@ -32,7 +32,7 @@ import numpy as np
 from il_msgs_py.messages import Command
 
 from .. import motion, nets
-from .base import SkillError, number
+from .base import SkillError, number, player
 
 FILE = 'pass'
 FEATURES = ('teammate_dist', 'teammate_dir_body', 'opponent_dist', 'opponent_dir_from_teammate')
@@ -121,7 +121,7 @@ class Pass:
             raise SkillError('pass: no teammate is known')
         target = args.get('target')
         if target is not None:
-            unum = int(number(args, 'target', lo=1, hi=11))
+            unum = player(args, 'target')
             named = [t for t in mates if t.unum == unum]
             if not named:
                 raise SkillError(f'pass: teammate {unum} is not known')
