@@ -30,6 +30,16 @@ def test_declared_inputs_are_counted_from_zero_and_bad_ones_by_reason():
     assert len(logged) == 1 and logged[0].startswith('ignoring a message on skill')
 
 
+def test_made_up_keys_beyond_the_cap_of_reasons_are_counted_together():
+    """A sender can make up any number of unknown keys, each a reason of its own: past MAX_REASONS the new
+    ones are counted as 'other', so that the counts a node keeps (and the simulator publishes) stay small."""
+    r = Rejections(lambda _: None)
+    for k in range(1000):
+        r.decode(SkillRequest, String(data=f'{{"v":1,"type":"SkillRequest","key{k}":1}}'), 'skill')
+    assert len(r.counts) == Rejections.MAX_REASONS + 1 and sum(r.counts.values()) == 1000
+    assert r.counts['skill:other'] == 1000 - Rejections.MAX_REASONS and r.counts['skill:key0'] == 1
+
+
 def _node(tmp_path, name, text):
     log = tmp_path / (name.strip('/').replace('/', '.') + '.log')
     log.write_text(text)

@@ -31,13 +31,16 @@ def output_folder(path, flag: str) -> Path:
 
 
 def seed_flag(text: str) -> int:
-    """argparse type of every --seed: a non-negative integer (numpy's generators take no negative seed)."""
+    """argparse type of every --seed: a non-negative integer (numpy's generators take no negative seed) that a
+    ROS integer parameter holds (the nodes get it as one)."""
     try:
         seed = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f'not an integer: {text!r}') from None
     if seed < 0:
         raise argparse.ArgumentTypeError(f'must be 0 or more, got {seed}')
+    if seed > contract.MAX_SEED:
+        raise argparse.ArgumentTypeError(f'must be at most 2^63 - 1, got {seed}')
     return seed
 
 

@@ -96,9 +96,10 @@ def run(args) -> int:
     if not 1 <= args.jobs < len(contract.SAFE_DOMAINS):
         raise CliError(f'--jobs must be 1..{len(contract.SAFE_DOMAINS) - 1} (a domain for each match at once), '
                        f'got {args.jobs}')
-    if args.matches < 1 or not 1 <= args.players <= contract.MAX_PLAYERS or args.half_time < 1:
-        raise CliError(f'--matches must be at least 1, --players 1..{contract.MAX_PLAYERS} and --half-time at least 1, '
-                       f'got {args.matches}, {args.players}, {args.half_time}')
+    if args.matches < 1 or not 1 <= args.players <= contract.MAX_PLAYERS or \
+            not 1 <= args.half_time <= contract.MAX_HALF_TIME:
+        raise CliError(f'--matches must be at least 1, --players 1..{contract.MAX_PLAYERS} and --half-time '
+                       f'1..{contract.MAX_HALF_TIME}, got {args.matches}, {args.players}, {args.half_time}')
     teams = pairings(args.pairings)
     output_folder(args.out, '--out')
     jobs = []

@@ -9,6 +9,8 @@ SCHEMA_VERSION = 1
 SIDES = ('left', 'right')
 MAX_PLAYERS = 11
 MAX_MESSAGE_CHARS = 65536
+MAX_HALF_TIME = 10 ** 8     # cycles of a half (115 days of game time): the simulator counts cycles in int32
+MAX_SEED = 2 ** 63 - 1      # seeds are ROS integer parameters (int64)
 VIEW_WIDTHS = ('narrow', 'normal', 'wide')
 PLAY_MODES = (
     'before_kick_off', 'kick_off_l', 'kick_off_r', 'play_on', 'kick_in_l', 'kick_in_r',

@@ -10,7 +10,11 @@ from .messages import ContractError
 class Rejections:
     """Counts the messages a node took, by topic, and those it refused, by 'topic:field' (logging the first of
     each reason). `inputs`: the topics the node reads; they are counted from 0, so that the summary shows an
-    input that never arrived (a publisher that never linked, a third-party node publishing elsewhere)."""
+    input that never arrived (a publisher that never linked, a third-party node publishing elsewhere).
+    Reasons name fields, and a sender can make up any number of unknown keys: past MAX_REASONS distinct
+    reasons, further new ones are counted as 'topic:other', so that the counts stay small."""
+
+    MAX_REASONS = 64
 
     def __init__(self, log: Callable[[str], None], inputs: tuple[str, ...] = ()):
         self.counts: Counter = Counter()
@@ -38,6 +42,8 @@ class Rejections:
 
     def reject(self, topic: str, reason: str, detail: str = '') -> None:
         key = f'{topic}:{reason}'
+        if key not in self.counts and len(self.counts) >= self.MAX_REASONS:
+            key = f'{topic}:other'
         self.counts[key] += 1
         if self.counts[key] == 1:
             self.log(f'ignoring a message on {topic} ({detail or reason}); further ones are counted')
