@@ -141,6 +141,11 @@ def test_an_unknown_captain_policy_stops_the_node_clearly():
     ('il_sim.node', 'sim', {'half_time': 0, 'seed': -1, 'start_delay': 'nan'},
      'sim: bad parameter: seed must be at least 0, got -1; half_time must be at least 1, got 0; '
      'start_delay must be at least 0, got nan'),
+    ('il_sim.node', 'sim', {'cycle_period': '.inf', 'start_delay': '.inf', 'half_time': 10 ** 9},
+     'sim: bad parameter: cycle_period must be finite, got inf; start_delay must be finite, got inf; '
+     'half_time must be at most 100000000, got 1000000000'),
+    ('il_individual.node', 'individual', {'input_timeout': '.inf'},
+     'il_individual: bad parameter: input_timeout must be a number of seconds > 0, got inf'),
     ('il_sim.node', 'sim', {'cycle_period': 1},            # an int where the parameter is a double
      "sim: bad parameter: Trying to set parameter 'cycle_period' to '1' of type 'INTEGER', expecting type 'DOUBLE'"),
     ('il_skills.node', 'skills', {'unum': 1.5},

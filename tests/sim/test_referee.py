@@ -4,7 +4,7 @@ import pytest
 
 from il_msgs_py.contract import PLAY_MODES
 from il_sim.core.params import NoiseConfig, ServerParams
-from il_sim.core.physics import KICK, Actions
+from il_sim.core.physics import CATCH, CATCH_NOT_ALLOWED, DASH, KICK, TURN, Actions
 from il_sim.core.sim import Simulator
 from il_sim.core.state import LEFT, RIGHT
 
@@ -156,7 +156,6 @@ def test_goalie_catch_in_its_area_only():
     sim.place_player(RIGHT, 1, 50.0, 0.0, body=180.0)
     sim.place_player(LEFT, 1, 0.0, 20.0)
     sim.place_ball(49.2, 0.0)
-    from il_sim.core.physics import CATCH
     a = Actions.idle(1, 2)
     a.kind[0, 1], a.arg1[0, 1] = CATCH, 0.0
     sim.step(a)
@@ -168,3 +167,130 @@ def test_goalie_catch_in_its_area_only():
     sim.place_ball(-0.8, 0.0)
     report = sim.step(a)
     assert report.refused[0, 1] == 4 and mode(sim) == 'play_on'
+
+
+def caught_by_goalie(side):
+    """The goalie (player 1) of `side` catches a ball 0.8 m in front of it, 2.5 m out from its goal line,
+    facing the field; the other team's player 1 stands far away. Returns the sim and the goalie's index."""
+    sim = Simulator(batch=1, n_left=1, n_right=1, noise=NoiseConfig.off())
+    sim.set_play_mode('play_on')
+    ahead = 1.0 if side == LEFT else -1.0                  # the direction the goalie faces, along x
+    x = -ahead * (P.field.pitch_length / 2 - 2.5)
+    sim.place_player(side, 1, x, 0.0, body=0.0 if side == LEFT else 180.0)
+    sim.place_player(1 - side, 1, 0.0, 20.0)
+    sim.place_ball(x + ahead * 0.8, 0.0)
+    g = sim.world.index(side, 1)
+    a = Actions.idle(1, 2)
+    a.kind[0, g], a.arg1[0, g] = CATCH, 0.0
+    sim.step(a)
+    assert mode(sim) == ('free_kick_l' if side == LEFT else 'free_kick_r') and sim.world.goalie_holds[0] == g
+    return sim, g
+
+
+def held_ball_offset(sim, g):
+    """Where the ball is from the goalie's centre, in the goalie's body frame (along, across)."""
+    rel = sim.world.ball_pos[0] - sim.world.pos[0, g]
+    b = np.radians(sim.world.body[0, g])
+    return (rel[0] * np.cos(b) + rel[1] * np.sin(b), -rel[0] * np.sin(b) + rel[1] * np.cos(b))
+
+
+def test_both_goalies_kick_a_caught_ball_equally_hard():
+    """The caught ball lies just in front of the goalie (touching it), so a full-power kick straight ahead is
+    a full-power kick for either side's goalie, not one that finds the ball in no direction at its centre."""
+    speeds = []
+    for side in (LEFT, RIGHT):
+        sim, g = caught_by_goalie(side)
+        assert held_ball_offset(sim, g) == pytest.approx((P.player_size + P.ball_size, 0.0), abs=1e-5)
+        a = Actions.idle(1, 2)
+        a.kind[0, g], a.arg1[0, g] = KICK, 100.0
+        sim.step(a)
+        assert mode(sim) == 'play_on' and sim.world.goalie_holds[0] == -1
+        speeds.append(float(np.linalg.norm(sim.world.ball_vel[0])))
+    # power 100, straight ahead, no distance beyond touching: 100 * kick_power_rate = ball_accel_max
+    assert speeds == pytest.approx([P.ball_accel_max * P.ball_decay] * 2, rel=1e-5)
+
+
+def test_a_held_ball_moves_with_the_goalie_until_the_half_ends():
+    params = ServerParams(half_time=20)
+    sim = Simulator(batch=1, n_left=1, n_right=1, params=params, noise=NoiseConfig.off())
+    sim.set_play_mode('play_on')
+    sim.place_player(LEFT, 1, -50.0, 0.0)
+    sim.place_player(RIGHT, 1, 0.0, 20.0)
+    sim.place_ball(-49.2, 0.0)
+    catch = Actions.idle(1, 2)
+    catch.kind[0, 0] = CATCH
+    sim.step(catch)
+    start = sim.world.pos[0, 0].copy()
+    for kind, arg in [(DASH, 100.0)] * 3 + [(TURN, 90.0)] + [(DASH, 100.0)] * 3:
+        a = Actions.idle(1, 2)
+        a.kind[0, 0], a.arg1[0, 0] = kind, arg
+        sim.step(a)
+        assert mode(sim) == 'free_kick_l'
+        assert held_ball_offset(sim, 0) == pytest.approx((P.player_size + P.ball_size, 0.0), abs=1e-5)
+        assert sim.world.ball_vel[0].tolist() == [0.0, 0.0]
+    assert np.linalg.norm(sim.world.pos[0, 0] - start) > 1.0     # it did carry the ball somewhere
+    while mode(sim) == 'free_kick_l':
+        sim.step(Actions.idle(1, 2))
+    assert mode(sim) == 'before_kick_off' and sim.world.goalie_holds[0] == -1   # the half ended the hold
+
+
+@pytest.mark.parametrize('side', [LEFT, RIGHT])
+def test_a_goalie_behind_its_goal_line_cannot_catch(side):
+    """Its own penalty area lies in front of its goal line; behind the line the same catch is refused."""
+    ahead = 1.0 if side == LEFT else -1.0
+    g = 0 if side == LEFT else 1
+    for out_from_line, allowed in ((0.5, True), (-0.5, False)):
+        sim = Simulator(batch=1, n_left=1, n_right=1, noise=NoiseConfig.off())
+        sim.set_play_mode('play_on')
+        x = -ahead * (P.field.pitch_length / 2 - out_from_line)
+        sim.place_player(side, 1, x, 0.0, body=0.0 if side == LEFT else 180.0)
+        sim.place_player(1 - side, 1, 0.0, 20.0)
+        sim.place_ball(x + ahead * 0.8, 0.0)
+        a = Actions.idle(1, 2)
+        a.kind[0, g] = CATCH
+        report = sim.step(a)
+        assert (mode(sim) != 'play_on') == allowed and (report.refused[0, g] == CATCH_NOT_ALLOWED) != allowed
+
+
+@pytest.mark.parametrize('sign', [1.0, -1.0])
+@pytest.mark.parametrize('y0, vy, goal', [
+    (6.0, 1.8, True),      # meets the line at |y| 6.85, inside the post (7.01), ends at 7.8: a goal
+    (8.5, -2.2, False),    # meets the line at |y| 7.31, outside the post, ends at 6.3: out over the end line
+])
+def test_a_goal_is_judged_where_the_ball_crosses_the_goal_line(sign, y0, vy, goal):
+    sim = Simulator(batch=1, n_left=1, n_right=1, noise=NoiseConfig.off())
+    sim.set_play_mode('play_on')
+    sim.place_player(LEFT, 1, 0.0, -20.0)
+    sim.place_player(RIGHT, 1, 0.0, 20.0)
+    vx = 2.3 if vy > 0 else 2.0
+    sim.place_ball(sign * 51.5, y0, sign * vx, vy)
+    report = sim.step(Actions.idle(1, 2))
+    post = P.field.goal_width / 2
+    at_line = y0 + vy * (P.field.pitch_length / 2 + P.ball_size - 51.5) / vx
+    # the cases are what they say: each ball ends on the other side of the post from where it crossed
+    assert (abs(at_line) <= post) == goal and (abs(y0 + vy) <= post) != goal
+    attacker = 'l' if sign > 0 else 'r'
+    defender = 'r' if sign > 0 else 'l'
+    assert mode(sim) == (f'goal_{attacker}' if goal else f'goal_kick_{defender}')
+    assert report.goals.sum() == int(goal)
+
+
+def test_simultaneous_kicks_give_either_team_the_last_touch_at_random():
+    """A left and a right player kick the ball in the same cycle, in 2000 worlds: the last touch goes to each
+    team about half the time (the server processes players in a shuffled order), the same for a seed."""
+    def last_touch(seed):
+        sim = Simulator(batch=2000, n_left=1, n_right=1, noise=NoiseConfig.off(), seed=seed)
+        sim.set_play_mode('play_on')
+        sim.place_player(LEFT, 1, -0.5, 0.0, body=0.0)
+        sim.place_player(RIGHT, 1, 0.5, 0.0, body=180.0)
+        sim.place_ball(0.0, 0.0)
+        a = Actions.idle(2000, 2)
+        a.kind[:] = KICK
+        a.arg1[:] = 50.0
+        report = sim.step(a)
+        assert report.kicked.all()
+        return sim.world.last_touch.copy()
+    touch = last_touch(5)
+    assert set(touch.tolist()) == {LEFT, RIGHT}
+    assert 0.45 < np.mean(touch == LEFT) < 0.55          # 0.5 +- 4.5 standard deviations
+    assert np.array_equal(touch, last_touch(5))

@@ -1,7 +1,10 @@
 """The simulator node and one scripted player per side, as separate processes, seen through the ROS graph."""
 import json
+import os
 import re
+import shutil
 import signal
+import subprocess
 import time
 
 import pytest
@@ -11,6 +14,7 @@ from il_cli.processes import python_node
 from il_msgs_py import contract
 from il_msgs_py.messages import Command, Dash, Percept, SimStats, Turn, WorldState
 from il_msgs_py.qos import topic_qos
+from il_sim.node import MALFORMED_OTHER, MAX_MALFORMED_REASONS
 
 pytestmark = [pytest.mark.node, pytest.mark.timeout(120)]
 
@@ -178,3 +182,57 @@ def test_realtime_a_late_cycle_is_followed_by_a_whole_one_not_by_catch_up_cycles
     late = re.search(rb'(\d+) cycles stepped late \(the clock restarted\), by up to (\d+) ms',
                      sim.log_path.read_bytes())
     assert late and int(late[1]) >= 1 and int(late[2]) >= 400, late      # stopped 0.6 s, its tick <= 0.1 s away
+
+
+def test_a_checkpoint_in_a_missing_folder_is_a_bad_parameter(tmp_path, ros_domain):
+    """Refused at start-up, as other bad parameters are, rather than killing the match at its first save."""
+    ckpt = tmp_path / 'nowhere' / 'game.ckpt'
+    out = subprocess.run(python_node('il_sim.node', 'sim', '', {'players_left': 1, 'players_right': 0,
+                                                                'checkpoint': str(ckpt)}),
+                         capture_output=True, text=True, timeout=60,
+                         env={**os.environ, 'ROS_DOMAIN_ID': str(ros_domain)})
+    assert out.returncode == 2, out.stderr
+    assert f'sim: bad parameter: checkpoint {ckpt}: its folder {ckpt.parent} does not exist' in out.stderr
+    assert 'Traceback' not in out.stderr
+
+
+def test_a_checkpoint_that_cannot_be_saved_is_a_warning_and_the_match_goes_on(ros_graph, tmp_path):
+    g = ros_graph
+    folder = tmp_path / 'ckpt'
+    folder.mkdir()
+    sim = g.start('/sim', python_node('il_sim.node', 'sim', '', {
+        'players_left': 1, 'players_right': 0, 'mode': 'realtime', 'cycle_period': 0.05, 'max_cycles': 60,
+        'checkpoint': str(folder / 'game.ckpt'), 'checkpoint_period': 10}))
+    g.spin_until(lambda: (folder / 'game.ckpt').exists(), what='the first checkpoint')
+    shutil.rmtree(folder)                                   # the folder goes away under the running match
+    assert sim.popen.wait(timeout=30) == 0                  # it plays on to max_cycles
+    log = sim.log_path.read_text()
+    assert 'not saved' in log and re.search(r'finished at cycle 60 .*; [1-5] checkpoints not saved', log), log
+
+
+def test_malformed_commands_with_odd_keys_leave_sim_stats_decodable(ros_graph):
+    """A command with a non-ASCII key, and commands with 100 distinct long keys: their reasons on /sim/stats
+    stay keys that SimStats allows (printable ASCII), few enough to keep the message small."""
+    g = ros_graph
+    pub = drive_left_1(g)
+    junk = [{'v': 1, 'type': 'Command', 'cycle': 0, '\u00e9': 1}]
+    junk += [{'v': 1, 'type': 'Command', 'cycle': 0, f'{i:03d}' + 'k' * 60: 1} for i in range(100)]
+    to_send = list(junk)
+
+    def on_percept(msg):
+        pub.publish(Command(cycle=Percept.decode(msg).cycle).encode())
+        for doc in to_send[:3]:                              # a few a cycle: the command topic keeps 10
+            pub.publish(String(data=json.dumps(doc)))
+        del to_send[:3]
+    g.node.create_subscription(String, contract.percept_topic('left', 1), on_percept, topic_qos('percept'))
+    raw = []
+    g.node.create_subscription(String, contract.SIM_STATS_TOPIC, lambda m: raw.append(m.data), topic_qos('sim_stats'))
+
+    def malformed(data):
+        return sum(n for k, n in json.loads(data)['rejected'].items() if k.startswith('malformed:'))
+    g.spin_until(lambda: raw and malformed(raw[-1]) == len(junk), what='every malformed command counted')
+    stats = SimStats.decode(raw[-1])                        # refused by every receiver when a key is not ASCII
+    keys = [k for k in stats.rejected if k.startswith('malformed:')]
+    assert len(keys) == MAX_MALFORMED_REASONS + 1
+    assert stats.rejected[MALFORMED_OTHER] == len(junk) - MAX_MALFORMED_REASONS
+    assert len(raw[-1]) < 8192

@@ -90,7 +90,6 @@ class ServerParams:
     drop_ball_time: int = 200
     set_play_clearance: float = 9.15
     corner_kick_margin: float = 1.0
-    offside_active: bool = False
 
     @property
     def kickable_distance(self) -> float:

@@ -8,7 +8,9 @@ soccer server, a cycle that steps late (a loaded machine) is followed by a whole
 """
 from __future__ import annotations
 
+import math
 import sys
+import tempfile
 import time
 from collections import Counter
 from pathlib import Path
@@ -23,8 +25,9 @@ from visualization_msgs.msg import MarkerArray
 
 from il_msgs_py import auth, contract, node_main
 from il_msgs_py.markers import clock_message, world_markers
-from il_msgs_py.messages import Command, ContractError, SimStats
+from il_msgs_py.messages import MAX_STR_CHARS, Command, ContractError, SimStats
 from il_msgs_py.qos import topic_qos
+from il_msgs_py.rejections import Rejections
 
 from .core import physics
 from .core.commands import set_command
@@ -39,6 +42,31 @@ ABOVE_ZERO = ('cycle_period', 'command_timeout')
 AT_LEAST = {'seed': 0, 'half_time': 1, 'kick_off_wait': 0, 'max_cycles': 0, 'wait_for_players': 0,
             'wait_for_readers': 0, 'wait_for_observers': 0, 'start_delay': 0, 'world_period': 1, 'markers_period': 1,
             'checkpoint_period': 1}
+# /sim/stats counts rejections by reason, and a malformed command's reason names the field it broke, which may
+# hold a key the sender made up (escaped to printable ASCII by the decoder): as a node's Rejections do, only so
+# many distinct fields get a reason of their own, the others share one
+MAX_MALFORMED_REASONS = Rejections.MAX_REASONS
+MALFORMED_OTHER = 'malformed:other'
+
+
+def malformed_reason(field: str) -> str:
+    """The rejection reason of a command malformed at `field`, no longer than a SimStats key may be."""
+    return f'malformed:{field}'[:MAX_STR_CHARS]
+
+
+def checkpoint_problem(path: str) -> str | None:
+    """Why checkpoints could not be written to path, found at start-up rather than at the first save."""
+    p = Path(path)
+    if p.is_dir():
+        return f'checkpoint {path} is a folder, not a file'
+    if not p.parent.is_dir():
+        return f'checkpoint {path}: its folder {p.parent} does not exist'
+    try:
+        with tempfile.TemporaryFile(dir=p.parent):
+            pass
+    except OSError as e:
+        return f'checkpoint {path}: cannot write in its folder {p.parent} ({e.strerror})'
+    return None
 
 
 class SimNode(Node):
@@ -78,6 +106,12 @@ class SimNode(Node):
         problems = [f'{n} must be above 0, got {value[n]}' for n in ABOVE_ZERO if not value[n] > 0]
         problems += [f'{n} must be at least {low}, got {value[n]}' for n, low in AT_LEAST.items()
                      if not value[n] >= low]            # (a NaN fails both tests)
+        problems += [f'{n} must be finite, got {value[n]}' for n in value if value[n] == math.inf]
+        if value['half_time'] > contract.MAX_HALF_TIME:
+            problems.append(f'half_time must be at most {contract.MAX_HALF_TIME}, got {value["half_time"]}')
+        self.checkpoint = g('checkpoint')
+        if self.checkpoint and (why := checkpoint_problem(self.checkpoint)):
+            problems.append(why)
         if problems:
             raise ValueError('; '.join(problems))
         self.period, self.timeout = float(value['cycle_period']), float(value['command_timeout'])
@@ -88,7 +122,6 @@ class SimNode(Node):
         self.params = ServerParams(half_time=value['half_time'], kick_off_wait=value['kick_off_wait'])
         noise = NoiseConfig(motion=g('noise_motion'), kick=g('noise_kick'), turn=g('noise_turn'),
                             vision=g('noise_vision'))
-        self.checkpoint = g('checkpoint')
         self.checkpoint_period = value['checkpoint_period']
         if g('resume') and self.checkpoint and Path(self.checkpoint).is_file():
             self.sim = Simulator.load(self.checkpoint)
@@ -140,6 +173,9 @@ class SimNode(Node):
 
     # -- commands ------------------------------------------------------------------------------------
     def reject(self, who: str, reason: str, detail: str = '') -> None:
+        if reason.startswith('malformed:') and reason not in self.rejected and \
+                sum(r.startswith('malformed:') for r in self.rejected) >= MAX_MALFORMED_REASONS:
+            reason = MALFORMED_OTHER
         self.rejected[reason] += 1
         if (who, reason) not in self.logged:
             self.logged.add((who, reason))
@@ -157,7 +193,7 @@ class SimNode(Node):
         try:
             cmd = Command.decode(msg)
         except ContractError as e:
-            self.reject(who, f'malformed:{e.field}', e.reason)
+            self.reject(who, malformed_reason(e.field), e.reason)
             return
         now = int(w.cycle[0])
         if self.keys is not None:
@@ -238,6 +274,16 @@ class SimNode(Node):
         self.stats_pub.publish(SimStats(
             cycles=s['cycles'], commands_received=s['commands_received'], commands_applied=s['commands_applied'],
             late=s['late'], rejected=dict(self.rejected), waited_timeouts=s['timeouts']).encode())
+
+    def save_checkpoint(self, cycle: int) -> None:
+        """A checkpoint that cannot be written (a full disk, its folder removed) is a warning, counted: the
+        match goes on, and the next period tries again."""
+        try:
+            self.sim.save(self.checkpoint)
+        except OSError as e:
+            self.stats['checkpoints_failed'] += 1
+            self.get_logger().warning(f'checkpoint of cycle {cycle} not saved ({e}); '
+                                      f'{self.stats["checkpoints_failed"]} failed so far, the match goes on')
 
     def refresh_connected(self) -> None:
         """The players whose command topic has a publisher; a change is logged (a node gone or back)."""
@@ -353,7 +399,7 @@ class SimNode(Node):
                 self.refresh_connected()
                 self.publish_stats()
             if self.checkpoint and cycle % self.checkpoint_period == 0:
-                self.sim.save(self.checkpoint)
+                self.save_checkpoint(cycle)
             self.publish()
         self.publish_stats()
         g = self.sim.game_state(0)
@@ -369,7 +415,9 @@ class SimNode(Node):
         self.get_logger().info(
             f'finished at cycle {g.cycle} ({g.play_mode}), score {g.score_left}:{g.score_right}; '
             f'{self.stats["commands_received"]} commands, {self.stats["late"]} late{self.late_summary()}, '
-            f'{sum(self.rejected.values())} rejected {dict(self.rejected)}, {self.stats["timeouts"]} timeouts')
+            f'{sum(self.rejected.values())} rejected {dict(self.rejected)}, {self.stats["timeouts"]} timeouts'
+            + (f'; {self.stats["checkpoints_failed"]} checkpoints not saved' if self.stats['checkpoints_failed']
+               else ''))
 
 
 def main(args=None) -> int:

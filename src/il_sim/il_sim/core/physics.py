@@ -268,8 +268,9 @@ def update_stamina(w: WorldBatch, params: ServerParams) -> None:
 
 def catch(w: WorldBatch, act: Actions, params: ServerParams, catch_allowed: np.ndarray,
           refused: np.ndarray) -> np.ndarray:
-    """The goalie's catch: inside its own penalty area, the ball within the catchable rectangle in the
-    direction body + catch direction. Returns (B,) int: index of the goalie that caught, -1 otherwise."""
+    """The goalie's catch: inside its own penalty area (on the field side of its goal line), the ball within
+    the catchable rectangle in the direction body + catch direction. Returns (B,) int: index of the goalie that
+    caught, -1 otherwise."""
     caught = np.full(w.batch, -1, np.int64)
     bi, pi = np.nonzero(act.kind == CATCH)
     if not bi.size:
@@ -279,7 +280,8 @@ def catch(w: WorldBatch, act: Actions, params: ServerParams, catch_allowed: np.n
     unum = np.where(side == LEFT, pi + 1, pi - w.n_left + 1)
     own_goal_x = np.where(side == LEFT, -f.pitch_length / 2, f.pitch_length / 2)
     x, y = w.pos[bi, pi, 0], w.pos[bi, pi, 1]
-    in_area = (np.abs(x - own_goal_x) <= f.penalty_area_length) & (np.abs(y) <= f.penalty_area_width / 2)
+    into_field = np.where(side == LEFT, x - own_goal_x, own_goal_x - x)   # from its goal line, towards play
+    in_area = (into_field >= 0) & (into_field <= f.penalty_area_length) & (np.abs(y) <= f.penalty_area_width / 2)
     ok_rule = catch_allowed[bi] & (unum == params.goalie_unum) & in_area
     rel = w.ball_pos[bi] - w.pos[bi, pi]
     a = (w.body[bi, pi] + np.clip(act.arg1[bi, pi], params.minmoment, params.maxmoment)) * DEG

@@ -6,6 +6,7 @@ import numpy as np
 from il_msgs_py.contract import PLAY_MODES
 
 from .params import ServerParams
+from .physics import polar
 from .state import LEFT, PLAY_MODE, RIGHT, WorldBatch
 
 M = PLAY_MODE
@@ -92,19 +93,39 @@ def _place_players_in_field(w: WorldBatch, worlds: np.ndarray, params: ServerPar
     w.pos[worlds, :, 1] = np.clip(w.pos[worlds, :, 1], -hy, hy)
 
 
+def _carry_held_ball(w: WorldBatch, params: ServerParams) -> None:
+    """A goalie holding the ball after a catch has it in front of it, touching its body, wherever it goes:
+    re-placed every cycle after motion and collisions, as the server does (Stadium::incMovableObjects). Not on
+    its centre: a kick would then find the ball in no direction from its body."""
+    g = w.goalie_holds.astype(np.intp)
+    own_free_kick = np.where(w.side[g] == LEFT, M['free_kick_l'], M['free_kick_r'])
+    holds = (g >= 0) & (w.play_mode == own_free_kick)
+    if not holds.any():
+        return
+    bi, g = np.nonzero(holds)[0], g[holds]
+    w.ball_pos[bi] = w.pos[bi, g] + polar(params.player_size + params.ball_size, w.body[bi, g])
+    w.ball_vel[bi] = 0.0
+
+
 def referee(w: WorldBatch, params: ServerParams, kicked: np.ndarray, touched: np.ndarray,
-            caught: np.ndarray) -> np.ndarray:
-    """Judge the cycle that just moved. Returns (B,) bool: worlds whose play mode changed (the referee
+            caught: np.ndarray, ball_before: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Judge the cycle that just moved; ball_before is the ball's position before this cycle's motion (a goal
+    is judged on the path the ball took). Returns (B,) bool: worlds whose play mode changed (the referee
     announces it to every player)."""
     f = params.field
     before = w.play_mode.copy()
     side = w.side
-    # who touched the ball last
-    toucher = (kicked | touched).any(axis=1)
-    if toucher.any():
-        bi = np.nonzero(toucher)[0]
-        # several at once: the kicker first (its index is the last among kickers, arbitrary but fixed)
-        p = np.where(kicked[bi].any(axis=1), kicked[bi].argmax(axis=1), touched[bi].argmax(axis=1))
+    # who touched the ball last: a kicker if any kicked, else a player it collided with; among several in one
+    # cycle, one at random, as the server processes its players in a shuffled order
+    cands = np.where(kicked.any(axis=1)[:, None], kicked, touched)
+    n = cands.sum(axis=1)
+    bi = np.nonzero(n > 0)[0]
+    if bi.size:
+        p = cands[bi].argmax(axis=1)
+        many = n[bi] > 1
+        if many.any():
+            k = rng.integers(n[bi][many])                 # the k-th candidate, counting from 0
+            p[many] = (np.cumsum(cands[bi][many], axis=1) <= k[:, None]).sum(axis=1)
         w.last_touch[bi] = side[p]
 
     # a kick in a set play by its owner restarts play
@@ -121,16 +142,21 @@ def referee(w: WorldBatch, params: ServerParams, kicked: np.ndarray, touched: np
         g = caught[bi]
         _set_mode(w, bi, np.where(side[g] == LEFT, M['free_kick_l'], M['free_kick_r']))
         w.goalie_holds[bi] = g
-        w.ball_pos[bi] = w.pos[bi, g]
-        w.ball_vel[bi] = 0.0
         w.last_touch[bi] = side[g]
+    _carry_held_ball(w, params)
 
     on = w.play_mode == M['play_on']
     bx, by = w.ball_pos[:, 0], w.ball_pos[:, 1]
     half_l, half_w = f.pitch_length / 2, f.pitch_width / 2
-    beyond_x = np.abs(bx) > half_l + params.ball_size
-    in_mouth = np.abs(by) < f.goal_width / 2
-    goal = on & beyond_x & in_mouth
+    line = half_l + params.ball_size                      # beyond it the ball is wholly over the goal line
+    beyond_x = np.abs(bx) > line
+    # a goal when the straight path from the ball's previous position crosses the goal line between the posts,
+    # wherever the ball ends (rcssserver Referee::crossGoalLine, which widens the mouth by a post radius:
+    # there are no posts here)
+    px, py = ball_before[:, 0], ball_before[:, 1]
+    crossed = on & beyond_x & (np.abs(px) <= line)
+    t = (np.copysign(line, bx) - px) / np.where(crossed, bx - px, 1.0)   # bx != px where it crossed
+    goal = crossed & (np.abs(py + t * (by - py)) <= f.goal_width / 2)
     if goal.any():
         bi = np.nonzero(goal)[0]
         scorer = np.where(bx[bi] > 0, LEFT, RIGHT)
@@ -185,6 +211,7 @@ def referee(w: WorldBatch, params: ServerParams, kicked: np.ndarray, touched: np
     end_half = (w.cycle >= params.half_time * w.half.astype(np.int32)) & (w.play_mode != M['time_over'])
     if end_half.any():
         bi = np.nonzero(end_half)[0]
+        w.goalie_holds[bi] = -1
         last = w.half[bi] >= params.halves
         _set_mode(w, bi[last], M['time_over'])
         nxt = bi[~last]

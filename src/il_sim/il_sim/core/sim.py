@@ -4,7 +4,9 @@ PettingZoo-parallel in spirit: every player acts at once each cycle, every playe
 """
 from __future__ import annotations
 
+import contextlib
 import copy
+import hashlib
 import os
 import pickle
 from dataclasses import dataclass
@@ -20,7 +22,9 @@ from .params import NoiseConfig, ServerParams
 from .state import COUNT, PLAY_MODE, SIDE_NAMES, VIEW_WIDTHS, WorldBatch
 
 
-CHECKPOINT_FORMAT = 1
+CHECKPOINT_FORMAT = 2
+_CHECKPOINT_HEADER = f'il_sim checkpoint {CHECKPOINT_FORMAT}\n'.encode()
+_DIGEST_BYTES = 32          # SHA-256
 
 
 @dataclass
@@ -55,8 +59,10 @@ class Simulator:
         return copy.deepcopy(self)
 
     def set_play_mode(self, mode: str, worlds=slice(None)) -> None:
+        """Set the play mode; a goalie holding the ball lets go of it."""
         self.world.play_mode[worlds] = PLAY_MODE[mode]
         self.world.mode_cycles[worlds] = 0
+        self.world.goalie_holds[worlds] = -1
 
     def place_player(self, side: int, unum: int, x: float, y: float, body: float = 0.0,
                      vx: float = 0.0, vy: float = 0.0, worlds=slice(None)) -> None:
@@ -73,25 +79,43 @@ class Simulator:
 
     def save(self, path) -> None:
         """Write the whole simulation (worlds, random generators, what is heard next) to path, atomically:
-        a crash while writing leaves the previous checkpoint."""
+        a crash while writing leaves the previous checkpoint. The file is a header, the SHA-256 of the pickled
+        simulation and the pickle: load() refuses a file whose bytes changed."""
         path = Path(path)
         tmp = path.with_name(path.name + '.tmp')
-        with open(tmp, 'wb') as f:
-            pickle.dump({'format': CHECKPOINT_FORMAT, 'simulator': self}, f, protocol=pickle.HIGHEST_PROTOCOL)
-        os.replace(tmp, path)
+        payload = pickle.dumps(self, protocol=pickle.HIGHEST_PROTOCOL)
+        try:
+            with open(tmp, 'wb') as f:
+                f.write(_CHECKPOINT_HEADER + hashlib.sha256(payload).digest() + payload)
+            os.replace(tmp, path)
+        except OSError:
+            with contextlib.suppress(OSError):     # a failed write (a full disk) leaves no half-written file
+                tmp.unlink()
+            raise
 
     @staticmethod
     def load(path) -> 'Simulator':
-        """A simulation saved by save() (a file this simulator wrote: pickle is not for untrusted input)."""
+        """A simulation saved by save() (a file this simulator wrote: pickle is not for untrusted input). A
+        ValueError for any file that is not one, damaged by a single byte or cut short."""
+        def refuse(why: str) -> ValueError:
+            return ValueError(f'checkpoint {path}: cannot read it ({why})')
         try:
-            with open(path, 'rb') as f:
-                doc = pickle.load(f)
-        except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError) as e:
-            raise ValueError(f'checkpoint {path}: cannot read it ({type(e).__name__}: {e})') from None
-        if not isinstance(doc, dict) or doc.get('format') != CHECKPOINT_FORMAT or \
-                not isinstance(doc.get('simulator'), Simulator):
-            raise ValueError(f'checkpoint {path}: not a simulator checkpoint of format {CHECKPOINT_FORMAT}')
-        return doc['simulator']
+            data = Path(path).read_bytes()
+        except OSError as e:
+            raise refuse(f'{type(e).__name__}: {e}') from None
+        n = len(_CHECKPOINT_HEADER)
+        if data[:n] != _CHECKPOINT_HEADER:
+            raise refuse(f'not a simulator checkpoint of format {CHECKPOINT_FORMAT}')
+        digest, payload = data[n:n + _DIGEST_BYTES], data[n + _DIGEST_BYTES:]
+        if hashlib.sha256(payload).digest() != digest:
+            raise refuse('damaged: its SHA-256 does not match its contents')
+        try:
+            sim = pickle.loads(payload)
+        except Exception as e:   # intact, yet unpicklable here (classes changed since): that can raise anything
+            raise refuse(f'{type(e).__name__}: {e}') from None
+        if not isinstance(sim, Simulator):
+            raise refuse(f'not a simulator checkpoint of format {CHECKPOINT_FORMAT}')
+        return sim
 
     # -- one cycle ---------------------------------------------------------------------------------------
     def step(self, actions: physics.Actions, says: dict[tuple[int, int], str] | None = None) -> StepReport:
@@ -99,6 +123,7 @@ class Simulator:
         say_msg_size characters (longer ones must be refused by the caller, as the server does)."""
         w, p, noise, rng = self.world, self.params, self.noise, self.rng
         score_before = w.score.copy()
+        ball_before = w.ball_pos.copy()
         caught_allowed = w.play_mode == PLAY_MODE['play_on']
         accel, ball_accel, refused, kicked = physics.apply_commands(
             w, actions, p, noise, rng, referee.kick_allowed(w), referee.move_allowed(w))
@@ -107,7 +132,7 @@ class Simulator:
         physics.move_objects(w, accel, ball_accel, p, noise, rng, free)
         touched = physics.resolve_collisions(w, p, free)
         physics.update_stamina(w, p)
-        changed = referee.referee(w, p, kicked, touched, caught)
+        changed = referee.referee(w, p, kicked, touched, caught, ball_before, rng)
         self.due = vision.advance_view_phase(w, p)
         self._hear(says or {}, changed)
         return StepReport(refused=refused, kicked=kicked, mode_changed=changed, goals=w.score - score_before)
