@@ -313,7 +313,7 @@ def test_missing_or_corrupt_weights_raise_naming_the_file(tmp_path):
     wrong = nets.MLP([np.zeros((3, 1), np.float32)], [np.zeros(1, np.float32)], np.zeros(3, np.float32),
                      np.ones(3, np.float32), 'tanh', 'sigmoid', {})
     wrong.save(tmp_path / 'dribble_pass.npz')
-    with pytest.raises(nets.WeightsError, match='19 and 1 sigmoid'):
+    with pytest.raises(nets.WeightsError, match='19 inputs and 1 sigmoid outputs'):
         dp.load(tmp_path)
 
 

@@ -5,6 +5,7 @@ import shutil
 import pytest
 
 from il_individual import formations
+from il_msgs_py.messages import MAX_STR_CHARS, TeamStrategy
 
 
 def test_builtin_formations_cover_eleven_players_and_differ_as_named():
@@ -26,6 +27,8 @@ def test_builtin_formations_cover_eleven_players_and_differ_as_named():
     (lambda d: d['home_areas'][0].update(x='far'), 'home_areas[0].x'),
     (lambda d: d['home_areas'][5].update(unum=7), 'home_areas[5]'),
     (lambda d: d['home_areas'][2].update(y=99), 'home_areas[2].y'),
+    (lambda d: d['home_areas'][3].update(radius=10 ** 400), 'home_areas[3].radius'),    # beyond any float
+    (lambda d: d['home_areas'][4].update(x=float('nan')), 'home_areas[4].x'),
 ])
 def test_bad_files_are_refused_naming_the_entry(tmp_path, mutate, where):
     doc = json.loads((formations.BUILTIN_DIR / 'half_half.json').read_text())
@@ -35,6 +38,18 @@ def test_bad_files_are_refused_naming_the_entry(tmp_path, mutate, where):
     with pytest.raises(formations.FormationError, match=str(path)) as e:
         formations.load(path)
     assert where in str(e.value)
+
+
+def test_a_name_is_refused_when_team_strategies_could_not_carry_it(tmp_path):
+    doc = json.loads((formations.BUILTIN_DIR / 'half_half.json').read_text())
+    longest, too_long = 'a' * MAX_STR_CHARS, 'a' * (MAX_STR_CHARS + 1)
+    for name in (longest, too_long):
+        (tmp_path / f'{name}.json').write_text(json.dumps(doc | {'name': name}))
+    f = formations.load(tmp_path / f'{longest}.json')
+    strategy = TeamStrategy(cycle=1, side='left', formation=f.name, captain=6, decided=0)
+    assert TeamStrategy.decode(strategy.to_json()).formation == longest
+    with pytest.raises(formations.FormationError, match=f'{too_long}.json: name: longer than {MAX_STR_CHARS}'):
+        formations.load(tmp_path / f'{too_long}.json')
 
 
 def test_not_json_and_wrong_name(tmp_path):

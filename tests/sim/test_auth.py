@@ -9,7 +9,7 @@ from std_msgs.msg import String
 
 from il_cli.processes import python_node
 from il_msgs_py import auth, contract
-from il_msgs_py.messages import Command, Dash, Percept, SimStats, WorldState
+from il_msgs_py.messages import Catch, Command, Dash, Kick, Move, Percept, SimStats, Turn, WorldState
 from il_msgs_py.qos import topic_qos
 
 HERE = Path(__file__).resolve().parent.parent
@@ -71,3 +71,29 @@ def test_forged_and_replayed_commands_are_ignored_while_the_owners_work(ros_grap
     print(f"rejected while forging: {r}")
     assert r.get('auth:bad_tag', 0) > 20 and r.get('auth:missing_tag', 0) > 20 and r.get('auth:replay', 0) > 10
     assert box['w'].players[0].body == pytest.approx(0.0)      # 60+ forged turns of 90 degrees: none took effect
+
+
+def test_a_key_file_that_is_not_text_is_a_key_file_error_naming_it(tmp_path):
+    path = tmp_path / 'left-p1.key'
+    path.write_bytes(b'\xff\xfe' + bytes(range(128, 160)))
+    os.chmod(path, 0o600)
+    with pytest.raises(auth.KeyFileError, match=f'key file {path} does not hold a hex key'):
+        auth.load_key(path)
+
+
+@pytest.mark.parametrize('command', [
+    Command(cycle=3, body=Turn(60)),
+    Command(cycle=4, body=Move(-10, 0)),
+    Command(cycle=5, body=Kick(100.0, 0)),
+    Command(cycle=6, body=Dash(80, -30), turn_neck=15, change_view='narrow', say='hi'),
+    Command(cycle=7, body=Catch(-45), turn_neck=0.5),
+], ids=['turn', 'move', 'kick', 'dash', 'catch'])
+def test_a_command_with_integer_numbers_keeps_its_tag_across_the_wire(command):
+    """The decoder makes every number a float: the tag must not depend on whether the sender wrote 60 or 60.0."""
+    key = bytes(range(32))
+    signed = auth.sign(key, 'left', 1, command)
+    received = Command.decode(signed.to_json())
+    assert auth.check(key, 'left', 1, received) is None
+    assert auth.sign(key, 'left', 1, received).tag == signed.tag
+    forged = Command.decode(signed.to_json().replace(f'"cycle":{command.cycle}', f'"cycle":{command.cycle + 1}'))
+    assert auth.check(key, 'left', 1, forged) == 'bad_tag'

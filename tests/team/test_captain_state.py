@@ -1,11 +1,14 @@
-"""The captain's discretisation of the game, on hand-made positions."""
+"""The captain's discretisation of the game, on hand-made positions, and the Q-tables it takes."""
 import random
+import re
 
 import numpy as np
 import pytest
 
+from il_skills import nets
 from il_skills.nets import QTable
 from il_team import captain
+from il_team.node import make_policy
 
 
 def test_bands_cut_the_field_in_six():
@@ -55,3 +58,17 @@ def test_scripted_captain_follows_the_ball():
     for ball_band, want in ((0, 'defensive'), (2, 'half_half'), (5, 'offensive')):
         parts = {'us_band': 2, 'us_spread': 1, 'them_band': 3, 'them_spread': 1, 'ball_band': ball_band}
         assert s.choose(captain.state_index(parts)) == want
+
+
+@pytest.mark.parametrize('rows, meta, why', [
+    (100, {'formations': ['a', 'b', 'c']}, r'shape \(100, 3\), expected \(1944, any\)'),     # no `states` to say
+    (captain.N_STATES, {'formations': ['a', 'b']}, r"'formations' = \['a', 'b'\], expected a list of 3 items"),
+    (captain.N_STATES, {}, "lacks meta 'formations'"),
+    (captain.N_STATES, {'formations': [1, 2, 3]}, r"'formations'\[0\] = 1, expected a string"),
+])
+def test_a_q_table_that_does_not_fit_the_captain_stops_the_node_naming_the_file(tmp_path, rows, meta, why):
+    path = tmp_path / 'captain.npz'
+    q = np.zeros((rows, 3), np.float32)
+    nets.save_arrays(path, 'qtable', {'q': q, 'visits': np.zeros_like(q, np.int32)}, meta)
+    with pytest.raises(nets.WeightsError, match=f'{re.escape(str(path))}.*{why}.*il train captain'):
+        make_policy('learned', path, ['a', 'b', 'c'], random.Random(0))     # WeightsError: fatal to the node

@@ -168,10 +168,7 @@ class LearnedChoice:
     name = 'learned'
 
     def __init__(self, net: nets.MLP, dribble):
-        if net.n_inputs != len(FEATURES) or net.weights[-1].shape[1] != 1 or net.output != 'sigmoid':
-            raise nets.WeightsError(f'dribble-pass net takes {net.n_inputs} inputs with {net.weights[-1].shape[1]} '
-                                    f'{net.output} outputs, expected {len(FEATURES)} and 1 sigmoid; '
-                                    f'{nets.recreate_hint(NAME)}')
+        net.check(NAME, inputs=len(FEATURES), outputs=1, output='sigmoid')
         self.net, self.dribble = net, dribble
 
     def p_pass_better(self, x: np.ndarray) -> np.ndarray:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from il_msgs_py.field import FIELD
+from il_msgs_py.messages import MAX_STR_CHARS
 
 BUILTIN_DIR = Path(__file__).resolve().parent / 'formations'
 NAME_CHARS = set('abcdefghijklmnopqrstuvwxyz0123456789_-')
@@ -56,6 +57,8 @@ def parse(doc, source: str) -> Formation:
     name = doc.get('name')
     if not isinstance(name, str) or not name or set(name) - NAME_CHARS:
         fail('name', f'expected a lower-case name of letters, digits, _ or -, got {name!r}')
+    if len(name) > MAX_STR_CHARS:      # the decoder would refuse every TeamStrategy carrying it
+        fail('name', f'longer than {MAX_STR_CHARS} characters, the limit of a name in a message')
     areas = doc.get('home_areas')
     if not isinstance(areas, list) or len(areas) != 11:
         fail('home_areas', f'expected a list of 11 home areas (uniform numbers 1..11), got '
@@ -69,8 +72,9 @@ def parse(doc, source: str) -> Formation:
         vals = []
         for key, lo, hi in (('x', -hx, hx), ('y', -hy, hy), ('radius', 0.5, 60.0)):
             v = a.get(key)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
-                fail(f'{where}.{key}', f'expected a number in [{lo:g}, {hi:g}], got {v!r}')
+            # the comparison also refuses NaN and infinities, and holds for integers too large for a float
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not lo <= v <= hi:
+                fail(f'{where}.{key}', f'expected a number in [{lo:g}, {hi:g}], got {repr(v)[:40]}')
             vals.append(float(v))
         out.append(HomeArea(*vals))
     return Formation(name=name, description=str(doc.get('description', '')), areas=tuple(out))

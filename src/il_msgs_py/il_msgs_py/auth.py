@@ -2,8 +2,9 @@
 
 The rmw here has no DDS-Security, so each player gets a secret key (a file only its processes can read) and
 every command carries a tag: HMAC-SHA256 over the player's name and the command's canonical JSON (which
-includes its cycle). The simulator, holding every player's key, drops commands whose tag is missing or
-wrong, and replays (a command for a cycle not newer than the player's last accepted one). No ROS import.
+includes its cycle and writes every other number as a float, as the simulator decodes it, so that 60 and
+60.0 sign alike). The simulator, holding every player's key, drops commands whose tag is missing or wrong,
+and replays (a command for a cycle not newer than the player's last accepted one). No ROS import.
 """
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ import hmac
 import os
 import secrets
 import stat
-from dataclasses import replace
+from dataclasses import fields, replace
 from pathlib import Path
 
 from .messages import Command
@@ -49,13 +50,13 @@ def load_key(path: Path) -> bytes:
     path = Path(path)
     try:
         mode = path.stat().st_mode
-        text = path.read_text().strip()
+        raw = path.read_bytes()
     except OSError as e:
         raise KeyFileError(f'key file {path}: {e.strerror}') from None
     if mode & (stat.S_IRWXG | stat.S_IRWXO):
         raise KeyFileError(f'key file {path} is readable by others (mode {oct(mode & 0o777)}); it must be 0600')
     try:
-        key = bytes.fromhex(text)
+        key = bytes.fromhex(raw.decode('ascii').strip())      # a UnicodeDecodeError is a ValueError too
     except ValueError:
         raise KeyFileError(f'key file {path} does not hold a hex key') from None
     if len(key) < 16:
@@ -63,9 +64,18 @@ def load_key(path: Path) -> bytes:
     return key
 
 
+def _canonical(command: Command) -> bytes:
+    """The command's JSON without its tag, every number but the cycle as a float: the decoder makes each a
+    float, so a sender's Turn(60) and the Turn(60.0) the simulator decodes from it have the same text."""
+    body = command.body
+    if body is not None:
+        body = replace(body, **{f.name: float(getattr(body, f.name)) for f in fields(body)})
+    turn_neck = None if command.turn_neck is None else float(command.turn_neck)
+    return replace(command, body=body, turn_neck=turn_neck, tag=None).to_json().encode()
+
+
 def _digest(key: bytes, side: str, unum: int, command: Command) -> str:
-    body = replace(command, tag=None).to_json().encode()
-    return hmac.new(key, f'{side}/{unum}/'.encode() + body, hashlib.sha256).hexdigest()
+    return hmac.new(key, f'{side}/{unum}/'.encode() + _canonical(command), hashlib.sha256).hexdigest()
 
 
 def sign(key: bytes, side: str, unum: int, command: Command) -> Command:

@@ -22,12 +22,14 @@ import random
 import numpy as np
 
 from il_msgs_py.field import FIELD
-from il_skills.nets import QTable
+from il_skills.nets import Entry, QTable
 
 PARTITIONS = 6
 SPREAD_LEVELS = 3
 N_STATES = PARTITIONS * SPREAD_LEVELS * PARTITIONS * SPREAD_LEVELS * PARTITIONS   # 1944
 CONF_MIN = 0.05
+NAME = 'captain'
+META = {'formations': Entry(length='actions', kind=str, required=True)}   # the formation of each column
 
 
 def band(x: float) -> int:
@@ -66,11 +68,13 @@ def observe(wm) -> dict[str, int]:
 
 
 class LearnedCaptain:
-    """Greedy on a Q-table over (state, formation); meta['formations'] names the columns."""
+    """Greedy on a Q-table over (state, formation); meta['formations'] names the columns. A table of
+    another shape, or without that list, is a WeightsError naming the file and `il train captain`."""
 
     name = 'learned'
 
     def __init__(self, table: QTable, available: list[str]):
+        table.check(NAME, states=N_STATES, meta=META)
         self.table = table
         self.columns = list(table.meta['formations'])
         missing = set(self.columns) - set(available)

@@ -177,9 +177,7 @@ class Anticipate:
     name = NAME
 
     def __init__(self, table: nets.QTable):
-        if table.q.shape != (viewcone.N_STATES, len(ACTIONS)):
-            raise nets.WeightsError(f'anticipate Q-table has shape {table.q.shape}, expected '
-                                    f'{(viewcone.N_STATES, len(ACTIONS))}; {nets.recreate_hint(NAME)}')
+        table.check(NAME, states=viewcone.N_STATES, actions=len(ACTIONS), meta={'prior_visits': nets.Entry(ge=0)})
         self.table = table
         coarse = fallback_table(table.q, table.visits)
         keys = np.array([coarse_key(s) for s in range(viewcone.N_STATES)])

@@ -128,9 +128,7 @@ class Dribble:
     name = NAME
 
     def __init__(self, table: nets.QTable):
-        if table.q.shape != (N_STATES, len(ACTIONS)):
-            raise nets.WeightsError(f'dribble Q-table has shape {table.q.shape}, expected '
-                                    f'{(N_STATES, len(ACTIONS))}; {nets.recreate_hint(NAME)}')
+        table.check(NAME, states=N_STATES, actions=len(ACTIONS))
         self.table = table
 
     @classmethod

@@ -65,6 +65,10 @@ def features(wm) -> tuple[np.ndarray, float]:
     return x, sign
 
 
+# the meta entries the skill reads, checked when the net loads: a meeting time per output, a time scale
+META = {'candidates': nets.Entry(length='outputs', ge=0), 'time_scale': nets.Entry(gt=0)}
+
+
 class Intercept:
     """The learned intercept skill (see the module docstring). Args: power (dash power, 0..100, default
     100), hysteresis (cycles, default 3), look (1: the neck follows the ball, 0: leave it; default 1)."""
@@ -72,14 +76,11 @@ class Intercept:
     name = NAME
 
     def __init__(self, net: nets.MLP):
+        net.check(NAME, meta=META)
         self.net = net
         self.candidates = np.asarray(net.meta.get('candidates', DEFAULT_CANDIDATES), np.float64)
         self.time_scale = float(net.meta.get('time_scale', 60.0))
-        if net.n_inputs != len(FEATURES) or net.weights[-1].shape[1] != len(self.candidates) \
-                or net.output != 'sigmoid':
-            raise nets.WeightsError(f'intercept weights have {net.n_inputs} inputs, {net.weights[-1].shape[1]} '
-                                    f'{net.output} outputs, expected {len(FEATURES)} and {len(self.candidates)} '
-                                    f'sigmoid; {nets.recreate_hint(NAME)}')
+        net.check(NAME, inputs=len(FEATURES), outputs=len(self.candidates), output='sigmoid')
         self.reached = False
         self._plan: tuple[int, int, int] | None = None     # (meeting cycle, last cycle used, id of the model)
 

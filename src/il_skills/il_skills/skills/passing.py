@@ -73,15 +73,18 @@ def kick_towards(wm, teammate, end_speed: float):
     return motion.kick_to(wm, teammate.x, teammate.y, end_speed=end_speed)
 
 
+# the meta entries the skill reads, checked when the net loads
+META = {'feature_min': nets.Entry(length='inputs'), 'feature_max': nets.Entry(length='inputs'),
+        'end_speed': nets.Entry(gt=0)}
+
+
 class Pass:
     """Pick the receiver by the learned P(success) matrix and the max-min rule, and kick the ball to it."""
 
     name = 'pass'
 
     def __init__(self, net: nets.MLP):
-        if net.n_inputs != len(FEATURES):
-            raise nets.WeightsError(f'pass net takes {net.n_inputs} inputs, expected {len(FEATURES)}; '
-                                    f'{nets.recreate_hint(FILE)}')
+        net.check(FILE, inputs=len(FEATURES), meta=META)
         self.net = net
         lo = net.meta.get('feature_min')
         hi = net.meta.get('feature_max')

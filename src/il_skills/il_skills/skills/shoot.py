@@ -86,18 +86,19 @@ def features(wm) -> tuple[np.ndarray, float]:
     return x, sign
 
 
+META = {'aims': nets.Entry(length='outputs')}      # an aim point per output, checked when the net loads
+
+
 class Shoot:
     """The learned shoot skill (see the module docstring). Args: power (kick power, 0..100, default 100)."""
 
     name = NAME
 
     def __init__(self, net: nets.MLP):
+        net.check(NAME, meta=META)
         self.net = net
         self.aims = np.asarray(net.meta.get('aims', DEFAULT_AIMS), np.float64)
-        if net.n_inputs != len(FEATURES) or net.weights[-1].shape[1] != len(self.aims) or net.output != 'sigmoid':
-            raise nets.WeightsError(f'shoot weights have {net.n_inputs} inputs, {net.weights[-1].shape[1]} '
-                                    f'{net.output} outputs, expected {len(FEATURES)} and {len(self.aims)} sigmoid; '
-                                    f'{nets.recreate_hint(NAME)}')
+        net.check(NAME, inputs=len(FEATURES), outputs=len(self.aims), output='sigmoid')
         self.aim: tuple[float, float] | None = None
         self.p_goal: np.ndarray | None = None
 

@@ -614,6 +614,7 @@ def evaluate(seed: int = 0, episodes: int | None = None, weights_dir: Path | Non
     n = int(episodes or DEFAULT_EVAL_MATCHES)
     path = Path(weights_dir or DEFAULT_OUT) / f'{NAME}.npz'
     table = nets.QTable.load(path, NAME)
+    table.check(NAME, states=captain.N_STATES, meta=captain.META)
     meta = table.meta
     columns = list(meta['formations'])
     setting = {k: meta[k] for k in ('players', 'half_time', 'captain', 'decision_period')}
