@@ -63,20 +63,13 @@ QTABLE_DAMAGE = {   # id: (damage to anticipate.npz's arrays and meta, what the 
 }
 
 
-@pytest.mark.parametrize('case', MLP_DAMAGE)
-def test_a_net_that_cannot_be_computed_with_is_refused_at_load(tmp_path, case):
-    damage, why = MLP_DAMAGE[case]
-    path = write(tmp_path / 'intercept.npz', *damage(*contents('intercept')))
-    with refused(path, 'intercept', why):
-        nets.MLP.load(path, 'intercept')
-
-
-@pytest.mark.parametrize('case', QTABLE_DAMAGE)
-def test_a_q_table_that_cannot_be_computed_with_is_refused_at_load(tmp_path, case):
-    damage, why = QTABLE_DAMAGE[case]
-    path = write(tmp_path / 'anticipate.npz', *damage(*contents('anticipate')))
-    with refused(path, 'anticipate', why):
-        nets.QTable.load(path, 'anticipate')
+@pytest.mark.parametrize('loader, name, damages, case', [(nets.MLP, 'intercept', MLP_DAMAGE, c) for c in MLP_DAMAGE]
+                         + [(nets.QTable, 'anticipate', QTABLE_DAMAGE, c) for c in QTABLE_DAMAGE])
+def test_weights_that_cannot_be_computed_with_are_refused_at_load(tmp_path, loader, name, damages, case):
+    damage, why = damages[case]
+    path = write(tmp_path / f'{name}.npz', *damage(*contents(name)))
+    with refused(path, name, why):
+        loader.load(path, name)
 
 
 def xor(data: bytes, at: int, bits: int) -> bytes:
