@@ -203,8 +203,8 @@ class VisualBatch:
     quantize_step_l)), dist_quantize), p the perpendicular distance (the distance along the line of sight);
     lines_dir = s rounded to dir_quantize, i.e. the direction, relative to the face, of the perpendicular from
     the observer to the line. A player recovers its global face direction as n - lines_dir. (The server
-    reports s -/+ 90 instead, the direction of the line itself; a bridge converts.) A player inside the pitch
-    sees at most 1 line, outside it at most 2: the first seen in l, r, t, b order.
+    reports s -/+ 90 instead, the direction of the line itself; a bridge to it would convert.) A player inside
+    the pitch sees at most 1 line, outside it at most 2: the first seen in l, r, t, b order.
     """
 
     due: np.ndarray               # (B', P) bool, observers whose visual arrives this cycle
