@@ -18,7 +18,7 @@ from il_msgs_py.messages import Command, Dash, Kick, Turn
 from il_sim.core import physics
 from il_sim.core.sim import Simulator
 from il_sim.core.state import LEFT, RIGHT, VIEW_WIDTHS
-from il_skills.world_model import WorldModel, normalize_angle
+from il_skills.world_model import MAX_GAP_CYCLES, WorldModel, normalize_angle
 
 N_LEFT = N_RIGHT = 3
 PLACES = {  # (side, unum): global x, y, body
@@ -250,8 +250,6 @@ def test_a_percept_far_ahead_or_behind_in_time_is_taken_in_at_once_and_sensibly(
     """A percept stamped 10^12 cycles on (a forged stamp, or a simulator resumed from a checkpoint) costs one
     bounded prediction, not a loop over every cycle of the gap; the clock going back keeps every age, so that
     no confidence rises above 1 (nor 0.95 ** -10^12 overflows a float)."""
-    import time
-    from dataclasses import replace as with_fields
     sim = idle_world(seed=6)
     me = sim.world.index(LEFT, 1)
     sim.place_player(LEFT, 1, 0.0, 0.0, 0.0)
@@ -264,9 +262,11 @@ def test_a_percept_far_ahead_or_behind_in_time_is_taken_in_at_once_and_sensibly(
     assert wm.ball is not None and wm.ball.conf == 1.0 and any(t.unum == 2 for t in wm.opponents)
     step_with(sim, {})
     far = sim.percept_messages(0)[me]
-    t0 = time.perf_counter()
-    wm.update(with_fields(far, cycle=far.cycle + 10 ** 12, see=None))
-    assert time.perf_counter() - t0 < 0.5          # a loop over the gap: hours
+    predicted = []
+    predict_ball = wm._predict_ball
+    wm._predict_ball = lambda dt, kick: (predicted.append(dt), predict_ball(dt, kick))
+    wm.update(replace(far, cycle=far.cycle + 10 ** 12, see=None))
+    assert predicted == [MAX_GAP_CYCLES]            # not a loop over the 10^12 cycles of the gap
     assert wm.cycle == far.cycle + 10 ** 12 and wm.me.conf < 1e-6
     step_with(sim, {})
     back = sim.percept_messages(0)[me]
