@@ -144,6 +144,9 @@ def test_an_unknown_captain_policy_stops_the_node_clearly():
     ('il_sim.node', 'sim', {'cycle_period': '.inf', 'start_delay': '.inf', 'half_time': 10 ** 9},
      'sim: bad parameter: cycle_period must be finite, got inf; start_delay must be finite, got inf; '
      'half_time must be at most 100000000, got 1000000000'),
+    # a checkpoint in a missing folder: refused at start-up, not killing the match at its first save
+    ('il_sim.node', 'sim', {'players_left': 1, 'players_right': 0, 'checkpoint': '/nonexistent/il/game.ckpt'},
+     'sim: bad parameter: checkpoint /nonexistent/il/game.ckpt: its folder /nonexistent/il does not exist'),
     ('il_individual.node', 'individual', {'input_timeout': '.inf'},
      'il_individual: bad parameter: input_timeout must be a number of seconds > 0, got inf'),
     ('il_sim.node', 'sim', {'cycle_period': 1},            # an int where the parameter is a double

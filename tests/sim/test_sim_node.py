@@ -1,10 +1,8 @@
 """The simulator node and one scripted player per side, as separate processes, seen through the ROS graph."""
 import json
-import os
 import re
 import shutil
 import signal
-import subprocess
 import time
 
 import pytest
@@ -182,18 +180,6 @@ def test_realtime_a_late_cycle_is_followed_by_a_whole_one_not_by_catch_up_cycles
     late = re.search(rb'(\d+) cycles stepped late \(the clock restarted\), by up to (\d+) ms',
                      sim.log_path.read_bytes())
     assert late and int(late[1]) >= 1 and int(late[2]) >= 400, late      # stopped 0.6 s, its tick <= 0.1 s away
-
-
-def test_a_checkpoint_in_a_missing_folder_is_a_bad_parameter(tmp_path, ros_domain):
-    """Refused at start-up, as other bad parameters are, rather than killing the match at its first save."""
-    ckpt = tmp_path / 'nowhere' / 'game.ckpt'
-    out = subprocess.run(python_node('il_sim.node', 'sim', '', {'players_left': 1, 'players_right': 0,
-                                                                'checkpoint': str(ckpt)}),
-                         capture_output=True, text=True, timeout=60,
-                         env={**os.environ, 'ROS_DOMAIN_ID': str(ros_domain)})
-    assert out.returncode == 2, out.stderr
-    assert f'sim: bad parameter: checkpoint {ckpt}: its folder {ckpt.parent} does not exist' in out.stderr
-    assert 'Traceback' not in out.stderr
 
 
 def test_a_checkpoint_that_cannot_be_saved_is_a_warning_and_the_match_goes_on(ros_graph, tmp_path):

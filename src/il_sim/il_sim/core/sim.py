@@ -24,7 +24,7 @@ from .state import COUNT, PLAY_MODE, SIDE_NAMES, VIEW_WIDTHS, WorldBatch
 
 CHECKPOINT_FORMAT = 2
 _CHECKPOINT_HEADER = f'il_sim checkpoint {CHECKPOINT_FORMAT}\n'.encode()
-_DIGEST_BYTES = 32          # SHA-256
+_DIGEST_BYTES = hashlib.sha256().digest_size
 
 
 @dataclass
