@@ -1,6 +1,9 @@
 """The dribble skill (Q-TD): its discretisation, the stopping rule, a tiny training run that must beat a
-random dribble direction, act() from a world model in a small arena, weights errors, inference time."""
+random dribble direction, act() from a world model in a small arena, weights errors, inference time, and
+that the shipped table is what its training command makes now."""
 import math
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -131,3 +134,21 @@ def test_weights_errors(tmp_path, trained):
 def test_interceptor_stand_in(tmp_path):
     opp, desc = T.load_interceptor(tmp_path)            # no intercept weights there
     assert isinstance(opp, T.AnalyticIntercept) and 'stand-in' in desc
+
+
+@pytest.mark.slow
+def test_the_shipped_table_is_what_il_train_dribble_makes_from_this_code(tmp_path):
+    """The shipped table is the README's command run on the code of now: its recorded config is the defaults,
+    and the command (in its own process, so that il pins numpy's kernels as in every match) makes the same
+    table. A change of the simulator core, the world model or the intercept net that changes what the
+    training sees fails here: retrain the layers bottom-up (README, "Training, bottom-up")."""
+    shipped = nets.QTable.load(nets.WEIGHTS_DIR / 'dribble.npz', 'dribble')
+    assert shipped.meta['config'] == T.config_json(T.Config()), 'the shipped table was trained with other flags'
+    out = subprocess.run([sys.executable, '-m', 'il_cli.main', 'train', 'dribble', '--out', str(tmp_path),
+                          '--eval-episodes', '0'], capture_output=True, text=True, timeout=240)
+    assert out.returncode == 0, out.stderr[-2000:]
+    made = nets.QTable.load(tmp_path / 'dribble.npz', 'dribble')
+    changed = int((made.q != shipped.q).sum())
+    assert changed == 0 and np.array_equal(made.visits, shipped.visits), (
+        f'il train dribble now makes another table ({changed} of {made.q.size} Q-values differ): the shipped '
+        'weights are stale; retrain them bottom-up')

@@ -80,7 +80,8 @@ class Config(Hyperparameters):
     players: int = hp(5, 'players a side (the paper: 11; 5 keeps a match affordable on a shared 2-core machine)',
                       within='[1, 11]')
     half_time: int = hp(500, 'cycles per half (the paper: 3000); a match is two halves', within='[1, inf)')
-    matches: int = hp(120, 'training matches', within='[1, inf)')
+    matches: int = hp(360, 'training matches (with 120 the formations\' overall mean rewards lay within '
+                      'one another\'s intervals)', within='[1, inf)')
     batch: int = hp(5, 'matches played at once (worlds of one simulator batch); 5 = one against each default '
                     'opponent per round', within='[1, inf)')
     decision_period: int = hp(100, "cycles between the captain's decisions = the reward window", within='[1, inf)')
