@@ -57,6 +57,11 @@ def test_not_json_and_wrong_name(tmp_path):
     bad.write_text('{"name": ')
     with pytest.raises(formations.FormationError, match='not valid JSON'):
         formations.load(bad)
+    twice = tmp_path / 'twice.json'     # a second "radius" would silently win over the first
+    twice.write_text(formations.BUILTIN_DIR.joinpath('offensive.json').read_text().replace(
+        '"radius":', '"radius": 1, "radius":', 1).replace('"name": "offensive"', '"name": "twice"'))
+    with pytest.raises(formations.FormationError, match='twice.json: not valid JSON: duplicate key radius'):
+        formations.load(twice)
     other = tmp_path / 'other.json'
     shutil.copy(formations.BUILTIN_DIR / 'offensive.json', other)
     with pytest.raises(formations.FormationError, match='differs from the file name'):

@@ -143,6 +143,17 @@ def test_decode_rejects(text, field):
         assert error.reason.startswith('too large')
 
 
+@pytest.mark.parametrize('text, key', [
+    ('{"v":1,"type":"Command","cycle":1,"cycle":2}', 'cycle'),
+    ('{"v":1,"type":"Command","cycle":1,"body":{"kind":"dash","power":100,"power":0}}', 'power'),
+    ('{"v":1,"v":1,"type":"Command","cycle":1}', 'v'),
+    ('{"v":1,"type":"Command","cycle":1,"\\u00e9":1,"\\u00e9":2}', '\\xe9'),
+])
+def test_a_key_named_twice_is_refused_not_read_as_either(text, key):
+    error = _decode_error(m.Command, text)
+    assert (error.field, error.reason) == ('data', f'invalid JSON: duplicate key {key}')
+
+
 def test_numbers_beyond_what_a_receiver_can_compute_with_are_refused():
     """1e300 is finite, but a receiver squaring it (a speed, a distance) gets inf and then NaN: every number is
     bounded by NUMBER_MAX and every integer (a cycle) by INT_MAX."""

@@ -7,13 +7,12 @@ the entry. A user adds a formation by dropping another file in a directory given
 """
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 from il_msgs_py.field import FIELD
-from il_msgs_py.messages import MAX_STR_CHARS
+from il_msgs_py.messages import MAX_STR_CHARS, load_json
 
 BUILTIN_DIR = Path(__file__).resolve().parent / 'formations'
 NAME_CHARS = set('abcdefghijklmnopqrstuvwxyz0123456789_-')
@@ -83,7 +82,7 @@ def parse(doc, source: str) -> Formation:
 def load(path: Path) -> Formation:
     path = Path(path)
     try:
-        doc = json.loads(path.read_text())
+        doc = load_json(path.read_text())
     except OSError as e:
         raise FormationError(f'{path}: cannot read: {e.strerror}') from None
     except ValueError as e:

@@ -59,6 +59,22 @@ def _key(k) -> str:
     return str(k).encode('unicode_escape').decode('ascii')[:40] or "''"
 
 
+def _unique_keys(pairs: list) -> dict:
+    d = dict(pairs)
+    if len(d) != len(pairs):
+        seen = set()
+        twice = next(k for k, _ in pairs if k in seen or seen.add(k))
+        raise ValueError(f'duplicate key {_key(twice)}')
+    return d
+
+
+def load_json(text: str):
+    """json.loads, refusing an object that names a key twice: json.loads keeps the last one silently, so a
+    sender's {"power": 100, "power": 0} would be read as one of the two without a word (costs ~60 us on an
+    11 v 11 percept of ~4.6 kB, ~10% of its decode)."""
+    return json.loads(text, object_pairs_hook=_unique_keys)
+
+
 def _obj(v, p) -> dict:
     if not isinstance(v, dict):
         raise ContractError(p or 'data', f'expected an object, got {_show(v)}')
@@ -200,7 +216,7 @@ class _Message:
         if len(data) > MAX_MESSAGE_CHARS:
             raise ContractError('data', f'too large: {len(data)} characters, limit {MAX_MESSAGE_CHARS}')
         try:
-            d = _obj(json.loads(data), 'data')
+            d = _obj(load_json(data), 'data')
         except (ValueError, RecursionError) as e:  # ValueError also covers over-long integer literals
             raise ContractError('data', f'invalid JSON: {str(e)[:80]}') from None
         v, t = d.pop('v', None), d.pop('type', None)
