@@ -40,4 +40,3 @@ def test_a_checkpoint_with_one_byte_flipped_is_refused(tmp_path):
     bad.write_bytes(data[:-1])                                        # cut short
     with pytest.raises(ValueError, match='cannot read it'):
         Simulator.load(bad)
-

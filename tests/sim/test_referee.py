@@ -169,20 +169,27 @@ def test_goalie_catch_in_its_area_only():
     assert report.refused[0, 1] == 4 and mode(sim) == 'play_on'
 
 
-def caught_by_goalie(side):
-    """The goalie (player 1) of `side` catches a ball 0.8 m in front of it, 2.5 m out from its goal line,
-    facing the field; the other team's player 1 stands far away. Returns the sim and the goalie's index."""
-    sim = Simulator(batch=1, n_left=1, n_right=1, noise=NoiseConfig.off())
+def goalie_before_the_ball(side, out_from_line=2.5, params=None):
+    """The goalie (player 1) of `side`, out_from_line m from its goal line into the field (negative: behind
+    it), facing the field with the ball 0.8 m in front of it; the other team's player 1 stands far away.
+    Returns the sim, the goalie's index and the goalie's catch straight ahead."""
+    sim = Simulator(batch=1, n_left=1, n_right=1, params=params, noise=NoiseConfig.off())
     sim.set_play_mode('play_on')
     ahead = 1.0 if side == LEFT else -1.0                  # the direction the goalie faces, along x
-    x = -ahead * (P.field.pitch_length / 2 - 2.5)
+    x = -ahead * (P.field.pitch_length / 2 - out_from_line)
     sim.place_player(side, 1, x, 0.0, body=0.0 if side == LEFT else 180.0)
     sim.place_player(1 - side, 1, 0.0, 20.0)
     sim.place_ball(x + ahead * 0.8, 0.0)
     g = sim.world.index(side, 1)
-    a = Actions.idle(1, 2)
-    a.kind[0, g], a.arg1[0, g] = CATCH, 0.0
-    sim.step(a)
+    catch = Actions.idle(1, 2)
+    catch.kind[0, g], catch.arg1[0, g] = CATCH, 0.0
+    return sim, g, catch
+
+
+def caught_by_goalie(side, params=None):
+    """goalie_before_the_ball, 2.5 m out, after its catch. Returns the sim and the goalie's index."""
+    sim, g, catch = goalie_before_the_ball(side, params=params)
+    sim.step(catch)
     assert mode(sim) == ('free_kick_l' if side == LEFT else 'free_kick_r') and sim.world.goalie_holds[0] == g
     return sim, g
 
@@ -211,15 +218,7 @@ def test_both_goalies_kick_a_caught_ball_equally_hard():
 
 
 def test_a_held_ball_moves_with_the_goalie_until_the_half_ends():
-    params = ServerParams(half_time=20)
-    sim = Simulator(batch=1, n_left=1, n_right=1, params=params, noise=NoiseConfig.off())
-    sim.set_play_mode('play_on')
-    sim.place_player(LEFT, 1, -50.0, 0.0)
-    sim.place_player(RIGHT, 1, 0.0, 20.0)
-    sim.place_ball(-49.2, 0.0)
-    catch = Actions.idle(1, 2)
-    catch.kind[0, 0] = CATCH
-    sim.step(catch)
+    sim, _ = caught_by_goalie(LEFT, params=ServerParams(half_time=20))    # at (-50, 0), the ball at -49.2
     start = sim.world.pos[0, 0].copy()
     for kind, arg in [(DASH, 100.0)] * 3 + [(TURN, 90.0)] + [(DASH, 100.0)] * 3:
         a = Actions.idle(1, 2)
@@ -237,18 +236,9 @@ def test_a_held_ball_moves_with_the_goalie_until_the_half_ends():
 @pytest.mark.parametrize('side', [LEFT, RIGHT])
 def test_a_goalie_behind_its_goal_line_cannot_catch(side):
     """Its own penalty area lies in front of its goal line; behind the line the same catch is refused."""
-    ahead = 1.0 if side == LEFT else -1.0
-    g = 0 if side == LEFT else 1
     for out_from_line, allowed in ((0.5, True), (-0.5, False)):
-        sim = Simulator(batch=1, n_left=1, n_right=1, noise=NoiseConfig.off())
-        sim.set_play_mode('play_on')
-        x = -ahead * (P.field.pitch_length / 2 - out_from_line)
-        sim.place_player(side, 1, x, 0.0, body=0.0 if side == LEFT else 180.0)
-        sim.place_player(1 - side, 1, 0.0, 20.0)
-        sim.place_ball(x + ahead * 0.8, 0.0)
-        a = Actions.idle(1, 2)
-        a.kind[0, g] = CATCH
-        report = sim.step(a)
+        sim, g, catch = goalie_before_the_ball(side, out_from_line)
+        report = sim.step(catch)
         assert (mode(sim) != 'play_on') == allowed and (report.refused[0, g] == CATCH_NOT_ALLOWED) != allowed
 
 

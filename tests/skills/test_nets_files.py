@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from il_skills import nets
-from il_skills.skills import anticipate, intercept
+from il_skills.skills import anticipate, intercept, passing
 
 SHIPPED = sorted(Path(__file__).resolve().parents[2].glob('src/*/*/weights/*.npz'))
 
@@ -120,10 +120,6 @@ def test_skills_refuse_nan_meta_at_load_not_at_play_time(tmp_path):
         anticipate.load(tmp_path)
 
 
-PASS_META = {'feature_min': nets.Entry(length='inputs'), 'feature_max': nets.Entry(length='inputs'),
-             'end_speed': nets.Entry(gt=0)}
-
-
 @pytest.mark.parametrize('change, why', [
     ({'feature_min': [0, 0]}, r"'feature_min' = \[0, 0\], expected a list of 4 items, each a number"),
     ({'feature_max': [1, 2, 'x', 4]}, r"'feature_max'\[2\] = 'x', expected a number"),
@@ -132,11 +128,11 @@ PASS_META = {'feature_min': nets.Entry(length='inputs'), 'feature_max': nets.Ent
 ])
 def test_check_refuses_the_meta_entries_a_user_reads_when_they_do_not_fit(tmp_path, change, why):
     arrays, meta = contents('pass')
-    nets.MLP.load(nets.default_path('pass'), 'pass').check('pass', inputs=4, meta=PASS_META)   # the shipped fit
+    nets.MLP.load(nets.default_path('pass'), 'pass').check('pass', inputs=4, meta=passing.META)   # the shipped fit
     path = write(tmp_path / 'pass.npz', arrays, meta | change)
     net = nets.MLP.load(path, 'pass')
     with refused(path, 'pass', why):
-        net.check('pass', inputs=4, meta=PASS_META)
+        net.check('pass', inputs=4, meta=passing.META)
 
 
 def test_check_sizes_and_required_entries():
