@@ -2,6 +2,7 @@
 random dribble direction, act() from a world model in a small arena, weights errors, inference time, and
 that the shipped table is what its training command makes now."""
 import math
+import shutil
 import subprocess
 import sys
 import time
@@ -9,6 +10,7 @@ import time
 import numpy as np
 import pytest
 
+from il_msgs_py import paths
 from il_msgs_py.messages import Command, Dash, Kick, Turn
 from il_skills import nets
 from il_skills.skills import dribble as skill
@@ -63,7 +65,7 @@ def test_tiny_training_beats_random(trained):
 
 
 def _game(opp_dist=12.0):
-    game = T.Dribbling(1, 3, T.Config(), T.AnalyticIntercept(), lambda b, s, wm: 2)
+    game = T.Dribbling(1, 3, T.Config(), T.load_interceptor()[0], lambda b, s, wm: 2)
     game.reset(0, (-20.0, 0.0, 0.0, -20.0 + opp_dist, 2.0, 180.0))
     a = game.arena
     for _ in range(3):
@@ -131,9 +133,17 @@ def test_weights_errors(tmp_path, trained):
         skill.load(tmp_path)
 
 
-def test_interceptor_stand_in(tmp_path):
-    opp, desc = T.load_interceptor(tmp_path)            # no intercept weights there
-    assert isinstance(opp, T.AnalyticIntercept) and 'stand-in' in desc
+def test_the_opponent_runs_the_lower_dir_intercept_when_it_is_there_else_the_shipped_one(tmp_path):
+    shipped = nets.default_path('intercept')
+    _, desc = T.load_interceptor(tmp_path)              # no intercept weights there: the shipped ones
+    assert desc == f'learned intercept, {paths.fingerprint(shipped)}'
+    mine = tmp_path / 'intercept.npz'
+    shutil.copyfile(shipped, mine)
+    opp, desc = T.load_interceptor(tmp_path)
+    assert desc == f'learned intercept, {paths.fingerprint(mine)}' and opp.name == 'intercept'
+    mine.write_bytes(b'not a weights file')             # corrupt: an error naming it, never a stand-in
+    with pytest.raises(nets.WeightsError, match='intercept.npz'):
+        T.load_interceptor(tmp_path)
 
 
 @pytest.mark.slow

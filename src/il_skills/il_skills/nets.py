@@ -39,6 +39,17 @@ def default_path(name: str) -> Path:
     return WEIGHTS_DIR / f'{name}.npz'
 
 
+def lower_file(lower_dir, filename: str, shipped_dir: Path) -> Path:
+    """Where a training or evaluation reads a frozen lower layer's weights: lower_dir/filename when that file
+    is there, else the shipped one. So a stack retrained bottom-up into one folder trains on itself, a folder
+    holding one retrained layer trains on the shipped others, and the records name each file used."""
+    if lower_dir:
+        candidate = Path(lower_dir) / filename
+        if candidate.is_file():
+            return candidate
+    return Path(shipped_dir) / filename
+
+
 def recreate_hint(name: str) -> str:
     return f're-create it with `il train {name}` (or `./run il train {name}`)'
 

@@ -77,8 +77,9 @@ from il_sim.core.state import PLAY_MODE
 from il_skills import nets as skill_nets
 from il_skills.skills import base
 from il_skills.training.arena import Arena
-from il_skills.training.common import (Hyperparameters, config_json, hp, ordered, plot_curves, progress,
-                                       seed_everything, train_mlp, writable_dir, write_metrics)
+from il_skills.training.common import (LOWER_DIR_HELP, Hyperparameters, config_json, hp, lower_dir_problem,
+                                       ordered, plot_curves, progress, seed_everything, train_mlp, writable_dir,
+                                       write_metrics)
 
 from .. import dribble_pass as runtime
 
@@ -102,7 +103,7 @@ class Config(Hyperparameters):
 
     seed: int = hp(0, 'random seed (placements, simulator, training)', within='[0, inf)')
     out: Path = hp(runtime.WEIGHTS_DIR, 'where dribble_pass.npz / .metrics.json / .png are written')
-    skills_dir: str = hp('', "the basic skills' weights ('' = il_skills' shipped weights)")
+    lower_dir: str = hp('', "the basic skills' weights: " + LOWER_DIR_HELP)
     configurations: int = hp(3000, 'budget: configurations placed and played out both ways', within='[1, inf)')
     batch: int = hp(100, 'configurations simulated at once (each forked into a dribble and a pass copy)',
                     within='[1, inf)')
@@ -142,11 +143,11 @@ class Config(Hyperparameters):
 
     def relations(self) -> list[str | None]:
         return [ordered(self, 'x_min', 'x_max'), ordered(self, 'mate_min', 'mate_max'),
-                ordered(self, 'opp_min', 'opp_max')]
+                ordered(self, 'opp_min', 'opp_max'), lower_dir_problem(self)]
 
 
-# the settings the play-outs depend on (the rest: the labels, the net)
-SCENARIO = ('seed', 'skills_dir', 'configurations', 'batch', 'warmup', 'horizon', 'repeats', 'support', 'x_min',
+# the settings the play-outs depend on besides the skills' files (the rest: the labels, the net)
+SCENARIO = ('seed', 'configurations', 'batch', 'warmup', 'horizon', 'repeats', 'support', 'x_min',
             'x_max', 'y_max', 'body_spread', 'view_spread', 'mates_in_view', 'opps_in_view', 'mate_min',
             'mate_max', 'opp_min', 'opp_max')
 
@@ -157,25 +158,23 @@ SCENARIO = ('seed', 'skills_dir', 'configurations', 'batch', 'warmup', 'horizon'
 SKILL_NAMES = ('intercept', 'pass', 'dribble', 'anticipate')
 
 
-def skill_files(weights_dir=None) -> dict[str, Path]:
-    """Each skill the scenario uses -> its weights file: in weights_dir when it is there, else il_skills'
-    shipped one (so a folder holding only a retrained skill runs with the shipped others)."""
-    d = Path(weights_dir) if weights_dir else skill_nets.WEIGHTS_DIR
-    return {name: d / f'{name}.npz' if (d / f'{name}.npz').is_file() else skill_nets.default_path(name)
-            for name in SKILL_NAMES}
+def skill_files(lower_dir='') -> dict[str, Path]:
+    """Each skill the scenario uses -> its weights file: lower_dir's when it is there, else il_skills' shipped
+    one (nets.lower_file)."""
+    return {name: skill_nets.lower_file(lower_dir, f'{name}.npz', skill_nets.WEIGHTS_DIR) for name in SKILL_NAMES}
 
 
-def load_skills(weights_dir=None) -> dict:
+def load_skills(lower_dir='') -> dict:
     """The learned basic skills the scenario uses, by name (WeightsError names a missing or corrupt file)."""
     from il_skills.skills import anticipate, dribble, intercept, passing
     modules = {'intercept': intercept, 'pass': passing, 'dribble': dribble, 'anticipate': anticipate}
-    return {name: modules[name].load(file.parent) for name, file in skill_files(weights_dir).items()}
+    return {name: modules[name].load(file.parent) for name, file in skill_files(lower_dir).items()}
 
 
-def describe_skills(weights_dir=None) -> dict:
+def describe_skills(lower_dir='') -> dict:
     """Each skill's file as the records name it, with the start of its sha256 ('missing' when absent)."""
     return {name: paths.fingerprint(file) if file.is_file() else 'missing'
-            for name, file in skill_files(weights_dir).items()}
+            for name, file in skill_files(lower_dir).items()}
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -419,8 +418,8 @@ def label_batch(cfg, rng, B: int, skills, repeats: int | None = None,
 def play_outs(cfg, rng, skills) -> dict:
     """generate() for the training set, through the cfg.data file when one is named (see Config.data)."""
     import json
-    key = json.dumps({'features': list(runtime.FEATURES), **{k: str(getattr(cfg, k)) for k in SCENARIO}},
-                     sort_keys=True)
+    key = json.dumps({'features': list(runtime.FEATURES), 'skills': describe_skills(cfg.lower_dir),
+                      **{k: str(getattr(cfg, k)) for k in SCENARIO}}, sort_keys=True)
     path = Path(cfg.data) if cfg.data else None
     if path is not None and path.is_file():
         with np.load(path, allow_pickle=False) as f:
@@ -545,14 +544,14 @@ def train(cfg: Config) -> dict:
     if cfg.data:
         writable_dir(Path(cfg.data).parent, 'data')
     rng = seed_everything(cfg.seed)
-    skills = load_skills(cfg.skills_dir)
+    skills = load_skills(cfg.lower_dir)
     t0 = time.time()
     data = play_outs(cfg, rng, skills)
     t_data = time.time() - t0
     L = label_stats(data, cfg.time_cost, cfg.tie_margin, cfg.tie_z)
     keep = L['keep']
     x, y = data['x'][keep], L['y'][keep]
-    meta = dict(runtime.META, name=NAME, config=config_json(cfg), skills=describe_skills(cfg.skills_dir),
+    meta = dict(runtime.META, name=NAME, config=config_json(cfg), skills=describe_skills(cfg.lower_dir),
                 recreate='il train dribble-pass', time_cost=cfg.time_cost, tie_margin=cfg.tie_margin,
                 tie_z=cfg.tie_z)
     t1 = time.time()
@@ -570,7 +569,7 @@ def train(cfg: Config) -> dict:
     hold = np.random.default_rng(cfg.seed).permutation(len(x))[:n_hold]     # train_mlp's held-out split
     wrong = (net(x[hold])[:, 0] >= runtime.THRESHOLD) != (y[hold] > 0.5)
     metrics = {
-        'name': NAME, 'config': config_json(cfg), 'skills': describe_skills(cfg.skills_dir),
+        'name': NAME, 'config': config_json(cfg), 'skills': describe_skills(cfg.lower_dir),
         'dataset': {
             'configurations': int(cfg.configurations), 'labelled': int(len(r)), 'skipped': int(data['skipped']),
             'ties_dropped': int((~keep).sum()), 'used': int(len(x)),
@@ -608,7 +607,7 @@ def train(cfg: Config) -> dict:
                 reference={"paper: 5% error": PAPER['error'], 'majority error': metrics['majority_error'] or 0.0})
     if cfg.eval_episodes:
         t2 = time.time()
-        metrics['evaluation'] = evaluate(cfg.seed + 1, cfg.eval_episodes, cfg.out, skills_dir=cfg.skills_dir)
+        metrics['evaluation'] = evaluate(cfg.seed + 1, cfg.eval_episodes, cfg.out, lower_dir=cfg.lower_dir)
         metrics['eval_seconds'] = round(time.time() - t2, 1)
     write_metrics(cfg.out / f'{FILE}.metrics.json', metrics)
     return metrics
@@ -671,21 +670,19 @@ def _mean_ci(v: np.ndarray) -> dict:
 
 
 def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = None,
-             skills_dir=None, batch: int = 100) -> dict:
+             lower_dir=None, batch: int = 100) -> dict:
     """Fresh configurations played out both ways (the trained config's scenario and repeats); the learned
     choice, always-dribble, always-pass and a random choice read off the same copies. weights_dir: where
-    dribble_pass.npz is (default the shipped one); the basic skills come from skills_dir, else weights_dir
-    where it holds them, else the skills the net was trained with ('' = il_skills' shipped weights)."""
+    dribble_pass.npz is (default the shipped one); each basic skill comes from lower_dir (default: weights_dir)
+    when it is there, else il_skills' shipped weights."""
     episodes = 300 if episodes is None else int(episodes)
     choice = runtime.load(weights_dir)
     trained = asdict(Config())
     trained.update({k: v for k, v in choice.net.meta.get('config', {}).items() if k in trained})
-    trained['out'] = Path(trained['out'])
+    lower_dir = str(weights_dir or '') if lower_dir is None else str(lower_dir)
+    trained.update(out=Path(trained['out']), lower_dir=lower_dir)
     cfg = Config(**trained)
-    if skills_dir is None:
-        skills_dir = weights_dir if weights_dir is not None and any(
-            (Path(weights_dir) / f'{f}.npz').is_file() for f in ('intercept', 'dribble')) else cfg.skills_dir
-    skills = load_skills(skills_dir)
+    skills = load_skills(lower_dir)
     # a stream of its own: a training run seeded `seed` draws its placements from default_rng(seed), which
     # would make `il eval --seed S` replay the first configurations of the run trained with seed S
     rng = np.random.default_rng([seed, EVAL_STREAM])

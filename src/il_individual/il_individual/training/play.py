@@ -7,34 +7,42 @@ from __future__ import annotations
 
 import random
 from dataclasses import dataclass
+from pathlib import Path
 
 from il_msgs_py.messages import Command
+from il_skills import nets
 from il_skills.skills import registry
 from il_skills.skills.base import SkillError, hold
 from il_skills.training.arena import Arena
 
-from .. import formations
+from .. import dribble_pass, formations
 from ..strategy import Decision, Individual, make_choice
 
 
 @dataclass
 class TeamSpec:
     """How one side plays: its dribble-or-pass choice ('learned', 'scripted', 'random' or an object with
-    `name` and `choose(wm, pass_success)`) and its starting formation."""
+    `name` and `choose(wm, pass_success)`), its starting formation, and the folder its learned layers are
+    read from (lower_dir: each file found there, the others shipped; il_skills.nets.lower_file)."""
 
     choice: object = 'scripted'
     formation: str = 'half_half'
-    weights_dir: object = None
+    lower_dir: str = ''
     seed: int = 0
     randomize: bool = False           # the random team: random at every branch of the individual layer
     formations_dir: object = None
 
 
+def choice_file(lower_dir='') -> Path:
+    """The learned dribble-or-pass net a side plays with: lower_dir's when it is there, else the shipped one."""
+    return nets.lower_file(lower_dir, f'{dribble_pass.FILE}.npz', dribble_pass.WEIGHTS_DIR)
+
+
 def make_individual(spec: TeamSpec, side: str) -> Individual:
     rng = random.Random(spec.seed * 2 + (side == 'right'))
-    skills = registry(spec.weights_dir)
-    choice = (make_choice(spec.choice, spec.weights_dir, rng, skills['dribble']) if isinstance(spec.choice, str)
-              else spec.choice)
+    skills = registry(spec.lower_dir or None, shipped_fallback=True)
+    choice = (make_choice(spec.choice, choice_file(spec.lower_dir).parent, rng, skills['dribble'])
+              if isinstance(spec.choice, str) else spec.choice)
     return Individual(choice, skills, rng, randomize=spec.randomize)
 
 

@@ -106,6 +106,17 @@ def writable_dir(path, name: str = 'out') -> Path:
         raise ConfigError(f'{_named(name)}: cannot write into {path}: {e.strerror or e}') from None
 
 
+LOWER_DIR_HELP = ("folder of the frozen lower layers' weights (an earlier `il train ... --out`): each file found "
+                  "there is used, the others are the shipped ones; '' = every one shipped")
+
+
+def lower_dir_problem(cfg) -> str | None:
+    """A relations() check: the Config's lower_dir, when given, is a folder (a typo would otherwise train on
+    the shipped layers without a word)."""
+    d = cfg.lower_dir
+    return None if not d or Path(d).is_dir() else f'{_named("lower_dir")}: no such folder: {d}'
+
+
 def number_list(cfg, name: str, kind=int, minimum=1) -> str | None:
     """A relations() check: field `name` is a comma-separated list of numbers of `kind`, each >= minimum."""
     text = str(getattr(cfg, name))

@@ -4,8 +4,8 @@ Scenario (one episode): the dribbler (left 1) stands with the ball at its feet i
 midfield (x in [x_min, x_max], |y| <= y_max), facing roughly the opponents' goal; one opponent (right 1)
 stands ahead of it at random (opp_min..opp_max m away, within +-opp_spread degrees of the goal direction),
 facing the ball. The opponent plays the learned intercept skill (il_skills.skills.intercept) through its own
-world model; until that skill's weights exist the analytic stand-in motion.interception_point + go_to takes
-its place (the metrics say which one was used). Both act through their world models; everything the
+world model, with the intercept.npz of `lower_dir` when it is there, else the shipped one (the metrics name
+the file and its sha256). Both act through their world models; everything the
 dribbler decides on comes from its world model, the outcome (distances, loss of the ball) from the truth.
 
 A decision is taken whenever the dribbler's world model finds the ball kickable: the state of
@@ -54,15 +54,16 @@ from pathlib import Path
 
 import numpy as np
 
-from il_msgs_py.messages import Command
+from il_msgs_py import paths
 from il_sim.core.state import PLAY_MODE
 
-from .. import motion, nets
+from .. import nets
 from ..skills import dribble as skill
+from ..skills import intercept
 from ..world_model import WorldModel
 from .arena import Arena
-from .common import (Hyperparameters, config_json, hp, ordered, progress, rounded, seed_everything, writable_dir,
-                     write_metrics)
+from .common import (LOWER_DIR_HELP, Hyperparameters, config_json, hp, lower_dir_problem, ordered, progress,
+                     rounded, seed_everything, writable_dir, write_metrics)
 
 D, O = 0, 1                     # player indices: the dribbler (left 1), the opponent (right 1)
 N_ACTIONS = len(skill.ACTIONS)
@@ -105,43 +106,20 @@ class Config(Hyperparameters):
     opp_max: float = hp(20.0, 'm: the opponent starts at most this far ahead', within='[0, inf)')
     opp_spread: float = hp(40.0, 'degrees: the opponent starts within this of the goal direction', within='[0, 180]')
     eval_episodes: int = hp(200, 'situations of the evaluation run at the end of training', within='[0, inf)')
+    lower_dir: str = hp('', "the opponent's intercept.npz: " + LOWER_DIR_HELP)
 
     def relations(self) -> list[str | None]:
-        return [ordered(self, 'x_min', 'x_max'), ordered(self, 'opp_min', 'opp_max')]
+        return [ordered(self, 'x_min', 'x_max'), ordered(self, 'opp_min', 'opp_max'), lower_dir_problem(self)]
 
 
 # ---------------------------------------------------------------------------------------------------------
 # the opponent
 
-class AnalyticIntercept:
-    """Stand-in for the learned intercept skill (same call shape): the analytic best interception point."""
-
-    name = 'intercept'
-
-    def act(self, wm, args: dict) -> Command:
-        if wm.ball is None:
-            return Command(cycle=wm.cycle)
-        x, y, _ = motion.interception_point(wm)
-        body = motion.go_to(wm, x, y, tolerance=0.0)
-        return Command(cycle=wm.cycle, body=body)
-
-
-def load_interceptor(weights_dir: Path | None = None):
-    """(skill, description): the learned intercept skill when its module and weights exist, else the
-    analytic stand-in."""
-    try:
-        from ..skills import intercept as mod
-    except ImportError:
-        return AnalyticIntercept(), 'analytic stand-in (skills/intercept.py missing)'
-    try:
-        if hasattr(mod, 'load'):
-            s = mod.load(weights_dir)
-        else:
-            cls = next(v for v in vars(mod).values() if isinstance(v, type) and getattr(v, 'name', None) == 'intercept')
-            s = cls.load(weights_dir)
-    except (nets.WeightsError, StopIteration, OSError) as e:
-        return AnalyticIntercept(), f'analytic stand-in ({type(e).__name__}: {str(e)[:120]})'
-    return s, 'learned intercept (skills/intercept.py, weights/intercept.npz)'
+def load_interceptor(lower_dir=''):
+    """(skill, description): the learned intercept skill, with lower_dir's intercept.npz when it is there,
+    else the shipped one (nets.lower_file); WeightsError naming the file when it is corrupt."""
+    file = nets.lower_file(lower_dir, f'{intercept.NAME}.npz', nets.WEIGHTS_DIR)
+    return intercept.load(file.parent), f'learned intercept, {paths.fingerprint(file)}'
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -324,7 +302,7 @@ def train(cfg: Config) -> dict:
     writable_dir(cfg.out)
     rng = seed_everything(cfg.seed)
     t0 = time.time()
-    opponent, opponent_desc = load_interceptor()
+    opponent, opponent_desc = load_interceptor(cfg.lower_dir)
     learner = Learner(cfg, rng)
     game = Dribbling(cfg.batch, cfg.seed, cfg, opponent, learner.choose, learner.learn)
     situations = np.random.default_rng(cfg.seed + 1)
@@ -376,7 +354,7 @@ def train(cfg: Config) -> dict:
     }
     write_metrics(out / 'dribble.metrics.json', metrics)
     if cfg.eval_episodes:
-        metrics['evaluation'] = evaluate(cfg.seed + 1000, cfg.eval_episodes, out)
+        metrics['evaluation'] = evaluate(cfg.seed + 1000, cfg.eval_episodes, out, lower_dir=cfg.lower_dir)
         write_metrics(out / 'dribble.metrics.json', metrics)
     return metrics
 
@@ -437,16 +415,19 @@ def _summary(gains, outcomes) -> dict:
             'outcomes': {k: outcomes.count(k) for k in ('goal', 'time', 'lost', 'out')}}
 
 
-def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = None) -> dict:
+def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = None, lower_dir=None) -> dict:
     """The learned dribble vs always straight at the goal vs a random direction per decision, on the same
     situations (placements and simulator seed): distance gained per episode and ball-kept rate; plus the
-    epochs to the stopping rule from the shipped metrics."""
+    epochs to the stopping rule from the shipped metrics. The opponent runs lower_dir's intercept weights
+    (default: weights_dir's) when there are some, else the shipped ones."""
+    lower_dir = str(weights_dir or '') if lower_dir is None else lower_dir
     weights_dir = Path(weights_dir or nets.WEIGHTS_DIR)
     learned = skill.Dribble.load(weights_dir)
     cfg_meta = learned.table.meta.get('config', {})
-    cfg = Config(**{k: v for k, v in cfg_meta.items() if k in Config.__dataclass_fields__ and k != 'out'})
+    cfg = Config(**{k: v for k, v in cfg_meta.items() if k in Config.__dataclass_fields__
+                    and k not in ('out', 'lower_dir')})
     episodes = episodes or cfg.eval_episodes
-    opponent, opponent_desc = load_interceptor()
+    opponent, opponent_desc = load_interceptor(lower_dir)
     rng = np.random.default_rng(seed)
     situations = [sample_situation(rng, cfg) for _ in range(episodes)]
     rand = np.random.default_rng(seed + 1)

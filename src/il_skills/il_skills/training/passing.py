@@ -48,8 +48,8 @@ from .. import motion, nets
 from ..skills import base
 from ..skills import passing as skill
 from .arena import Arena
-from .common import (Hyperparameters, config_json, hp, plot_curves, progress, seed_everything, train_mlp, wilson,
-                     writable_dir, write_metrics)
+from .common import (LOWER_DIR_HELP, Hyperparameters, config_json, hp, lower_dir_problem, plot_curves,
+                     progress, seed_everything, train_mlp, wilson, writable_dir, write_metrics)
 from il_sim.core.params import NoiseConfig
 from il_sim.core.state import PLAY_MODE
 
@@ -82,7 +82,11 @@ class Config(Hyperparameters):
     holdout: float = hp(0.2, 'share of the situations held out to measure the error', within='(0, 1)')
     intercept: str = hp('learned', "receivers' policy: 'learned' (skills/intercept.py) or 'analytic'",
                         choices=('learned', 'analytic'))
+    lower_dir: str = hp('', "the learned receivers' intercept.npz: " + LOWER_DIR_HELP)
     eval_episodes: int = hp(1000, 'Table-1 situations evaluated after training (0: none)', within='[0, inf)')
+
+    def relations(self) -> list[str | None]:
+        return [lower_dir_problem(self)]
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -101,18 +105,17 @@ class AnalyticIntercept:
         return Command(cycle=wm.cycle, body=body) if body is not None else base.hold(wm)
 
 
-def intercept_policy(kind: str = 'learned', weights_dir: Path | None = None):
-    """(policy object with act(wm, args), description). 'learned' needs skills/intercept.py and its weights."""
+def intercept_policy(kind: str = 'learned', lower_dir=''):
+    """(policy object with act(wm, args), description). 'learned': the intercept skill with lower_dir's
+    intercept.npz when it is there, else the shipped one (nets.lower_file)."""
     if kind == 'analytic':
         return AnalyticIntercept(), 'analytic stand-in (motion.interception_point + go_to)'
     if kind != 'learned':
         raise ValueError(f"intercept must be 'learned' or 'analytic', got {kind!r}")
     from ..skills import intercept
-    wd = nets.WEIGHTS_DIR if weights_dir is None else Path(weights_dir)
-    if not (wd / 'intercept.npz').is_file():
-        wd = nets.WEIGHTS_DIR          # the pass evaluation of other weights still uses the shipped intercept
-    policy = intercept.load(wd)            # WeightsError naming the file if it is missing or corrupt
-    return policy, f'learned, {paths.fingerprint(wd / "intercept.npz")}'
+    file = nets.lower_file(lower_dir, f'{intercept.NAME}.npz', nets.WEIGHTS_DIR)
+    policy = intercept.load(file.parent)   # WeightsError naming the file if it is corrupt
+    return policy, f'learned, {paths.fingerprint(file)}'
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -353,7 +356,7 @@ def train(cfg: Config) -> dict:
     writable_dir(cfg.out)
     rng = seed_everything(cfg.seed)
     t0 = time.time()
-    policy, policy_desc = intercept_policy(cfg.intercept, cfg.out)
+    policy, policy_desc = intercept_policy(cfg.intercept, cfg.lower_dir)
     data = generate(cfg, rng, policy, cfg.episodes)
     t_data = time.time() - t0
     x, y = data['x'], data['y']
@@ -386,7 +389,8 @@ def train(cfg: Config) -> dict:
                 'epoch', 'cross-entropy / error', reference={'majority error': metrics['majority_error']})
     if cfg.eval_episodes:
         t2 = time.time()
-        metrics['evaluation'] = evaluate(cfg.seed + 1, cfg.eval_episodes, cfg.out, intercept=cfg.intercept)
+        metrics['evaluation'] = evaluate(cfg.seed + 1, cfg.eval_episodes, cfg.out, intercept=cfg.intercept,
+                                         lower_dir=cfg.lower_dir)
         metrics['eval_seconds'] = round(time.time() - t2, 1)
     write_metrics(cfg.out / f'{NAME}.metrics.json', metrics)
     return metrics
@@ -404,13 +408,15 @@ def _fit(cfg: Config, x: np.ndarray, y: np.ndarray, meta: dict):
 
 def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = None,
              intercept: str = 'learned', batch: int = 100, end_speed: float | None = None,
-             lane_fraction: float = EVAL_LANE_FRACTION) -> dict:
+             lane_fraction: float = EVAL_LANE_FRACTION, lower_dir=None) -> dict:
     """Three teammates and three opponents in the passer's view cone: the net's max-min receiver against a
-    random receiver on the same situations. Prints nothing; returns the Table-1 figures."""
+    random receiver on the same situations; the learned receivers and opponents run lower_dir's intercept
+    weights (default: weights_dir's) when there are some, else the shipped ones. Prints nothing; returns the
+    Table-1 figures."""
     episodes = 1000 if episodes is None else int(episodes)
     rng = np.random.default_rng(seed)
     passer = skill.Pass.load(weights_dir)
-    policy, policy_desc = intercept_policy(intercept, weights_dir)
+    policy, policy_desc = intercept_policy(intercept, weights_dir if lower_dir is None else lower_dir)
     speed = passer.end_speed if end_speed is None else end_speed
     trained = passer.net.meta.get('config', {})
     horizon, warmup = int(trained.get('horizon', 50)), int(trained.get('warmup', 4))

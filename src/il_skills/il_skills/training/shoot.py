@@ -7,13 +7,13 @@ from the goal centre along the line to the ball, up to 4.5 m to either side of i
 through `warmup` still cycles, so that their world models have seen each other and the ball; then the
 situation is frozen and the shooter's world model gives the net's inputs (never the truth).
 
-Labels "come from trying actions and seeing soon after": each situation is forked once per aim point
-(the whole arena, the goalie's world model included) and the shooter kicks at full power with motion.kick_to
-towards it; from the next cycle the goalie plays: it catches (Catch towards the ball) when its model's ball is
-within catchable_area_l, else runs the learned intercept skill (weights from `intercept_weights`), deciding
-every cycle from its own world model. The label of the aim is whether the referee gave a goal to the shooter's
-side (ground truth: the score, play mode goal_l) within the horizon; a catch, a ball out, or the horizon end
-the trial. Every output of the net is trained on its aim's outcome.
+Labels "come from trying actions and seeing soon after": each situation is forked once per aim point (the whole
+arena, the goalie's world model included) and the shooter kicks at full power with motion.kick_to towards it;
+from the next cycle the goalie plays: it catches (Catch towards the ball) when its model's ball is within
+catchable_area_l, else runs the learned intercept skill (intercept.npz from `lower_dir` when it is there, else
+the shipped one), deciding every cycle from its own world model. The label of the aim is whether the referee
+gave a goal to the shooter's side (ground truth: the score, play mode goal_l) within the horizon; a catch, a
+ball out, or the horizon end the trial. Every output of the net is trained on its aim's outcome.
 
 Evaluation (`il eval shoot`): new situations, each tried with every aim the same way; the goal rate of the
 net's choice (argmax P(goal)), of aiming at the goal centre and of a random aim point (seeded), with 95% Wilson
@@ -39,8 +39,8 @@ from ..skills import intercept as intercept_skill
 from ..skills import shoot as skill
 from ..skills.base import hold
 from .arena import Arena
-from .common import (Hyperparameters, config_json, hp, number_list, plot_curves, progress, seed_everything, train_mlp,
-                     wilson, writable_dir, write_metrics)
+from .common import (LOWER_DIR_HELP, Hyperparameters, config_json, hp, lower_dir_problem, number_list,
+                     plot_curves, progress, seed_everything, train_mlp, wilson, writable_dir, write_metrics)
 
 
 @dataclass
@@ -49,7 +49,7 @@ class Config(Hyperparameters):
 
     seed: int = hp(1, 'random seed (situations, noise, initial weights)', within='[0, inf)')
     out: Path = hp(nets.WEIGHTS_DIR, 'where shoot.npz, .metrics.json and .png are written')
-    intercept_weights: Path = hp(nets.WEIGHTS_DIR, 'directory of the intercept.npz the goalie runs')
+    lower_dir: str = hp('', 'the goalie\'s intercept.npz: ' + LOWER_DIR_HELP)
     situations: int = hp(2400, 'training situations generated (each tried once per aim)', within='[1, inf)')
     chunk: int = hp(100, 'situations simulated side by side (times the aims)', within='[1, inf)')
     horizon: int = hp(40, 'cycles a trial lasts at most', within='[1, inf)')
@@ -63,7 +63,7 @@ class Config(Hyperparameters):
     eval_seed: int = hp(0, 'seed of the evaluation written into the metrics', within='[0, inf)')
 
     def relations(self) -> list[str | None]:
-        return [number_list(self, 'hidden')]
+        return [number_list(self, 'hidden'), lower_dir_problem(self)]
 
 
 SHOOTER, GOALIE = 0, 1      # player indices in a 1 v 1 arena
@@ -174,7 +174,7 @@ def try_aims(arena: Arena, goalie_net: nets.MLP, horizon: int) -> np.ndarray:
 
 def generate(cfg: Config, n: int, seed: int, desc: str, salt: int = 0):
     """Shooter features (N, F), the mirror signs (N,) and the outcomes per aim in the real order (N, K)."""
-    goalie_net = intercept_skill.Intercept.load(cfg.intercept_weights).net
+    goalie_net = intercept_skill.Intercept.load(goalie_file(cfg.lower_dir).parent).net
     rng = np.random.default_rng(np.random.SeedSequence([seed, salt]))
     sit = sample_situations(rng, n, ServerParams())
     xs, signs, ys = [], [], []
@@ -207,16 +207,20 @@ def _rate(goals: np.ndarray) -> dict:
     return {'success': s, 'failure': n - s, 'rate': s / max(n, 1), 'rate_95': [lo, hi]}
 
 
+def goalie_file(lower_dir) -> Path:
+    """The intercept weights the goalie runs (nets.lower_file's rule)."""
+    return nets.lower_file(lower_dir, f'{intercept_skill.NAME}.npz', nets.WEIGHTS_DIR)
+
+
 def evaluate(seed: int = 0, episodes: int | None = None, weights_dir: Path | None = None,
-             horizon: int = 40, warmup: int = 3, chunk: int = 100) -> dict:
+             horizon: int = 40, warmup: int = 3, chunk: int = 100, lower_dir=None) -> dict:
     """Goal rate of the net's aim, the goal centre and a random aim on the same situations (every aim is
     tried on a fork of each situation; each chooser's outcome is that of its aim). The goalie runs the
-    intercept weights of the same directory when there are some, else the shipped ones."""
+    intercept weights of lower_dir (default: weights_dir) when there are some, else the shipped ones."""
     episodes = 400 if episodes is None else int(episodes)
     shooter = skill.Shoot.load(weights_dir)
-    wdir = nets.WEIGHTS_DIR if weights_dir is None else Path(weights_dir)
-    goalie_dir = wdir if (wdir / 'intercept.npz').is_file() else nets.WEIGHTS_DIR
-    cfg = Config(intercept_weights=goalie_dir, horizon=horizon, warmup=warmup, chunk=chunk)
+    lower_dir = str(weights_dir or '') if lower_dir is None else str(lower_dir)
+    cfg = Config(lower_dir=lower_dir, horizon=horizon, warmup=warmup, chunk=chunk)
     x, signs, y = generate(cfg, episodes, seed, 'shoot evaluation', salt=1)
     p = shooter.net(x)
     p = np.where(signs[:, None] > 0, p, p[:, ::-1])
@@ -228,7 +232,7 @@ def evaluate(seed: int = 0, episodes: int | None = None, weights_dir: Path | Non
            'best_in_hindsight': _rate(y.max(1)),
            'per_aim_rate': {f'{a:g}': float(r) for a, r in zip(AIMS, y.mean(0))},
            'episodes': episodes, 'horizon': horizon, 'seed': seed,
-           'goalie_intercept_weights': paths.shown(goalie_dir / 'intercept.npz')}
+           'goalie_intercept_weights': paths.fingerprint(goalie_file(lower_dir))}
     return out
 
 
@@ -244,7 +248,8 @@ def train(cfg: Config) -> dict:
     hidden = tuple(int(h) for h in str(cfg.hidden).split(',') if h.strip())
     meta = {'name': skill.NAME, 'features': list(skill.FEATURES), 'aims': [float(a) for a in AIMS],
             'outputs': 'P(goal | aim k), aims in the mirrored frame (shooter at y >= 0)',
-            'goalie': 'learned intercept + catch', 'trained_by': 'il_skills.training.shoot', 'seed': cfg.seed,
+            'goalie': f'learned intercept ({paths.fingerprint(goalie_file(cfg.lower_dir))}) + catch',
+            'trained_by': 'il_skills.training.shoot', 'seed': cfg.seed,
             'recreate': f'il train {skill.NAME}'}
     t1 = time.time()
     net, curve = train_mlp(x, target, hidden=hidden, output='sigmoid', epochs=cfg.epochs, lr=cfg.lr,
@@ -262,7 +267,7 @@ def train(cfg: Config) -> dict:
     out = Path(cfg.out)
     net.save(out / f'{skill.NAME}.npz')
     t2 = time.time()
-    ev = evaluate(cfg.eval_seed, cfg.eval_episodes, out) if cfg.eval_episodes > 0 else None
+    ev = evaluate(cfg.eval_seed, cfg.eval_episodes, out, lower_dir=cfg.lower_dir) if cfg.eval_episodes > 0 else None
     eval_s = time.time() - t2
     metrics = {
         'config': config_json(cfg),

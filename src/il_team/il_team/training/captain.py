@@ -57,7 +57,8 @@ from il_msgs_py import paths
 from il_msgs_py.contract import PLAY_MODES
 from il_msgs_py.field import FIELD
 from il_skills import nets
-from il_skills.training.common import (ConfigError, Hyperparameters, config_json, hp, ordered, progress, writable_dir,
+from il_skills.training.common import (LOWER_DIR_HELP, ConfigError, Hyperparameters, config_json, hp, lower_dir_problem,
+                                       ordered, progress, writable_dir,
                                        write_metrics)
 
 from .. import captain
@@ -69,6 +70,7 @@ DEFAULT_EVAL_MATCHES = 60
 # the referee teleports the ball to the centre spot when it switches to these modes (kick-off, half time)
 RESET_MODES = np.array([PLAY_MODES.index(m) for m in ('before_kick_off', 'kick_off_l', 'kick_off_r')])
 HALF_LENGTH = FIELD.pitch_length / 2
+CHOICES = ('learned', 'scripted', 'random')      # the dribble-or-pass choices of il_individual.strategy
 
 
 @dataclass
@@ -102,14 +104,13 @@ class Config(Hyperparameters):
     epsilon_decay: float = hp(0.5, 'share of the training matches over which epsilon falls linearly', within='[0, 1]')
     opponents: str = hp(DEFAULT_OPPONENTS, "the right team's captains (comma separated), one per match in turn: "
                         'scripted, random, fixed:<formation>')
-    choice: str = hp('auto', "both teams' dribble-or-pass choice: learned, scripted, or auto (learned when "
-                     'il_individual/weights/dribble_pass.npz loads, else scripted)',
-                     choices=('auto', 'learned', 'scripted', 'random'))
+    choice: str = hp('learned', "both teams' dribble-or-pass choice", choices=CHOICES)
+    lower_dir: str = hp('', "both teams' skills and dribble-or-pass net: " + LOWER_DIR_HELP)
     eval_matches: int = hp(0, 'after training, evaluate with this many matches per captain into the metrics '
                            '(0: skip; `il eval team` does it on its own)', within='[0, inf)')
 
     def relations(self) -> list[str | None]:
-        return [ordered(self, 'captain', 'players')]
+        return [ordered(self, 'captain', 'players'), lower_dir_problem(self)]
 
 
 # -- the reward ----------------------------------------------------------------------------------------------
@@ -166,18 +167,13 @@ def parse_opponents(text: str, formations: list[str]) -> list[str]:
     return names
 
 
-def resolve_choice(choice: str) -> str:
-    """'auto' -> 'learned' when the learned dribble-or-pass net loads, else 'scripted'."""
-    if choice not in ('auto', 'learned', 'scripted', 'random'):
-        raise ValueError(f"choice must be auto, learned, scripted or random, got {choice!r}")
-    if choice != 'auto':
-        return choice
-    try:
-        from il_individual import dribble_pass
-        dribble_pass.load()
-        return 'learned'
-    except (ImportError, nets.WeightsError):
-        return 'scripted'
+def lower_layers(lower_dir='') -> dict:
+    """Each frozen layer under the captain -> its weights file as the records name it, with its sha256."""
+    from il_individual.training.play import choice_file
+    from il_skills.skills import LEARNED
+    files = {name: nets.lower_file(lower_dir, f'{name}.npz', nets.WEIGHTS_DIR) for name in LEARNED}
+    files['dribble_pass'] = choice_file(lower_dir)
+    return {name: paths.fingerprint(f) if f.is_file() else 'missing' for name, f in files.items()}
 
 
 # -- the environment: B matches of TeamPlay ------------------------------------------------------------------
@@ -188,7 +184,7 @@ class MatchEnv:
     set_formation(), then act(), which returns the ball's advance for the left team this cycle."""
 
     def __init__(self, players: int, half_time: int, captain_unum: int, choice: str, opponents: list[str],
-                 period: int, seed: int):
+                 period: int, seed: int, lower_dir: str = ''):
         from il_individual.training.play import TeamPlay, TeamSpec
         from il_skills.training.arena import Arena
         from il_sim.core.params import ServerParams
@@ -197,7 +193,8 @@ class MatchEnv:
         params = dataclasses.replace(ServerParams(), half_time=int(half_time))
         self.batch = len(opponents)
         self.arena = Arena(self.batch, players, players, seed=seed, params=params)
-        self.play = TeamPlay(self.arena, TeamSpec(choice=choice, seed=seed), TeamSpec(choice=choice, seed=seed + 1))
+        self.play = TeamPlay(self.arena, TeamSpec(choice=choice, seed=seed, lower_dir=lower_dir),
+                             TeamSpec(choice=choice, seed=seed + 1, lower_dir=lower_dir))
         self.formations = sorted(self.play.formations)
         self.opponents = [make_captain(n, self.formations, random.Random(seed * 1009 + b))
                           for b, n in enumerate(opponents)]
@@ -235,7 +232,7 @@ class MatchEnv:
 
 def real_env(cfg_like: dict, opponents: list[str], seed: int) -> MatchEnv:
     return MatchEnv(cfg_like['players'], cfg_like['half_time'], cfg_like['captain'], cfg_like['choice'],
-                    opponents, cfg_like['decision_period'], seed)
+                    opponents, cfg_like['decision_period'], seed, cfg_like['lower_dir'])
 
 
 def play_round(env, columns: list[str], choose, period: int, on_transition=None) -> dict:
@@ -348,9 +345,9 @@ def epsilon_at(cfg: Config, match: int) -> float:
     return cfg.epsilon_start + (cfg.epsilon_end - cfg.epsilon_start) * f
 
 
-def _setting(cfg: Config, choice: str) -> dict:
-    return {'players': cfg.players, 'half_time': cfg.half_time, 'captain': cfg.captain, 'choice': choice,
-            'decision_period': cfg.decision_period}
+def _setting(cfg: Config) -> dict:
+    return {'players': cfg.players, 'half_time': cfg.half_time, 'captain': cfg.captain, 'choice': cfg.choice,
+            'decision_period': cfg.decision_period, 'lower_dir': cfg.lower_dir}
 
 
 def train(cfg: Config, env_factory=None) -> dict:
@@ -363,8 +360,8 @@ def train(cfg: Config, env_factory=None) -> dict:
     from il_individual import formations as fm
     columns = sorted(fm.load_dir())
     opponents = parse_opponents(cfg.opponents, columns)
-    choice = resolve_choice(cfg.choice) if env_factory is None else cfg.choice
-    setting = _setting(cfg, choice)
+    setting = _setting(cfg)
+    layers = lower_layers(cfg.lower_dir)
     make_env = env_factory or real_env
     learner = Learner(len(columns), cfg.alpha, cfg.gamma, cfg.prior_visits, cfg.band_prior_visits)
     q, visits = learner.q, learner.visits
@@ -420,7 +417,7 @@ def train(cfg: Config, env_factory=None) -> dict:
         'band_q': [[round(float(v), 3) for v in row] for row in learner.qc],
         'global_q': [round(float(v), 3) for v in learner.qg[0]],
         'opponents': opponents, 'matches': cfg.matches, 'seed': cfg.seed, 'alpha': cfg.alpha, 'gamma': cfg.gamma,
-        'batch': cfg.batch, **setting,
+        'batch': cfg.batch, **setting, 'lower_layers': layers,
         'recreate': 'il train captain',
     }
     cfg.out = Path(cfg.out)
@@ -439,7 +436,7 @@ def train(cfg: Config, env_factory=None) -> dict:
                         "paper's 11 v 11 of 2 x 3000 cycles: every player's decisions are Python (~0.5 ms per "
                         'player-cycle), so full-size matches are too slow for a training run of minutes on 2 '
                         'CPU cores'),
-        'dribble_pass_choice': choice,
+        'lower_layers': layers,
         'formations': columns,
         'opponents': opponents,
         'seconds': round(seconds, 1),
@@ -605,13 +602,14 @@ def _play_captain(name: str, table, setting: dict, opponents: list[str], n: int,
             'choices_by_ball_band': by_band, '_opponents': opp_of}
 
 
-def evaluate(seed: int = 0, episodes: int | None = None, weights_dir: Path | None = None) -> dict:
+def evaluate(seed: int = 0, episodes: int | None = None, weights_dir: Path | None = None, lower_dir=None) -> dict:
     """The learned captain against each fixed formation and the random captain: `episodes` matches each
     (default DEFAULT_EVAL_MATCHES), the same opponents and seeds for every captain, in the Q-table's own
     training setting. Per captain: mean goal difference and ball advance (m, whole match) per match with 95%
     intervals, and how often it chose each formation by the ball's band; the learned minus each other captain,
     match by match (paired), with its interval: the target is met when the one minus the best fixed formation
-    (best_fixed) lies above 0."""
+    (best_fixed) lies above 0. Both teams' lower layers: lower_dir's files (default: weights_dir's) where they
+    are there, else the shipped ones."""
     n = int(episodes or DEFAULT_EVAL_MATCHES)
     path = Path(weights_dir or DEFAULT_OUT) / f'{NAME}.npz'
     table = nets.QTable.load(path, NAME)
@@ -619,7 +617,10 @@ def evaluate(seed: int = 0, episodes: int | None = None, weights_dir: Path | Non
     meta = table.meta
     columns = list(meta['formations'])
     setting = {k: meta[k] for k in ('players', 'half_time', 'captain', 'decision_period')}
-    setting['choice'] = resolve_choice(meta.get('choice', 'auto'))
+    setting['choice'] = meta.get('choice')
+    if setting['choice'] not in CHOICES:
+        raise ConfigError(f"choice must be one of {', '.join(CHOICES)}, got {setting['choice']!r}")
+    setting['lower_dir'] = str(weights_dir or '') if lower_dir is None else str(lower_dir)
     opponents = list(meta.get('opponents') or parse_opponents(DEFAULT_OPPONENTS, columns))
     batch = int(meta.get('batch', 4))
     names = ['learned'] + [f'fixed:{c}' for c in columns] + ['random']
@@ -645,6 +646,7 @@ def evaluate(seed: int = 0, episodes: int | None = None, weights_dir: Path | Non
         'matches_per_captain': n,
         'opponents': opponents,
         'setting': setting,
+        'lower_layers': lower_layers(setting['lower_dir']),
         'seed': seed,
         'seconds': round(time.time() - t0, 1),
         'weights': paths.shown(path),
