@@ -31,6 +31,13 @@ def il(*args, timeout=60, cwd=None):
     (['match', '--left-skills', 'cmd:'], "--left-skills: 'cmd:' names no program to run"),
     (['match', '--left-captain', 'fixed:nowhere'], "--left-captain: no formation 'nowhere' in 'fixed:nowhere' "
                                                    '(one of defensive, half_half, offensive)'),
+    (['match', '--left-weights', '/nonexistent/weights'], '--left-weights: no such folder: /nonexistent/weights'),
+    (['match', '--right-weights', '/'], '--right-weights: / lacks intercept.npz, shoot.npz, pass.npz, dribble.npz, '
+                                        'anticipate.npz (copy the shipped file of each layer not retrained there)'),
+    (['match', '--left-weights', '/'], '--left-weights: / lacks intercept.npz, shoot.npz, pass.npz, dribble.npz, '
+                                       'anticipate.npz, dribble_pass.npz, captain.npz'),
+    (['match', '--right', 'chase', '--right-weights', '/'], '--right-weights: the right team plays no learned layer'),
+    (['train', 'shoot', '--lower-dir', '/nonexistent/stack'], 'lower_dir (--lower-dir): no such folder: /nonexistent'),
     (['tournament', '--pairings', 'learned-random'], 'is not LEFT:RIGHT'),
     (['tournament', '--jobs', '0'], '--jobs must be 1..116'),
     (['eval', 'pass', '--weights-dir', '/nonexistent/weights'], 'pass.npz not found'),

@@ -7,6 +7,7 @@ import shutil
 
 import numpy as np
 import pytest
+from weights_folders import lame_intercept
 
 from il_cli.train import TRAINERS
 from il_individual.training import dribble_pass as dp_training
@@ -20,16 +21,6 @@ from il_team.training import captain as captain_training
 
 CONFIGS = {name: importlib.import_module(module).Config for name, module in TRAINERS.items()}
 WITHOUT_LOWER_LAYERS = {'intercept', 'anticipate'}      # trained against analytic players only
-
-
-def lame_intercept(folder):
-    """An intercept net of the shipped shape whose last layer is zero: one constant answer wherever the ball
-    is, so that a player running it no longer intercepts."""
-    net = nets.MLP.load(nets.default_path('intercept'), 'intercept')
-    net.weights[-1] = np.zeros_like(net.weights[-1])
-    net.biases[-1] = np.zeros_like(net.biases[-1])
-    net.save(folder / 'intercept.npz')
-    return folder / 'intercept.npz'
 
 
 @pytest.mark.parametrize('name', sorted(CONFIGS))

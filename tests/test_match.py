@@ -14,6 +14,7 @@ import pytest
 from conftest import fresh_domain, played
 from match_logs import first_difference, ground_truth
 from proctree import alive, descendants
+from weights_folders import contrary_captain, shipped_stack
 
 pytestmark = [pytest.mark.node, pytest.mark.slow, pytest.mark.timeout(300)]
 HERE = Path(__file__).resolve().parent
@@ -136,6 +137,32 @@ def test_the_same_seed_gives_the_same_match_though_nodes_stall(tmp_path):
     assert first_difference(*truths) is None, first_difference(*truths)
     moved = {(p['x'], p['y']) for p in truths[0][-1]['players']} != {(p['x'], p['y']) for p in truths[0][0]['players']}
     assert moved
+
+
+def test_a_side_plays_the_learned_layers_of_its_weights_folder(tmp_path):
+    """--left-weights DIR: the left nodes read their layers from DIR, as a stack retrained into one folder
+    (README, "Training, bottom-up") is played. A folder of the shipped files plays the shipped team's match
+    cycle for cycle; with a captain table that picks the other formations the left team stands elsewhere; with
+    a corrupt dribble table the left players' nodes stop at once, naming that file."""
+    shipped_stack(tmp_path / 'same')
+    contrary_captain(shipped_stack(tmp_path / 'contrary'))
+    (shipped_stack(tmp_path / 'corrupt') / 'dribble.npz').write_bytes(b'not a weights file')
+    logs = {name: tmp_path / f'{name}.jsonl' for name in ('shipped', 'same', 'contrary')}
+    procs = {name: il('--players', '2', '--half-time', '30', '--seed', '2', '--log', str(log), '--json',
+                      *(('--left-weights', str(tmp_path / name)) if name != 'shipped' else ()),
+                      env_domain=fresh_domain()) for name, log in logs.items()}
+    for name, proc in procs.items():
+        out, _ = proc.communicate(timeout=240)
+        assert played(proc.returncode, out)['waits_ran_out'] == {}, name
+    truths = {name: ground_truth(log) for name, log in logs.items()}
+    assert len(truths['shipped']) == 61
+    assert first_difference(truths['shipped'], truths['same']) is None
+    assert first_difference(truths['shipped'], truths['contrary']) is not None
+    proc = il('--players', '1', '--log', str(tmp_path / 'corrupt.jsonl'), '--left-weights', str(tmp_path / 'corrupt'),
+              env_domain=fresh_domain())
+    out, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 2 and f'{tmp_path}/corrupt/dribble.npz is corrupt' in out, out[-3000:]
+    assert re.search(r'node /left/p1/(skills|individual) exited', out) and 'no match was played' in out
 
 
 def test_ctrl_c_stops_every_process_it_started_and_says_the_match_was_interrupted():

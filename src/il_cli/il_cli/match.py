@@ -74,6 +74,10 @@ def add_parser(sub) -> None:
             p.add_argument(f'--{side}-{layer}', default=None, metavar='IMPL',
                            help=f'override the {side} team\'s {layer} layer: {"|".join(IMPLEMENTATIONS[layer])}'
                                 + ('|fixed:<formation>' if layer == 'captain' else '') + '|cmd:<command>')
+        p.add_argument(f'--{side}-weights', type=Path, default=None, metavar='DIR',
+                       help=f"the {side} team's learned layers from this folder instead of the shipped weights "
+                            "(a stack retrained with `il train POLICY --out DIR --lower-dir DIR`): it must hold "
+                            "the file of every learned layer the team plays")
     p.add_argument('--log', type=Path, default=None,
                    help='match log (JSON lines); default runs/<time>-seed<seed>/match.jsonl')
     p.add_argument('--restart-dead', action='store_true',
@@ -94,6 +98,7 @@ class Side:
     individual: str
     captain: str
     host: list[str]     # command prefix that starts a process on the side's host ([] = here)
+    weights: str = ''   # the folder of its learned layers' weights ('' = the shipped ones)
 
 
 def sides(args) -> list[Side]:
@@ -118,8 +123,34 @@ def sides(args) -> list[Side]:
                                    f'(one of {", ".join(sorted(known))})')
         if impl['skills'] == 'chase' and impl['individual'] != 'none':
             raise CliError(f'--{side}-individual: the chase player has no individual layer to drive')
-        out.append(Side(side, **impl, host=_split(f'--{side}-host', getattr(args, f'{side}_host'))))
+        out.append(Side(side, **impl, host=_split(f'--{side}-host', getattr(args, f'{side}_host')),
+                        weights=_weights(side, impl, getattr(args, f'{side}_weights'))))
     return out
+
+
+def _weights(side: str, impl: dict, folder: Path | None) -> str:
+    """--<side>-weights checked before any process starts: a folder holding the file of every learned layer
+    the side's built-in nodes load (a node given a folder reads every file from it: a missing one would stop
+    every player of the side)."""
+    if folder is None:
+        return ''
+    if not folder.is_dir():
+        raise CliError(f'--{side}-weights: no such folder: {folder}')
+    from il_skills.skills import LEARNED
+    needed = []
+    if impl['skills'] == 'learned' or impl['individual'] in ('learned', 'scripted', 'random'):
+        needed += [f'{name}.npz' for name in LEARNED]        # both nodes load every learned skill
+    if impl['individual'] == 'learned':
+        needed.append('dribble_pass.npz')
+    if impl['captain'] == 'learned':
+        needed.append('captain.npz')
+    if not needed:
+        raise CliError(f'--{side}-weights: the {side} team plays no learned layer of ours')
+    missing = [f for f in needed if not (folder / f).is_file()]
+    if missing:
+        raise CliError(f'--{side}-weights: {folder} lacks {", ".join(missing)} (copy the shipped file of each '
+                       'layer not retrained there)')
+    return str(folder.resolve())
 
 
 def _check(args) -> None:
@@ -178,6 +209,8 @@ def plan(args, keys_dir: Path) -> list[tuple[str, list[str]]]:
         'command_timeout': args.command_timeout, 'keys_dir': str(keys_dir)}))]
     for s in teams:
         first = len(nodes)
+        weights = {'weights_dir': s.weights} if s.weights else {}     # the nodes' default: the shipped weights
+        table = {'policy_path': str(Path(s.weights) / 'captain.npz')} if s.weights else {}
         for unum in range(1, n + 1):
             ns = contract.player_namespace(s.name, unum)
             key_file = str(auth.key_path(keys_dir, s.name, unum))
@@ -192,12 +225,12 @@ def plan(args, keys_dir: Path) -> list[tuple[str, list[str]]]:
                                                          {**base, 'key_file': key_file})))
             else:
                 nodes.append((f'{ns}/skills', python_node('il_skills.node', 'skills', ns, {
-                    **base, 'key_file': key_file, **waits(contract.SYNC_REQUEST_SHARE)})))
+                    **base, 'key_file': key_file, **weights, **waits(contract.SYNC_REQUEST_SHARE)})))
             if s.individual.startswith('cmd:'):
                 nodes.append((f'{ns}/individual', _external(s.individual, f'--{s.name}-individual', **fill)))
             elif s.individual != 'none':
                 nodes.append((f'{ns}/individual', python_node('il_individual.node', 'individual', ns, {
-                    **base, 'policy': s.individual, 'seed': args.seed,
+                    **base, 'policy': s.individual, 'seed': args.seed, **weights,
                     **waits(contract.SYNC_INPUT_SHARE)})))
         fill = dict(side=s.name, unum=captain, ns=f'/{s.name}', captain=captain, key_file='')
         if s.captain.startswith('cmd:'):
@@ -205,6 +238,7 @@ def plan(args, keys_dir: Path) -> list[tuple[str, list[str]]]:
         elif s.captain != 'none':
             nodes.append((f'/{s.name}/captain', python_node('il_team.node', 'captain', f'/{s.name}', {
                 'side': s.name, 'captain': captain, 'policy': s.captain, 'seed': args.seed,
+                **(table if s.captain == 'learned' else {}),
                 **waits(contract.SYNC_INPUT_SHARE)})))
         nodes[first:] = [(name, s.host + argv) for name, argv in nodes[first:]]
     return nodes
