@@ -39,6 +39,7 @@ def il(*args, timeout=60, cwd=None):
     (['match', '--right', 'chase', '--right-weights', '/'], '--right-weights: the right team plays no learned layer'),
     (['train', 'shoot', '--lower-dir', '/nonexistent/stack'], 'lower_dir (--lower-dir): no such folder: /nonexistent'),
     (['tournament', '--pairings', 'learned-random'], 'is not LEFT:RIGHT'),
+    (['tournament', '--right-weights', '/nonexistent/weights'], '--right-weights: no such folder: /nonexistent'),
     (['tournament', '--jobs', '0'], '--jobs must be 1..116'),
     (['eval', 'pass', '--weights-dir', '/nonexistent/weights'], 'pass.npz not found'),
     (['replay', '/nonexistent/match.jsonl'], 'no match log'),

@@ -7,8 +7,10 @@ import shutil
 
 import numpy as np
 import pytest
-from weights_folders import lame_intercept
+from weights_folders import lame_intercept, shipped_stack
 
+from il_cli.main import CliError, build_parser
+from il_cli.tournament import matches
 from il_cli.train import TRAINERS
 from il_individual.training import dribble_pass as dp_training
 from il_individual.training.play import TeamSpec, choice_file, make_individual
@@ -91,3 +93,21 @@ def test_the_dribble_pass_play_outs_file_is_reused_only_for_the_same_skills(tmp_
     lame_intercept(lower)                   # another intercept skill: the saved play-outs are not its
     other = dataclasses.replace(cfg, lower_dir=str(lower))
     assert 'reused' not in dp_training.play_outs(other, np.random.default_rng(0), dp_training.load_skills(lower))
+
+
+def test_a_tournament_gives_a_weights_folder_to_every_match_of_its_side_and_checks_it_first(tmp_path):
+    stack = shipped_stack(tmp_path / 'stack')
+
+    def jobs(pairings):
+        return matches(build_parser().parse_args(['tournament', '--pairings', pairings, '--matches', '2',
+                                                  '--left-weights', str(stack), '--out', str(tmp_path / 't')]))
+
+    played = jobs('learned:random,scripted:learned')
+    assert len(played) == 4
+    for job in played:
+        i = job['argv'].index('--left-weights')
+        assert job['argv'][i + 1] == str(stack.resolve()) and '--right-weights' not in job['argv']
+    (stack / 'captain.npz').unlink()
+    with pytest.raises(CliError, match='--left-weights: .*stack lacks captain.npz'):
+        jobs('learned:random,scripted:learned')         # the learned left team plays the table
+    assert len(jobs('scripted:learned')) == 2          # the scripted one does not

@@ -124,11 +124,11 @@ def sides(args) -> list[Side]:
         if impl['skills'] == 'chase' and impl['individual'] != 'none':
             raise CliError(f'--{side}-individual: the chase player has no individual layer to drive')
         out.append(Side(side, **impl, host=_split(f'--{side}-host', getattr(args, f'{side}_host')),
-                        weights=_weights(side, impl, getattr(args, f'{side}_weights'))))
+                        weights=weights_folder(side, impl, getattr(args, f'{side}_weights'))))
     return out
 
 
-def _weights(side: str, impl: dict, folder: Path | None) -> str:
+def weights_folder(side: str, impl: dict, folder: Path | None) -> str:
     """--<side>-weights checked before any process starts: a folder holding the file of every learned layer
     the side's built-in nodes load (a node given a folder reads every file from it: a missing one would stop
     every player of the side)."""

@@ -18,7 +18,7 @@ from pathlib import Path
 from il_msgs_py import contract
 
 from .main import CliError, output_folder, seed_flag
-from .match import TEAMS
+from .match import TEAMS, weights_folder
 
 
 def add_parser(sub) -> None:
@@ -34,6 +34,9 @@ def add_parser(sub) -> None:
                    help='matches at once (default: half the cores)')
     p.add_argument('--out', type=Path, default=Path('runs/tournament'),
                    help='match logs go here (default runs/tournament)')
+    for side in contract.SIDES:
+        p.add_argument(f'--{side}-weights', type=Path, default=None, metavar='DIR',
+                       help=f"every {side} team's learned layers from this folder (il match --{side}-weights)")
     p.add_argument('--json', action='store_true', help='print the table as one JSON line')
     p.set_defaults(run=run)
 
@@ -92,6 +95,31 @@ def table(results: list[dict]) -> dict:
     return out
 
 
+def matches(args) -> list[dict]:
+    """Every match of the tournament: its pairing, seed, `il match` command line, log and output file. A
+    --<side>-weights folder is checked for every team it is given to (il match's own check) before any
+    match starts."""
+    teams = pairings(args.pairings)
+    weights = {side: getattr(args, f'{side}_weights') for side in contract.SIDES}
+    for pair in teams:
+        for side, team in zip(contract.SIDES, pair):
+            if weights[side] is not None:
+                weights_folder(side, TEAMS[team], weights[side])
+    extra = [a for side, folder in weights.items() if folder is not None
+             for a in (f'--{side}-weights', str(folder.resolve()))]
+    jobs = []
+    for left, right in teams:
+        for i in range(args.matches):
+            seed = args.seed + i
+            log = args.out / f'{left}-vs-{right}' / f'seed{seed}.jsonl'
+            argv = [sys.executable, '-m', 'il_cli.main', 'match', '--json', '--left', left, '--right', right,
+                    '--seed', str(seed), '--players', str(args.players), '--half-time', str(args.half_time),
+                    '--log', str(log), *extra]
+            jobs.append({'left': left, 'right': right, 'seed': seed, 'argv': argv, 'log': log,
+                         'out': log.with_suffix('.out')})
+    return jobs
+
+
 def run(args) -> int:
     if not 1 <= args.jobs < len(contract.SAFE_DOMAINS):
         raise CliError(f'--jobs must be 1..{len(contract.SAFE_DOMAINS) - 1} (a domain for each match at once), '
@@ -100,18 +128,8 @@ def run(args) -> int:
             not 1 <= args.half_time <= contract.MAX_HALF_TIME:
         raise CliError(f'--matches must be at least 1, --players 1..{contract.MAX_PLAYERS} and --half-time '
                        f'1..{contract.MAX_HALF_TIME}, got {args.matches}, {args.players}, {args.half_time}')
-    teams = pairings(args.pairings)
+    jobs = matches(args)
     output_folder(args.out, '--out')
-    jobs = []
-    for left, right in teams:
-        for i in range(args.matches):
-            seed = args.seed + i
-            log = args.out / f'{left}-vs-{right}' / f'seed{seed}.jsonl'
-            argv = [sys.executable, '-m', 'il_cli.main', 'match', '--json', '--left', left, '--right', right,
-                    '--seed', str(seed), '--players', str(args.players), '--half-time', str(args.half_time),
-                    '--log', str(log)]
-            jobs.append({'left': left, 'right': right, 'seed': seed, 'argv': argv, 'log': log,
-                         'out': log.with_suffix('.out')})
     progress = sys.stderr if args.json else sys.stdout
     results, running = [], []
     try:
