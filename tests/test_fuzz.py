@@ -44,6 +44,13 @@ def test_fuzzing_every_subscribed_topic_during_a_match(tmp_path):
     increments = sum(1 for a, b in zip(records, records[1:])
                      if (b['score_left'], b['score_right']) != (a['score_left'], a['score_right']))
     assert increments == sum(result['score']) and result['cycles'] == 2000
+    # and the log lost no cycle to the flood: il match, which reads the command and strategy topics too, counts
+    # what it refuses instead of writing a line for each (it once blocked on its full output pipe meanwhile)
+    assert [r['cycle'] for r in records] == list(range(2001))
+    m = re.search(r'il match ignored (\d+) malformed messages \(by topic and reason: (\{.*\})\)', out)
+    assert m and int(m.group(1)) > 50, out[-2000:]
+    reasons = eval(m.group(2))                                # noqa: S307 (il match's own line: a dict literal)
+    assert {key.split(':')[0] for key in reasons} == {'command', 'strategy'}
     # every node counted what it refused, by reason
     rejected, accepted = {}, {}
     for node_log in (log.parent / 'match.run' / 'logs').glob('*.log'):

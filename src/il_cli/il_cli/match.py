@@ -308,9 +308,10 @@ def run(args) -> int:
     from std_msgs.msg import String
 
     from il_msgs_py import node_main
-    from il_msgs_py.messages import (CaptainDecision, Command, ContractError, GameState, IndividualDecision,
+    from il_msgs_py.messages import (CaptainDecision, Command, GameState, IndividualDecision,
                                      SimStats, TeamStrategy, WorldState)
     from il_msgs_py.qos import topic_qos
+    from il_msgs_py.rejections import Rejections
 
     _check(args)
     if args.log is not None and (not args.log.name or args.log.is_dir()):
@@ -339,12 +340,16 @@ def run(args) -> int:
     decisions: dict[str, dict] = {}     # 'left/3' -> {'individual': ..., 'command': ...}
     strategy: dict[str, dict] = {}      # side -> latest TeamStrategy / CaptainDecision
 
-    def keep(cls, on):
+    # a malformed message is counted by reason and logged the first time (a flood of them once filled the pipe
+    # to a caller that reads il match's output only at the end: il match blocked writing, its /world reader's
+    # last 100 messages moved on without it, and the log lost every cycle of the flood)
+    rejections = Rejections(node.get_logger().warning)
+
+    def keep(cls, topic, on):
         def callback(msg):
-            try:
-                on(cls.decode(msg))
-            except ContractError as e:
-                node.get_logger().warning(f'bad {cls.__name__}: {e}')
+            value = rejections.decode(cls, msg, topic)
+            if value is not None:
+                on(value)
         return callback
 
     restarted: dict[str, dict] = {}     # player key -> its restarted node's name, cycle it died, cycle it was up
@@ -397,24 +402,25 @@ def run(args) -> int:
             state['last_cycle'] = world.cycle
             log.write({**world.to_dict(), 'strategy': dict(strategy), 'decisions': dict(decisions)})
 
-    node.create_subscription(String, contract.GAME_TOPIC, keep(GameState, lambda g: state.update(game=g)),
+    node.create_subscription(String, contract.GAME_TOPIC, keep(GameState, 'game', lambda g: state.update(game=g)),
                              topic_qos('game'))
-    node.create_subscription(String, contract.SIM_STATS_TOPIC, keep(SimStats, lambda t: state.update(stats=t)),
-                             topic_qos('sim_stats'))
+    node.create_subscription(String, contract.SIM_STATS_TOPIC,
+                             keep(SimStats, 'sim_stats', lambda t: state.update(stats=t)), topic_qos('sim_stats'))
     for side in contract.SIDES:
         node.create_subscription(String, contract.strategy_topic(side), keep(
-            TeamStrategy, lambda t: strategy.setdefault(t.side, {}).update(formation=t.formation)),
+            TeamStrategy, 'strategy', lambda t: strategy.setdefault(t.side, {}).update(formation=t.formation)),
             topic_qos('strategy'))
         node.create_subscription(String, contract.captain_decision_topic(side), keep(
-            CaptainDecision, lambda c: strategy.setdefault(c.side, {}).update(state=c.state, q=c.q_values)),
+            CaptainDecision, 'captain_decision',
+            lambda c: strategy.setdefault(c.side, {}).update(state=c.state, q=c.q_values)),
             topic_qos('captain_decision'))
         for unum in range(1, args.players + 1):
             key = f'{side}/{unum}'
             node.create_subscription(String, contract.decision_topic(side, unum), keep(
-                IndividualDecision, lambda d, k=key: decisions.setdefault(k, {}).update(
+                IndividualDecision, 'decision', lambda d, k=key: decisions.setdefault(k, {}).update(
                     strategy=d.strategy, skill=d.skill, args=d.args)), topic_qos('decision'))
             node.create_subscription(String, contract.command_topic(side, unum), keep(
-                Command, lambda c, k=key: on_command(k, c)), topic_qos('command'))
+                Command, 'command', lambda c, k=key: on_command(k, c)), topic_qos('command'))
     executor = node_main.executor(node)
     sim_process = None
     was_interrupted = False
@@ -450,7 +456,8 @@ def run(args) -> int:
             print(f'all {len(expected)} nodes up', flush=True)
             # the simulator starts the match once /world has its observer (wait_for_observers): subscribing only
             # now keeps it from playing while a node is not up, which would end in this script's error anyway
-            node.create_subscription(String, contract.WORLD_TOPIC, keep(WorldState, on_world), topic_qos('world'))
+            node.create_subscription(String, contract.WORLD_TOPIC, keep(WorldState, 'world', on_world),
+                                     topic_qos('world'))
             t0, c0, last_print, last_check = time.monotonic(), None, 0.0, 0.0
             over = False            # the simulator has published its last cycle
             while True:
@@ -506,6 +513,9 @@ def run(args) -> int:
         for name, topics in silent.items():
             print(f'{name} took no valid message on {", ".join(topics)} in {g.cycle} cycles (its own count): '
                   f'its publisher never reached it, or sent nothing valid', flush=True)
+        if rejections.counts:
+            print(f'il match ignored {sum(rejections.counts.values())} malformed messages (by topic and reason: '
+                  f'{dict(rejections.counts)})', flush=True)
         ran_out = waits_ran_out(group, state['stats'].waited_timeouts if 'stats' in state else 0)
         if args.mode == 'sync' and ran_out:
             print(f'not reproducible from seed {args.seed}: waits ran out (a node stalled, hung or died), and a '

@@ -5,8 +5,8 @@ midfield (x in [x_min, x_max], |y| <= y_max), facing roughly the opponents' goal
 stands ahead of it at random (opp_min..opp_max m away, within +-opp_spread degrees of the goal direction),
 facing the ball. The opponent plays the learned intercept skill (il_skills.skills.intercept) through its own
 world model, with the intercept.npz of `lower_dir` when it is there, else the shipped one (the metrics name
-the file and its sha256). Both act through their world models; everything the
-dribbler decides on comes from its world model, the outcome (distances, loss of the ball) from the truth.
+the file and its sha256). Both act through their world models; everything the dribbler decides on comes from
+its world model, the outcome (distances, loss of the ball) from the truth.
 
 A decision is taken whenever the dribbler's world model finds the ball kickable: the state of
 skills.dribble (goal direction, opponent distance, opponent direction), an action (one of five dribble
