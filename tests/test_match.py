@@ -77,6 +77,7 @@ def test_a_short_3v3_match_with_an_external_layer_keeps_the_rules(tmp_path):
     assert result['cycles'] == 300 and result['log'] == str(log)
     assert result['inputs_without_messages'] == {}        # every node took every one of its inputs
     assert result['waits_ran_out'] == {}                  # and had every one in time: the seed's own match
+    assert result['log_missing_cycles'] == 0
     records = [json.loads(line) for line in log.read_text().splitlines()]
     cycles = [r['cycle'] for r in records]
     assert cycles == sorted(cycles) and cycles[-1] == 300 and len(set(cycles)) == len(cycles)
@@ -163,6 +164,27 @@ def test_a_side_plays_the_learned_layers_of_its_weights_folder(tmp_path):
     out, _ = proc.communicate(timeout=120)
     assert proc.returncode == 2 and f'{tmp_path}/corrupt/dribble.npz is corrupt' in out, out[-3000:]
     assert re.search(r'node /left/p1/(skills|individual) exited', out) and 'no match was played' in out
+
+
+def test_cycles_the_log_lost_are_counted_and_said(tmp_path):
+    """il match stopped for 5 s (SIGSTOP) while the simulator plays on (some 130 cycles a second here): its
+    /world reader keeps the last 100 messages, so the log misses cycles. il match says how many, and --json has
+    them, rather than leave a log that silently lacks them."""
+    log = tmp_path / 'm.jsonl'
+    proc = il('--players', '1', '--half-time', '1500', '--seed', '5', '--log', str(log), '--json',
+              env_domain=fresh_domain())
+    read_until(proc, 'cycles/s')                      # a progress line: the match is being played
+    os.kill(proc.pid, signal.SIGSTOP)
+    try:
+        time.sleep(5.0)
+    finally:
+        os.kill(proc.pid, signal.SIGCONT)
+    out, _ = proc.communicate(timeout=240)
+    result = played(proc.returncode, out)
+    cycles = [json.loads(line)['cycle'] for line in log.read_text().splitlines()]
+    missing = result['log_missing_cycles']
+    assert result['cycles'] == 3000 and missing > 0 and len(set(cycles)) == 3001 - missing
+    assert f'the match log misses {missing} of the 3001 cycles played' in out
 
 
 def test_ctrl_c_stops_every_process_it_started_and_says_the_match_was_interrupted():

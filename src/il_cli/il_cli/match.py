@@ -336,7 +336,7 @@ def run(args) -> int:
             raise KeyboardInterrupt
 
     node = Node('match')
-    state = {'game': None, 'last_cycle': -1}
+    state = {'game': None, 'last_cycle': -1, 'log_missing': 0}
     decisions: dict[str, dict] = {}     # 'left/3' -> {'individual': ..., 'command': ...}
     strategy: dict[str, dict] = {}      # side -> latest TeamStrategy / CaptainDecision
 
@@ -399,6 +399,8 @@ def run(args) -> int:
 
     def on_world(world):
         if world.cycle != state['last_cycle']:
+            # the simulator publishes every cycle; a reader that fell more than its 100 behind lost some
+            state['log_missing'] += max(world.cycle - state['last_cycle'] - 1, 0)
             state['last_cycle'] = world.cycle
             log.write({**world.to_dict(), 'strategy': dict(strategy), 'decisions': dict(decisions)})
 
@@ -513,6 +515,11 @@ def run(args) -> int:
         for name, topics in silent.items():
             print(f'{name} took no valid message on {", ".join(topics)} in {g.cycle} cycles (its own count): '
                   f'its publisher never reached it, or sent nothing valid', flush=True)
+        missing = state['log_missing'] + max(g.cycle - state['last_cycle'], 0)
+        if missing:
+            print(f'the match log misses {missing} of the {g.cycle + 1} cycles played: il match fell behind the '
+                  "simulator's /world (its reader keeps the last 100), and a replay of the log lacks them",
+                  flush=True)
         if rejections.counts:
             print(f'il match ignored {sum(rejections.counts.values())} malformed messages (by topic and reason: '
                   f'{dict(rejections.counts)})', flush=True)
@@ -531,7 +538,8 @@ def run(args) -> int:
                 print(f'wrote {path}', flush=True)
         if args.json:
             print(json.dumps({'score': [g.score_left, g.score_right], 'cycles': g.cycle, 'log': str(log.path),
-                              'interrupted': was_interrupted, 'inputs_without_messages': silent,
+                              'interrupted': was_interrupted, 'log_missing_cycles': missing,
+                              'inputs_without_messages': silent,
                               'waits_ran_out': ran_out}), flush=True)
         return 130 if was_interrupted else 0
     finally:
