@@ -515,7 +515,9 @@ def run(args) -> int:
         for name, topics in silent.items():
             print(f'{name} took no valid message on {", ".join(topics)} in {g.cycle} cycles (its own count): '
                   f'its publisher never reached it, or sent nothing valid', flush=True)
-        missing = state['log_missing'] + max(g.cycle - state['last_cycle'], 0)
+        # cycles lost between those logged, and after the last one but for a Ctrl-C's (its last /world may not
+        # have come before il match stopped taking them)
+        missing = state['log_missing'] + (0 if was_interrupted else max(g.cycle - state['last_cycle'], 0))
         if missing:
             print(f'the match log misses {missing} of the {g.cycle + 1} cycles played: il match fell behind the '
                   "simulator's /world (its reader keeps the last 100), and a replay of the log lacks them",
