@@ -36,3 +36,8 @@ def shown(path) -> str:
 def fingerprint(path) -> str:
     """A file as shown(), with the start of its sha256: which weights a training run was built on."""
     return f'{shown(path)} (sha256 {hashlib.sha256(Path(path).read_bytes()).hexdigest()[:12]})'
+
+
+def fingerprints(files: dict) -> dict:
+    """name -> fingerprint() of its file, or 'missing' where there is none."""
+    return {name: fingerprint(file) if Path(file).is_file() else 'missing' for name, file in files.items()}

@@ -77,9 +77,9 @@ from il_sim.core.state import PLAY_MODE
 from il_skills import nets as skill_nets
 from il_skills.skills import base
 from il_skills.training.arena import Arena
-from il_skills.training.common import (LOWER_DIR_HELP, Hyperparameters, config_json, hp, lower_dir_problem,
-                                       ordered, plot_curves, progress, seed_everything, train_mlp, writable_dir,
-                                       write_metrics)
+from il_skills.training.common import (LOWER_DIR_HELP, Hyperparameters, config_json, evaluated_lower_dir, hp,
+                                       lower_dir_problem, ordered, plot_curves, progress, seed_everything, train_mlp,
+                                       writable_dir, write_metrics)
 
 from .. import dribble_pass as runtime
 
@@ -173,8 +173,7 @@ def load_skills(lower_dir='') -> dict:
 
 def describe_skills(lower_dir='') -> dict:
     """Each skill's file as the records name it, with the start of its sha256 ('missing' when absent)."""
-    return {name: paths.fingerprint(file) if file.is_file() else 'missing'
-            for name, file in skill_files(lower_dir).items()}
+    return paths.fingerprints(skill_files(lower_dir))
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -679,7 +678,7 @@ def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = 
     choice = runtime.load(weights_dir)
     trained = asdict(Config())
     trained.update({k: v for k, v in choice.net.meta.get('config', {}).items() if k in trained})
-    lower_dir = str(weights_dir or '') if lower_dir is None else str(lower_dir)
+    lower_dir = evaluated_lower_dir(weights_dir, lower_dir)
     trained.update(out=Path(trained['out']), lower_dir=lower_dir)
     cfg = Config(**trained)
     skills = load_skills(lower_dir)

@@ -40,7 +40,7 @@ def choice_file(lower_dir='') -> Path:
 
 def make_individual(spec: TeamSpec, side: str) -> Individual:
     rng = random.Random(spec.seed * 2 + (side == 'right'))
-    skills = registry(spec.lower_dir or None, shipped_fallback=True)
+    skills = registry(spec.lower_dir, shipped_fallback=True)
     choice = (make_choice(spec.choice, choice_file(spec.lower_dir).parent, rng, skills['dribble'])
               if isinstance(spec.choice, str) else spec.choice)
     return Individual(choice, skills, rng, randomize=spec.randomize)

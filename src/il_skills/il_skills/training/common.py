@@ -110,6 +110,12 @@ LOWER_DIR_HELP = ("folder of the frozen lower layers' weights (an earlier `il tr
                   "there is used, the others are the shipped ones; '' = every one shipped")
 
 
+def evaluated_lower_dir(weights_dir, lower_dir=None) -> str:
+    """The lower layers an evaluation runs: lower_dir when given, else those of the folder evaluated (weights_dir;
+    None: the shipped ones), each file by nets.lower_file's rule."""
+    return str(weights_dir or '') if lower_dir is None else str(lower_dir)
+
+
 def lower_dir_problem(cfg) -> str | None:
     """A relations() check: the Config's lower_dir, when given, is a folder (a typo would otherwise train on
     the shipped layers without a word)."""

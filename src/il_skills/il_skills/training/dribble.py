@@ -62,8 +62,8 @@ from ..skills import dribble as skill
 from ..skills import intercept
 from ..world_model import WorldModel
 from .arena import Arena
-from .common import (LOWER_DIR_HELP, Hyperparameters, config_json, hp, lower_dir_problem, ordered, progress,
-                     rounded, seed_everything, writable_dir, write_metrics)
+from .common import (LOWER_DIR_HELP, Hyperparameters, config_json, evaluated_lower_dir, hp, lower_dir_problem,
+                     ordered, progress, rounded, seed_everything, writable_dir, write_metrics)
 
 D, O = 0, 1                     # player indices: the dribbler (left 1), the opponent (right 1)
 N_ACTIONS = len(skill.ACTIONS)
@@ -420,7 +420,7 @@ def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = 
     situations (placements and simulator seed): distance gained per episode and ball-kept rate; plus the
     epochs to the stopping rule from the shipped metrics. The opponent runs lower_dir's intercept weights
     (default: weights_dir's) when there are some, else the shipped ones."""
-    lower_dir = str(weights_dir or '') if lower_dir is None else lower_dir
+    lower_dir = evaluated_lower_dir(weights_dir, lower_dir)
     weights_dir = Path(weights_dir or nets.WEIGHTS_DIR)
     learned = skill.Dribble.load(weights_dir)
     cfg_meta = learned.table.meta.get('config', {})

@@ -48,8 +48,8 @@ from .. import motion, nets
 from ..skills import base
 from ..skills import passing as skill
 from .arena import Arena
-from .common import (LOWER_DIR_HELP, Hyperparameters, config_json, hp, lower_dir_problem, plot_curves,
-                     progress, seed_everything, train_mlp, wilson, writable_dir, write_metrics)
+from .common import (LOWER_DIR_HELP, Hyperparameters, config_json, evaluated_lower_dir, hp, lower_dir_problem,
+                     plot_curves, progress, seed_everything, train_mlp, wilson, writable_dir, write_metrics)
 from il_sim.core.params import NoiseConfig
 from il_sim.core.state import PLAY_MODE
 
@@ -416,7 +416,7 @@ def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = 
     episodes = 1000 if episodes is None else int(episodes)
     rng = np.random.default_rng(seed)
     passer = skill.Pass.load(weights_dir)
-    policy, policy_desc = intercept_policy(intercept, weights_dir if lower_dir is None else lower_dir)
+    policy, policy_desc = intercept_policy(intercept, evaluated_lower_dir(weights_dir, lower_dir))
     speed = passer.end_speed if end_speed is None else end_speed
     trained = passer.net.meta.get('config', {})
     horizon, warmup = int(trained.get('horizon', 50)), int(trained.get('warmup', 4))

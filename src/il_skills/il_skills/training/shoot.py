@@ -39,8 +39,9 @@ from ..skills import intercept as intercept_skill
 from ..skills import shoot as skill
 from ..skills.base import hold
 from .arena import Arena
-from .common import (LOWER_DIR_HELP, Hyperparameters, config_json, hp, lower_dir_problem, number_list,
-                     plot_curves, progress, seed_everything, train_mlp, wilson, writable_dir, write_metrics)
+from .common import (LOWER_DIR_HELP, Hyperparameters, config_json, evaluated_lower_dir, hp, lower_dir_problem,
+                     number_list, plot_curves, progress, seed_everything, train_mlp, wilson, writable_dir,
+                     write_metrics)
 
 
 @dataclass
@@ -219,7 +220,7 @@ def evaluate(seed: int = 0, episodes: int | None = None, weights_dir: Path | Non
     intercept weights of lower_dir (default: weights_dir) when there are some, else the shipped ones."""
     episodes = 400 if episodes is None else int(episodes)
     shooter = skill.Shoot.load(weights_dir)
-    lower_dir = str(weights_dir or '') if lower_dir is None else str(lower_dir)
+    lower_dir = evaluated_lower_dir(weights_dir, lower_dir)
     cfg = Config(lower_dir=lower_dir, horizon=horizon, warmup=warmup, chunk=chunk)
     x, signs, y = generate(cfg, episodes, seed, 'shoot evaluation', salt=1)
     p = shooter.net(x)

@@ -57,9 +57,8 @@ from il_msgs_py import paths
 from il_msgs_py.contract import PLAY_MODES
 from il_msgs_py.field import FIELD
 from il_skills import nets
-from il_skills.training.common import (LOWER_DIR_HELP, ConfigError, Hyperparameters, config_json, hp, lower_dir_problem,
-                                       ordered, progress, writable_dir,
-                                       write_metrics)
+from il_skills.training.common import (LOWER_DIR_HELP, ConfigError, Hyperparameters, config_json, evaluated_lower_dir,
+                                       hp, lower_dir_problem, ordered, progress, writable_dir, write_metrics)
 
 from .. import captain
 
@@ -173,7 +172,7 @@ def lower_layers(lower_dir='') -> dict:
     from il_skills.skills import LEARNED
     files = {name: nets.lower_file(lower_dir, f'{name}.npz', nets.WEIGHTS_DIR) for name in LEARNED}
     files['dribble_pass'] = choice_file(lower_dir)
-    return {name: paths.fingerprint(f) if f.is_file() else 'missing' for name, f in files.items()}
+    return paths.fingerprints(files)
 
 
 # -- the environment: B matches of TeamPlay ------------------------------------------------------------------
@@ -620,7 +619,7 @@ def evaluate(seed: int = 0, episodes: int | None = None, weights_dir: Path | Non
     setting['choice'] = meta.get('choice')
     if setting['choice'] not in CHOICES:
         raise ConfigError(f"choice must be one of {', '.join(CHOICES)}, got {setting['choice']!r}")
-    setting['lower_dir'] = str(weights_dir or '') if lower_dir is None else str(lower_dir)
+    setting['lower_dir'] = evaluated_lower_dir(weights_dir, lower_dir)
     opponents = list(meta.get('opponents') or parse_opponents(DEFAULT_OPPONENTS, columns))
     batch = int(meta.get('batch', 4))
     names = ['learned'] + [f'fixed:{c}' for c in columns] + ['random']
