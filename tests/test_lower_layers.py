@@ -107,6 +107,7 @@ def test_a_tournament_gives_a_weights_folder_to_every_match_of_its_side_and_chec
     for job in played:
         i = job['argv'].index('--left-weights')
         assert job['argv'][i + 1] == str(stack.resolve()) and '--right-weights' not in job['argv']
+        assert (job['left_weights'], job['right_weights']) == (str(stack), None)     # for the table
     (stack / 'captain.npz').unlink()
     with pytest.raises(CliError, match='--left-weights: .*stack lacks captain.npz'):
         jobs('learned:random,scripted:learned')         # the learned left team plays the table

@@ -88,3 +88,11 @@ def test_the_table_counts_the_matches_that_are_not_their_seeds_own():
     failed = {'left': 'a', 'right': 'b', 'seed': 3, 'score': None, 'reproducible': False}
     row = table(played + [failed])['a:b']
     assert (row['played'], row['failed'], row['not_reproducible']) == (3, 1, 1)
+
+
+def test_the_table_names_the_folder_each_sides_learned_layers_came_from():
+    from il_cli.tournament import table
+    played = [{'left': 'a', 'right': 'b', 'seed': s, 'score': [1, 0], 'reproducible': True,
+               'left_weights': 'my-stack', 'right_weights': None} for s in range(2)]
+    row = table(played)['a:b']
+    assert (row['left_weights'], row['right_weights']) == ('my-stack', None)

@@ -71,8 +71,9 @@ def match_result(output: str) -> dict | None:
 
 def table(results: list[dict]) -> dict:
     """Per pairing: wins, draws, losses (of the left team), goals for and against, mean goal difference with
-    a 95% interval (normal approximation), and how many of the matches played are not their seed's own (a
-    wait for a command or an input ran out: a rerun of the tournament may differ there)."""
+    a 95% interval (normal approximation), how many of the matches played are not their seed's own (a wait
+    for a command or an input ran out: a rerun of the tournament may differ there), and the folder each
+    side's learned layers came from (left_weights, right_weights: None for the shipped ones)."""
     rows = {}
     for r in results:
         key = f"{r['left']}:{r['right']}"
@@ -91,14 +92,15 @@ def table(results: list[dict]) -> dict:
                     'goal_diff_mean': round(mean, 3),
                     'goal_diff_interval': [round(mean - half, 3), round(mean + half, 3)],
                     'failed': len(rs) - n, 'not_reproducible': sum(r['score'] is not None and not r['reproducible']
-                                                                   for r in rs)}
+                                                                   for r in rs),
+                    **{f'{side}_weights': rs[0].get(f'{side}_weights') for side in contract.SIDES}}
     return out
 
 
 def matches(args) -> list[dict]:
-    """Every match of the tournament: its pairing, seed, `il match` command line, log and output file. A
-    --<side>-weights folder is checked for every team it is given to (il match's own check) before any
-    match starts."""
+    """Every match of the tournament: its pairing, seed, `il match` command line, log, output file and the
+    folder of each side's learned layers (None: the shipped ones). A --<side>-weights folder is checked for
+    every team it is given to (il match's own check) before any match starts."""
     teams = pairings(args.pairings)
     weights = {side: getattr(args, f'{side}_weights') for side in contract.SIDES}
     for pair in teams:
@@ -116,7 +118,9 @@ def matches(args) -> list[dict]:
                     '--seed', str(seed), '--players', str(args.players), '--half-time', str(args.half_time),
                     '--log', str(log), *extra]
             jobs.append({'left': left, 'right': right, 'seed': seed, 'argv': argv, 'log': log,
-                         'out': log.with_suffix('.out')})
+                         'out': log.with_suffix('.out'),
+                         **{f'{side}_weights': None if folder is None else str(folder)
+                            for side, folder in weights.items()}})
     return jobs
 
 
@@ -158,6 +162,9 @@ def run(args) -> int:
                   f"{r['goals_against']:4d}  {r['goal_diff_mean']:+.2f} [{lo:+.2f}, {hi:+.2f}]"
                   + (f"  ({r['failed']} failed)" if r['failed'] else '')
                   + (f"  ({r['not_reproducible']} not reproducible)" if r['not_reproducible'] else ''))
+        for side in contract.SIDES:
+            if getattr(args, f'{side}_weights') is not None:
+                print(f"{side} teams' learned layers from {getattr(args, f'{side}_weights')} (--{side}-weights)")
     return 130 if interrupted else 0
 
 
@@ -187,7 +194,8 @@ def play(pending: list, running: list, results: list, at_once: int, progress) ->
             score = result['score'] if result is not None else None
             reproducible = result is not None and not result.get('waits_ran_out')
             results.append({'left': job['left'], 'right': job['right'], 'seed': job['seed'], 'score': score,
-                            'reproducible': reproducible})
+                            'reproducible': reproducible,
+                            **{f'{side}_weights': job[f'{side}_weights'] for side in contract.SIDES}})
             see = f"(see {job['out']})"
             if score is None:
                 outcome = f'FAILED {see}'
