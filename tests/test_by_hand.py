@@ -46,8 +46,9 @@ def test_the_readmes_commands_started_one_by_one_play_il_matchs_match(ros_graph,
         worlds = {}
 
         def on_world(m):
-            world = WorldState.decode(m)
-            worlds.setdefault(world.cycle, world.to_dict())
+            world = WorldState.decode(m).to_dict()
+            del world['match']          # the simulator's match_id ('' by hand), which il match's log leaves out
+            worlds.setdefault(world['cycle'], world)
         ros_graph.node.create_subscription(String, contract.WORLD_TOPIC, on_world, topic_qos('world'))
         started = [ros_graph.start(f'by_hand_{i}_{Path(argv[0]).name}', argv)   # in the README's order
                    for i, argv in enumerate(commands)]

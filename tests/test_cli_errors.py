@@ -155,6 +155,8 @@ def test_an_unknown_captain_policy_stops_the_node_clearly():
     # a checkpoint in a missing folder: refused at start-up, not killing the match at its first save
     ('il_sim.node', 'sim', {'players_left': 1, 'players_right': 0, 'checkpoint': '/nonexistent/il/game.ckpt'},
      'sim: bad parameter: checkpoint /nonexistent/il/game.ckpt: its folder /nonexistent/il does not exist'),
+    ('il_sim.node', 'sim', {'players_left': 1, 'players_right': 0, 'match_id': 'two words'},
+     "sim: bad parameter: match_id must be up to 32 letters, digits, - or _, got 'two words'"),
     ('il_individual.node', 'individual', {'input_timeout': '.inf'},
      'il_individual: bad parameter: input_timeout must be a number of seconds > 0, got inf'),
     ('il_sim.node', 'sim', {'cycle_period': 1},            # an int where the parameter is a double

@@ -1,5 +1,6 @@
 """`il match` end to end: a short 3 v 3 match through the script, a layer swapped for an external node,
 Ctrl-C leaving no process behind, a node killed mid-match, a match log that can no longer be written."""
+import ast
 import json
 import os
 import re
@@ -331,3 +332,52 @@ def test_a_log_that_cannot_be_written_stops_the_match_with_one_line_and_keeps_th
     replay = subprocess.run([sys.executable, '-m', 'il_cli.main', 'replay', str(log)], capture_output=True,
                             text=True, timeout=60)
     assert replay.returncode == 0 and f'{kept[-1]} cycles' in replay.stdout, replay.stdout + replay.stderr
+
+
+def test_a_second_match_on_the_domain_is_refused_and_the_first_takes_none_of_its_messages(tmp_path, ros_graph):
+    """One match a ROS domain: a second il match there stops before its first cycle (its simulator waits
+    contract.SHARED_DOMAIN_WAIT_S for the other one to go), and the first takes no /world or /game but its own
+    simulator's (their match id), so its score and log stay its own, but says that it was shared."""
+    from std_msgs.msg import String
+
+    from il_msgs_py import contract
+    from il_msgs_py.messages import BallTruth, GameState, WorldState
+    from il_msgs_py.qos import topic_qos
+
+    log = tmp_path / 'first.jsonl'
+    first = il('--players', '1', '--half-time', '100000', '--log', str(log), '--json', env_domain=ros_graph.domain)
+    read_until(first, 'cycles/s')
+    second = il('--players', '1', '--log', str(tmp_path / 'second.jsonl'), env_domain=ros_graph.domain)
+    out, _ = second.communicate(timeout=120)
+    assert second.returncode == 2, out
+    assert 'the simulator did not start the match' in out and 'another match is playing there' in out, out
+    assert 'final score' not in out and not (tmp_path / 'second.jsonl').read_text()
+
+    # a simulator of another match (a foreign match id) that calls time over at 9:9: not taken for the first's
+    game = GameState(cycle=5, play_mode='time_over', score_left=9, score_right=9, half=2, team_size_left=1,
+                     team_size_right=1, match='another')
+    world = WorldState(cycle=5, play_mode='time_over', score_left=9, score_right=9, ball=BallTruth(0, 0, 0, 0),
+                       players=(), match='another')
+    game_pub = ros_graph.node.create_publisher(String, contract.GAME_TOPIC, topic_qos('game'))
+    world_pub = ros_graph.node.create_publisher(String, contract.WORLD_TOPIC, topic_qos('world'))
+    end = time.monotonic() + 3.0
+    while time.monotonic() < end:
+        game_pub.publish(game.encode())
+        world_pub.publish(world.encode())
+        ros_graph.executor.spin_once(timeout_sec=0.1)
+    assert first.poll() is None                     # the other match's time over did not end this one
+    os.killpg(first.pid, signal.SIGINT)
+    out, _ = first.communicate(timeout=60)
+    assert first.returncode == 130, out
+    result = json.loads(out.strip().splitlines()[-1])
+    assert result['shared_domain_from_cycle'] is not None, out
+    assert f'another match shares ROS_DOMAIN_ID={ros_graph.domain} from cycle' in out
+    taken = re.search(r"its messages not taken: (\{.*\})\)", out)
+    assert taken and {'game', 'world'} <= set(ast.literal_eval(taken.group(1))), out
+    records = [json.loads(line) for line in log.read_text().splitlines()]
+    assert all('match' not in r and r['score_left'] != 9 for r in records)
+    assert records[-1]['cycle'] == result['cycles'] and \
+        [records[-1]['score_left'], records[-1]['score_right']] == result['score']
+    # its simulator saw the other one too, in play: a warning, said once, and it played on
+    sim_log = (tmp_path / 'first.run' / 'logs' / 'sim.log').read_text()
+    assert sim_log.count(f'another simulator publishes /game on ROS_DOMAIN_ID={ros_graph.domain} at cycle') == 1

@@ -41,13 +41,14 @@ visuals = st.builds(m.Visual, st.none() | seen_balls, st.lists(seen_players, **s
 heards = st.builds(m.Heard, st.sampled_from(m.SENDERS), st.none() | unums, opt_nums, names)
 percepts = st.builds(m.Percept, cycles, sides, unums, play_modes, body_senses, st.none() | visuals,
                      st.lists(heards, **small).map(tuple))
+match_ids = st.from_regex(m.MATCH_ID, fullmatch=True)
 game_states = st.builds(m.GameState, cycles, play_modes, counters, counters, st.integers(1, 4),
-                        st.integers(0, MAX_PLAYERS), st.integers(0, MAX_PLAYERS))
+                        st.integers(0, MAX_PLAYERS), st.integers(0, MAX_PLAYERS), match_ids)
 player_truths = st.builds(m.PlayerTruth, sides, unums, nums, nums, nums, nums, nums, nums, nums, nums, nums, views)
 world_states = st.builds(m.WorldState, cycles, play_modes, counters, counters, st.builds(m.BallTruth, nums, nums,
-                         nums, nums), st.lists(player_truths, **small).map(tuple))
+                         nums, nums), st.lists(player_truths, **small).map(tuple), match_ids)
 sim_stats = st.builds(m.SimStats, counters, counters, counters, counters,
-                      st.dictionaries(names, counters, **small), counters)
+                      st.dictionaries(names, counters, **small), counters, match_ids)
 skill_requests = st.builds(m.SkillRequest, cycles, names,
                            st.dictionaries(names, nums | ints | names, **small), st.none() | says)
 team_strategies = st.builds(m.TeamStrategy, cycles, sides, names, unums, cycles)

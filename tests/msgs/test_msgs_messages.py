@@ -72,6 +72,13 @@ def test_integers_are_accepted_as_floats_and_defaults_fill_in():
     assert percept.see.players[1].unum == 5 and percept.body.stamina == 7945.0
 
 
+def test_a_game_state_without_a_match_id_decodes_with_an_empty_one():
+    # what a simulator started by hand publishes, and one that predates the field: match ''
+    game = m.GameState.decode('{"v":1,"type":"GameState","cycle":1,"play_mode":"play_on","score_left":0,'
+                              '"score_right":0,"half":1,"team_size_left":1,"team_size_right":1}')
+    assert game.match == '' and m.GameState.decode(game.encode()) == game
+
+
 def test_out_of_range_commands_are_left_to_the_simulator():
     cmd = m.Command.decode('{"v":1,"type":"Command","cycle":0,"body":{"kind":"kick","power":1e6,"direction":-900}}')
     assert cmd.body == m.Kick(1e6, -900.0)
@@ -132,6 +139,8 @@ def test_decode_names_the_offending_field(mutate, field):
     ('{"v":1,"type":"SkillRequest","cycle":1,"skill":"go","args":{"x":false}}', 'args.x'),
     ('{"v":1,"type":"SimStats","cycles":1,"commands_received":0,"commands_applied":0,"late":0,'
      '"rejected":{"bad":-1},"waited_timeouts":0}', 'rejected.bad'),
+    ('{"v":1,"type":"GameState","cycle":1,"play_mode":"play_on","score_left":0,"score_right":0,"half":1,'
+     '"team_size_left":1,"team_size_right":1,"match":"a b"}', 'match'),
 ])
 def test_decode_rejects(text, field):
     cls = m.MESSAGES[json.loads(text)['type']] if text.startswith('{"v":1,"type":"') and text.endswith('}') \

@@ -18,8 +18,10 @@ from __future__ import annotations
 import json
 import math
 import os
+import secrets
 import shlex
 import time
+from collections import Counter
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
@@ -185,9 +187,10 @@ def _external(command: str, option: str, **fill) -> list[str]:
     return argv
 
 
-def plan(args, keys_dir: Path) -> list[tuple[str, list[str]]]:
+def plan(args, keys_dir: Path, match_id: str) -> list[tuple[str, list[str]]]:
     """(fully qualified node name, argv) of every process of the match. Each player's command key is
-    keys_dir/<side>-p<n>.key: the simulator refuses commands not signed with it."""
+    keys_dir/<side>-p<n>.key: the simulator refuses commands not signed with it. The simulator stamps
+    match_id on its /game, /world and /sim/stats, so il match takes only its own match's."""
     n = args.players
     captain = min(6, n)
 
@@ -206,7 +209,7 @@ def plan(args, keys_dir: Path) -> list[tuple[str, list[str]]]:
         'players_left': n, 'players_right': n, 'mode': args.mode, 'seed': args.seed,
         'half_time': args.half_time, 'max_cycles': args.cycles, 'wait_for_players': 2 * n,
         'wait_for_readers': readers, 'wait_for_observers': 1, 'start_delay': START_DELAY_S,
-        'command_timeout': args.command_timeout, 'keys_dir': str(keys_dir)}))]
+        'command_timeout': args.command_timeout, 'keys_dir': str(keys_dir), 'match_id': match_id}))]
     for s in teams:
         first = len(nodes)
         weights = {'weights_dir': s.weights} if s.weights else {}     # the nodes' default: the shipped weights
@@ -321,7 +324,8 @@ def run(args) -> int:
     # keys and node logs beside the match log, in a folder of this match's own (matches may share a folder)
     own = log_path.with_name(log_path.stem + '.run')
     keys_dir = own / 'keys'
-    planned = plan(args, keys_dir)       # every layer's flag checked before a file is made
+    match_id = secrets.token_hex(8)
+    planned = plan(args, keys_dir, match_id)       # every layer's flag checked before a file is made
     if args.render:
         output_folder(args.render.parent, '--render')      # drawn at the end: checked before the match
     output_folder(log_path.parent, '--log')
@@ -336,7 +340,7 @@ def run(args) -> int:
             raise KeyboardInterrupt
 
     node = Node('match')
-    state = {'game': None, 'last_cycle': -1, 'log_missing': 0}
+    state = {'game': None, 'last_cycle': -1, 'log_missing': 0, 'shared_from': None}
     decisions: dict[str, dict] = {}     # 'left/3' -> {'individual': ..., 'command': ...}
     strategy: dict[str, dict] = {}      # side -> latest TeamStrategy / CaptainDecision
 
@@ -348,9 +352,27 @@ def run(args) -> int:
     def keep(cls, topic, on):
         def callback(msg):
             value = rejections.decode(cls, msg, topic)
-            if value is not None:
+            if value is None:
+                return
+            if getattr(value, 'match', match_id) != match_id:        # a simulator's message, not this match's
+                foreign[topic] += 1
+                shared(f"a {topic} message of another match (match id {value.match or 'none'})")
+            else:
                 on(value)
         return callback
+
+    # Two matches on one domain. What another simulator publishes is not taken. Seen before this match's
+    # simulator starts, the other match was there first, and this simulator will not start beside it
+    # (contract.SHARED_DOMAIN_WAIT_S); seen in play, the other joined (or is a simulator started by hand):
+    # this match goes on, but its players may have taken the other's messages, so it is not its seed's own.
+    foreign = Counter()         # topic -> messages of another match's simulator, not taken
+
+    def shared(what: str):
+        if state['shared_from'] is None:
+            state['shared_from'] = max(state['last_cycle'], 0)
+            print(f'another match shares ROS_DOMAIN_ID={node.context.get_domain_id()} from cycle '
+                  f'{state["shared_from"]} ({what}): its messages are not taken, but the players of both may '
+                  "take each other's, so this match is not its seed's own (said once)", flush=True)
 
     restarted: dict[str, dict] = {}     # player key -> its restarted node's name, cycle it died, cycle it was up
     restarts: dict[str, int] = {}       # node name -> times it died
@@ -402,7 +424,9 @@ def run(args) -> int:
             # the simulator publishes every cycle; a reader that fell more than its 100 behind lost some
             state['log_missing'] += max(world.cycle - state['last_cycle'] - 1, 0)
             state['last_cycle'] = world.cycle
-            log.write({**world.to_dict(), 'strategy': dict(strategy), 'decisions': dict(decisions)})
+            record = world.to_dict()
+            del record['match']         # the log is the ground truth of one match: its digest is the match's
+            log.write({**record, 'strategy': dict(strategy), 'decisions': dict(decisions)})
 
     node.create_subscription(String, contract.GAME_TOPIC, keep(GameState, 'game', lambda g: state.update(game=g)),
                              topic_qos('game'))
@@ -460,7 +484,7 @@ def run(args) -> int:
             # now keeps it from playing while a node is not up, which would end in this script's error anyway
             node.create_subscription(String, contract.WORLD_TOPIC, keep(WorldState, 'world', on_world),
                                      topic_qos('world'))
-            t0, c0, last_print, last_check = time.monotonic(), None, 0.0, 0.0
+            t0, c0, last_print, last_check, last_graph_check = time.monotonic(), None, 0.0, 0.0, 0.0
             over = False            # the simulator has published its last cycle
             while True:
                 executor.spin_once(timeout_sec=0.05)
@@ -483,6 +507,10 @@ def run(args) -> int:
                 if not over:
                     report_dead()
                     note_restarted_up()
+                if now - last_graph_check >= 1.0:
+                    last_graph_check = now
+                    if node.count_publishers(contract.WORLD_TOPIC) > 1:
+                        shared(f'two simulators publish {contract.WORLD_TOPIC}')
                 if g is not None and now - last_print >= 2.0:
                     if c0 is None:
                         t0, c0 = now, g.cycle
@@ -496,6 +524,9 @@ def run(args) -> int:
                 interrupted()
             if log.failure:
                 raise CliError(log.failure)
+            if sim_process.popen.returncode == contract.SIM_EXIT_SHARED_DOMAIN:
+                raise CliError(f'the simulator did not start the match (exit code {contract.SIM_EXIT_SHARED_DOMAIN}); '
+                               'last lines:\n' + ''.join(sim_process.tail(5)))
             if sim_process.popen.returncode != 0:
                 print(f'the simulator exited with code {sim_process.popen.returncode}; last lines:\n'
                       + ''.join(sim_process.tail(10)), flush=True)
@@ -530,6 +561,9 @@ def run(args) -> int:
             print(f'not reproducible from seed {args.seed}: waits ran out (a node stalled, hung or died), and a '
                   f'rerun may differ from the first of them on: '
                   + '; '.join(f'{name} {counts}' for name, counts in ran_out.items()), flush=True)
+        if state['shared_from'] is not None:
+            print(f'not reproducible from seed {args.seed}: another match shared the ROS domain from cycle '
+                  f'{state["shared_from"]} on (its messages not taken: {dict(foreign)})', flush=True)
         # an interrupted match's score is not a result: a line and an exit code (130, as a shell's) of its own
         head = 'interrupted: score' if was_interrupted else 'final score'
         print(f'{head} {g.score_left}:{g.score_right} after {g.cycle} cycles ({g.play_mode}); log {log.path}',
@@ -541,6 +575,7 @@ def run(args) -> int:
         if args.json:
             print(json.dumps({'score': [g.score_left, g.score_right], 'cycles': g.cycle, 'log': str(log.path),
                               'interrupted': was_interrupted, 'log_missing_cycles': missing,
+                              'shared_domain_from_cycle': state['shared_from'],
                               'inputs_without_messages': silent,
                               'waits_ran_out': ran_out}), flush=True)
         return 130 if was_interrupted else 0

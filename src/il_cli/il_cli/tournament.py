@@ -192,7 +192,8 @@ def play(pending: list, running: list, results: list, at_once: int, progress) ->
             result = match_result(job['out'].read_text(errors='replace'))
             code = job['proc'].returncode
             score = result['score'] if result is not None else None
-            reproducible = result is not None and not result.get('waits_ran_out')
+            reproducible = result is not None and not result.get('waits_ran_out') and \
+                result.get('shared_domain_from_cycle') is None
             results.append({'left': job['left'], 'right': job['right'], 'seed': job['seed'], 'score': score,
                             'reproducible': reproducible,
                             **{f'{side}_weights': job[f'{side}_weights'] for side in contract.SIDES}})

@@ -25,6 +25,7 @@ TAG_MAX_CHARS = 128
 SENDERS = ('referee',) + SIDES
 COUNT_KEYS = ('kick', 'dash', 'turn', 'catch', 'move', 'turn_neck', 'change_view', 'say')
 _PRINTABLE = re.compile(r'[ -~]+')
+MATCH_ID = re.compile(r'[0-9A-Za-z_-]{0,32}')      # the simulator's match_id parameter: '' or a token
 _SAY = re.compile(r"[ !#-'*-~]+")  # printable ASCII without " ( ), which the server's parser would split on
 _HEX = re.compile(r'[0-9a-f]+')
 
@@ -103,6 +104,11 @@ def _int(v, p, lo=0, hi=INT_MAX) -> int:
     if v < lo or v > hi:
         raise ContractError(p, f'{_show(v)} is outside {lo}..{hi}')
     return v
+
+
+def _match_id(v, p) -> str:
+    """The simulator's match_id parameter, stamped on what it publishes for loggers: '' when none was given."""
+    return _str(v, p, pattern=MATCH_ID)
 
 
 def _bool(v, p) -> bool:
@@ -433,6 +439,7 @@ class GameState(_Message):
     half: int  # 1, 2, then extra halves
     team_size_left: int
     team_size_right: int
+    match: str = ''  # the simulator's match_id: a logger tells its own match from another on the domain
 
     @classmethod
     def from_dict(cls, d, path: str = ''):
@@ -440,7 +447,7 @@ class GameState(_Message):
         return cls(cycle=r('cycle', _int), play_mode=r('play_mode', _str, choices=PLAY_MODES),
                    score_left=r('score_left', _int), score_right=r('score_right', _int),
                    half=r('half', _int, lo=1), team_size_left=r('team_size_left', _int, hi=MAX_PLAYERS),
-                   team_size_right=r('team_size_right', _int, hi=MAX_PLAYERS))
+                   team_size_right=r('team_size_right', _int, hi=MAX_PLAYERS), match=r('match', _match_id))
 
 
 @dataclass(frozen=True)
@@ -483,13 +490,15 @@ class WorldState(_Message):
     score_right: int
     ball: BallTruth
     players: tuple[PlayerTruth, ...]
+    match: str = ''  # as GameState's
 
     @classmethod
     def from_dict(cls, d, path: str = ''):
         r = _Fields(d, path, cls)
         return cls(cycle=r('cycle', _int), play_mode=r('play_mode', _str, choices=PLAY_MODES),
                    score_left=r('score_left', _int), score_right=r('score_right', _int),
-                   ball=r('ball', BallTruth.from_dict), players=r('players', _seq, PlayerTruth.from_dict))
+                   ball=r('ball', BallTruth.from_dict), players=r('players', _seq, PlayerTruth.from_dict),
+                   match=r('match', _match_id))
 
 
 @dataclass(frozen=True)
@@ -500,13 +509,14 @@ class SimStats(_Message):
     late: int  # commands that arrived after their cycle
     rejected: dict[str, int]  # reason -> count
     waited_timeouts: int  # cycles run without every command in, after the wait timed out
+    match: str = ''  # as GameState's
 
     @classmethod
     def from_dict(cls, d, path: str = ''):
         r = _Fields(d, path, cls)
         return cls(**{k: r(k, _int) for k in ('cycles', 'commands_received', 'commands_applied', 'late',
                                                'waited_timeouts')},
-                   rejected=r('rejected', _map, _int))
+                   rejected=r('rejected', _map, _int), match=r('match', _match_id))
 
 
 # ---- strategy layers ----

@@ -13,6 +13,7 @@ import sys
 import tempfile
 import time
 from collections import Counter
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +26,7 @@ from visualization_msgs.msg import MarkerArray
 
 from il_msgs_py import auth, contract, node_main
 from il_msgs_py.markers import clock_message, world_markers
-from il_msgs_py.messages import MAX_STR_CHARS, Command, ContractError, SimStats
+from il_msgs_py.messages import MATCH_ID, MAX_STR_CHARS, Command, ContractError, SimStats
 from il_msgs_py.qos import topic_qos
 from il_msgs_py.rejections import Rejections
 
@@ -47,6 +48,10 @@ AT_LEAST = {'seed': 0, 'half_time': 1, 'kick_off_wait': 0, 'max_cycles': 0, 'wai
 # many distinct fields get a reason of their own, the others share one
 MAX_MALFORMED_REASONS = Rejections.MAX_REASONS
 MALFORMED_OTHER = 'malformed:other'
+
+
+class SharedDomainError(RuntimeError):
+    """Another simulator publishes /game on this ROS domain: this one does not start its match."""
 
 
 def malformed_reason(field: str) -> str:
@@ -96,6 +101,7 @@ class SimNode(Node):
         self.declare_parameter('checkpoint', '')            # save the game here every checkpoint_period cycles
         self.declare_parameter('checkpoint_period', 100)
         self.declare_parameter('resume', False)             # start from the checkpoint file if there is one
+        self.declare_parameter('match_id', '')              # stamped on /game, /world, /sim/stats (il match's)
         g = lambda name: self.get_parameter(name).value  # noqa: E731
         n_left, n_right = int(g('players_left')), int(g('players_right'))
         if not (0 <= n_left <= 11 and 0 <= n_right <= 11 and n_left + n_right > 0):
@@ -109,6 +115,9 @@ class SimNode(Node):
         problems += [f'{n} must be finite, got {value[n]}' for n in value if value[n] == math.inf]
         if value['half_time'] > contract.MAX_HALF_TIME:
             problems.append(f'half_time must be at most {contract.MAX_HALF_TIME}, got {value["half_time"]}')
+        self.match_id = g('match_id')
+        if not MATCH_ID.fullmatch(self.match_id):
+            problems.append(f'match_id must be up to 32 letters, digits, - or _, got {self.match_id!r}')
         self.checkpoint = g('checkpoint')
         if self.checkpoint and (why := checkpoint_problem(self.checkpoint)):
             problems.append(why)
@@ -168,6 +177,7 @@ class SimNode(Node):
         self.logged = set()                         # (player, reason) already logged once
         self.connected: list[int] = []
         self.missing: set[int] = set()              # sync mode: players not waited for until they send again
+        self.shared_from: int | None = None         # cycle at which another simulator was first seen in play
         self.get_logger().info(
             f'{n_left} v {n_right}, {self.mode} mode, seed {g("seed")}, half_time {self.params.half_time}')
 
@@ -255,9 +265,9 @@ class SimNode(Node):
         for pub, percept in zip(self.percept_pubs, sim.percept_messages(0)):
             pub.publish(percept.encode())
         self.published_at = time.monotonic()
-        self.game_pub.publish(sim.game_state(0).encode())
+        self.game_pub.publish(replace(sim.game_state(0), match=self.match_id).encode())
         if cycle % self.world_period == 0:
-            self.world_pub.publish(sim.world_state(0).encode())
+            self.world_pub.publish(replace(sim.world_state(0), match=self.match_id).encode())
         if cycle % self.markers_period == 0:
             self.markers_pub.publish(world_markers(sim.world_state(0)))
 
@@ -273,7 +283,8 @@ class SimNode(Node):
         s = self.stats
         self.stats_pub.publish(SimStats(
             cycles=s['cycles'], commands_received=s['commands_received'], commands_applied=s['commands_applied'],
-            late=s['late'], rejected=dict(self.rejected), waited_timeouts=s['timeouts']).encode())
+            late=s['late'], rejected=dict(self.rejected), waited_timeouts=s['timeouts'],
+            match=self.match_id).encode())
 
     def save_checkpoint(self, cycle: int) -> None:
         """A checkpoint that cannot be written (a full disk, its folder removed) is a warning, counted: the
@@ -301,6 +312,28 @@ class SimNode(Node):
         both = [p for p in self.connected if self.percept_pubs[p].get_subscription_count() > 0]
         return len(both) >= self.wait_for_players and \
             self.world_pub.get_subscription_count() >= self.wait_for_observers
+
+    def other_simulators(self) -> int:
+        """How many other simulators publish /game on this ROS domain: another match's, whose players would
+        take this one's percepts and send it their commands, or a killed one the graph still lists."""
+        return self.count_publishers(contract.GAME_TOPIC) - 1
+
+    def wait_for_a_domain_of_its_own(self, executor, live) -> None:
+        """Before the first cycle: wait up to SHARED_DOMAIN_WAIT_S for every other simulator on the domain to go
+        (a killed one is listed until its lease runs out), else SharedDomainError."""
+        if not self.other_simulators():
+            return
+        domain = self.context.get_domain_id()
+        self.get_logger().warning(f'another simulator publishes {contract.GAME_TOPIC} on ROS_DOMAIN_ID={domain}: '
+                                  f'waiting up to {contract.SHARED_DOMAIN_WAIT_S:.0f} s for it to go')
+        end = time.monotonic() + contract.SHARED_DOMAIN_WAIT_S
+        while live() and self.other_simulators() and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.1)
+        if live() and self.other_simulators():
+            raise SharedDomainError(
+                f'another simulator publishes {contract.GAME_TOPIC} on ROS_DOMAIN_ID={domain}: another match is '
+                f'playing there, and the players of two matches on one domain take both simulators\' percepts. '
+                f'Start this one with another ROS_DOMAIN_ID')
 
     def percept_readers(self) -> int:
         return sum(pub.get_subscription_count() for pub in self.percept_pubs)
@@ -349,6 +382,7 @@ class SimNode(Node):
         end = time.monotonic() + self.start_delay
         while live() and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
+        self.wait_for_a_domain_of_its_own(executor, live)
         if not live():
             self.get_logger().info('stopped before the match started')
             return
@@ -398,6 +432,12 @@ class SimNode(Node):
             if cycle % 10 == 0:
                 self.refresh_connected()
                 self.publish_stats()
+                if self.shared_from is None and self.other_simulators():
+                    self.shared_from = cycle
+                    self.get_logger().warning(
+                        f'another simulator publishes {contract.GAME_TOPIC} on ROS_DOMAIN_ID='
+                        f'{self.context.get_domain_id()} at cycle {cycle}: its players and this match\'s may take '
+                        f'each other\'s percepts and skill requests (said once)')
             if self.checkpoint and cycle % self.checkpoint_period == 0:
                 self.save_checkpoint(cycle)
             self.publish()
@@ -437,6 +477,9 @@ def main(args=None) -> int:
             raise
         print(f'sim: bad parameter: {e}', file=sys.stderr)
         return 2
+    except SharedDomainError as e:
+        print(f'sim: {e}', file=sys.stderr)
+        return contract.SIM_EXIT_SHARED_DOMAIN
     except ExternalShutdownException:
         pass
     finally:
