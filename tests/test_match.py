@@ -335,9 +335,9 @@ def test_a_log_that_cannot_be_written_stops_the_match_with_one_line_and_keeps_th
 
 
 def test_a_second_match_on_the_domain_is_refused_and_the_first_takes_none_of_its_messages(tmp_path, ros_graph):
-    """One match a ROS domain: a second il match there stops before its first cycle (its simulator waits
-    contract.SHARED_DOMAIN_WAIT_S for the other one to go), and the first takes no /world or /game but its own
-    simulator's (their match id), so its score and log stay its own, but says that it was shared."""
+    """One match a ROS domain: a second il match there stops before its first cycle, and the first takes no
+    /world or /game but its own simulator's (their match id), so its score and log stay its own, but says that
+    it was shared."""
     from std_msgs.msg import String
 
     from il_msgs_py import contract
@@ -350,7 +350,8 @@ def test_a_second_match_on_the_domain_is_refused_and_the_first_takes_none_of_its
     second = il('--players', '1', '--log', str(tmp_path / 'second.jsonl'), env_domain=ros_graph.domain)
     out, _ = second.communicate(timeout=120)
     assert second.returncode == 2, out
-    assert 'the simulator did not start the match' in out and 'another match is playing there' in out, out
+    # the first match's /game came in before the second's first cycle: it stopped at once, its players soon gone
+    assert f'another match is playing on ROS_DOMAIN_ID={ros_graph.domain} (a game message of another match' in out
     assert 'final score' not in out and not (tmp_path / 'second.jsonl').read_text()
 
     # a simulator of another match (a foreign match id) that calls time over at 9:9: not taken for the first's

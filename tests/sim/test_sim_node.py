@@ -222,3 +222,27 @@ def test_malformed_commands_with_odd_keys_leave_sim_stats_decodable(ros_graph):
     assert len(keys) == MAX_MALFORMED_REASONS + 1
     assert stats.rejected[MALFORMED_OTHER] == len(junk) - MAX_MALFORMED_REASONS
     assert len(raw[-1]) < 8192
+
+
+@pytest.mark.timeout(90)
+def test_a_simulator_does_not_start_beside_another_and_the_one_in_play_says_it_once(ros_graph):
+    """Two simulators on one domain (e.g. one started by hand beside a match): the second, once its waits are
+    over, waits contract.SHARED_DOMAIN_WAIT_S for the first to go, then exits with SIM_EXIT_SHARED_DOMAIN having
+    played no cycle; the first, in play, logs a warning once and plays on."""
+    g = ros_graph
+    first = g.start('/sim', python_node('il_sim.node', 'sim', '', {
+        'players_left': 1, 'players_right': 0, 'mode': 'realtime', 'cycle_period': 0.05, 'max_cycles': 100000}))
+    stats = latest(g, contract.SIM_STATS_TOPIC, SimStats, 'sim_stats')
+    g.spin_until(lambda: 'sim_stats' in stats, what='the first simulator in play')
+    second = g.start('/sim_two', python_node('il_sim.node', 'sim', '', {
+        'players_left': 1, 'players_right': 0, 'start_delay': 2.0}))       # 2 s: time to discover the first
+    started = time.monotonic()
+    assert second.popen.wait(timeout=60) == contract.SIM_EXIT_SHARED_DOMAIN
+    assert time.monotonic() - started >= contract.SHARED_DOMAIN_WAIT_S
+    log = second.log_path.read_text()
+    assert f'sim: another simulator publishes /game on ROS_DOMAIN_ID={g.domain}: another match is playing' in log
+    assert 'Traceback' not in log and not re.search(r'ran \d+ cycles', log)     # no cycle played
+    assert first.popen.poll() is None
+    first.popen.send_signal(signal.SIGINT)
+    first.popen.wait(timeout=30)
+    assert first.log_path.read_text().count('another simulator publishes /game') == 1

@@ -334,13 +334,18 @@ def run(args) -> int:
     group = ProcessGroup(log_dir=own / 'logs')
     stop = node_main.init()
 
-    def interrupted():
+    node = Node('match')
+    state = {'game': None, 'last_cycle': -1, 'log_missing': 0, 'shared_from': None, 'taken_by': None}
+
+    def between_spins():
         # Ctrl-C sets `stop` (node_main.init): it is turned into KeyboardInterrupt here, between spins
         if stop.is_set():
             raise KeyboardInterrupt
-
-    node = Node('match')
-    state = {'game': None, 'last_cycle': -1, 'log_missing': 0, 'shared_from': None}
+        if state['taken_by'] is not None:
+            raise CliError(f'another match is playing on ROS_DOMAIN_ID={node.context.get_domain_id()} '
+                           f"({state['taken_by']}, before this match's first cycle): the players of two matches on "
+                           "one domain take both simulators' percepts. Start this one with another ROS_DOMAIN_ID "
+                           '(./run picks one from its PID when none is set)')
     decisions: dict[str, dict] = {}     # 'left/3' -> {'individual': ..., 'command': ...}
     strategy: dict[str, dict] = {}      # side -> latest TeamStrategy / CaptainDecision
 
@@ -361,15 +366,18 @@ def run(args) -> int:
                 on(value)
         return callback
 
-    # Two matches on one domain. What another simulator publishes is not taken. Seen before this match's
-    # simulator starts, the other match was there first, and this simulator will not start beside it
-    # (contract.SHARED_DOMAIN_WAIT_S); seen in play, the other joined (or is a simulator started by hand):
-    # this match goes on, but its players may have taken the other's messages, so it is not its seed's own.
+    # Two matches on one domain. What another simulator publishes is not taken. Received before this match's
+    # first cycle, it comes from a match that was there first: il match stops at once, before its players
+    # disturb that one for long (its simulator would not start beside the other either:
+    # contract.SHARED_DOMAIN_WAIT_S). Seen in play, the other joined (or is a simulator started by hand): this
+    # match goes on, but its players may have taken the other's messages, so it is not its seed's own.
     foreign = Counter()         # topic -> messages of another match's simulator, not taken
 
     def shared(what: str):
-        if state['shared_from'] is None:
-            state['shared_from'] = max(state['last_cycle'], 0)
+        if state['last_cycle'] < 0:
+            state['taken_by'] = state['taken_by'] or what
+        elif state['shared_from'] is None:
+            state['shared_from'] = state['last_cycle']
             print(f'another match shares ROS_DOMAIN_ID={node.context.get_domain_id()} from cycle '
                   f'{state["shared_from"]} ({what}): its messages are not taken, but the players of both may '
                   "take each other's, so this match is not its seed's own (said once)", flush=True)
@@ -478,7 +486,7 @@ def run(args) -> int:
                     print(f'waiting for nodes: {len(expected & up)}/{len(expected)} up', flush=True)
                     last_report = time.monotonic()
                 executor.spin_once(timeout_sec=0.1)
-                interrupted()
+                between_spins()
             print(f'all {len(expected)} nodes up', flush=True)
             # the simulator starts the match once /world has its observer (wait_for_observers): subscribing only
             # now keeps it from playing while a node is not up, which would end in this script's error anyway
@@ -488,7 +496,7 @@ def run(args) -> int:
             over = False            # the simulator has published its last cycle
             while True:
                 executor.spin_once(timeout_sec=0.05)
-                interrupted()
+                between_spins()
                 if log.failure:       # a match nobody can replay or score from its log is not worth playing on
                     raise CliError(log.failure)
                 now = time.monotonic()
@@ -507,7 +515,9 @@ def run(args) -> int:
                 if not over:
                     report_dead()
                     note_restarted_up()
-                if now - last_graph_check >= 1.0:
+                # in play, a simulator that joined the domain; before, one the graph lists may be a killed one
+                # that is still listed (its lease), which this match's simulator waits out
+                if state['last_cycle'] >= 0 and now - last_graph_check >= 1.0:
                     last_graph_check = now
                     if node.count_publishers(contract.WORLD_TOPIC) > 1:
                         shared(f'two simulators publish {contract.WORLD_TOPIC}')
@@ -521,7 +531,7 @@ def run(args) -> int:
             end = time.monotonic() + 0.5          # drain what the simulator published last
             while time.monotonic() < end:
                 executor.spin_once(timeout_sec=0.05)
-                interrupted()
+                between_spins()
             if log.failure:
                 raise CliError(log.failure)
             if sim_process.popen.returncode == contract.SIM_EXIT_SHARED_DOMAIN:
