@@ -349,7 +349,7 @@ def test_a_second_match_on_the_domain_is_refused_and_the_first_takes_none_of_its
     read_until(first, 'cycles/s')
     second = il('--players', '1', '--log', str(tmp_path / 'second.jsonl'), env_domain=ros_graph.domain)
     out, _ = second.communicate(timeout=120)
-    assert second.returncode == 2, out
+    assert second.returncode == contract.EXIT_DOMAIN_TAKEN, out
     # the first match's /game came in before the second's first cycle: it stopped at once, its players soon gone
     assert f'another match is playing on ROS_DOMAIN_ID={ros_graph.domain} (a game message of another match' in out
     assert 'final score' not in out and not (tmp_path / 'second.jsonl').read_text()

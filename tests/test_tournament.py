@@ -37,6 +37,31 @@ def test_two_matches_at_once_in_domains_of_their_own(tmp_path):
         assert (tmp_path / 'random-vs-chase' / f'seed{seed}.jsonl').stat().st_size > 0
 
 
+def test_a_match_that_finds_its_domain_held_by_another_match_is_played_on_the_next(tmp_path):
+    held, free, own = fresh_domain(), fresh_domain(), fresh_domain()
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    other = subprocess.Popen([sys.executable, '-m', 'il_cli.main', 'match', '--players', '1', '--half-time',
+                              '100000', '--log', str(tmp_path / 'other.jsonl')], env=dict(env, ROS_DOMAIN_ID=str(held)),
+                             text=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True)
+    try:
+        for line in other.stdout:
+            if 'cycles/s' in line:                  # in play: its /game is there for a newcomer to find
+                break
+        out = subprocess.run([sys.executable, '-m', 'il_cli.main', 'tournament', '--pairings', 'random:chase',
+                              '--matches', '2', '--players', '1', '--half-time', '30', '--jobs', '1', '--json',
+                              '--domains', f'{held},{free}', '--out', str(tmp_path / 't')],
+                             env=dict(env, ROS_DOMAIN_ID=str(own)), capture_output=True, text=True, timeout=150)
+        assert other.poll() is None                 # the match there played on
+    finally:
+        os.killpg(other.pid, signal.SIGINT)
+        other.communicate(timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stderr.count(f'ROS_DOMAIN_ID={held} is held by another match') == 1, out.stderr
+    assert re.findall(r'on ROS_DOMAIN_ID=(\d+)', out.stderr) == [str(held), str(free), str(free)], out.stderr
+    row = json.loads(out.stdout.strip().splitlines()[-1])['random:chase']
+    assert (row['played'], row['failed'], row['not_reproducible']) == (2, 0, 0)
+
+
 def test_ctrl_c_stops_the_running_match_and_every_node_it_started(tmp_path):
     # started with SIGINT ignored, as a script's background job is (`il tournament ... &`): where Python then
     # installs no KeyboardInterrupt handler, il must still answer SIGINT (it ran both matches to the end)

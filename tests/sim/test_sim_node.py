@@ -227,7 +227,7 @@ def test_malformed_commands_with_odd_keys_leave_sim_stats_decodable(ros_graph):
 @pytest.mark.timeout(90)
 def test_a_simulator_does_not_start_beside_another_and_the_one_in_play_says_it_once(ros_graph):
     """Two simulators on one domain (e.g. one started by hand beside a match): the second, once its waits are
-    over, waits contract.SHARED_DOMAIN_WAIT_S for the first to go, then exits with SIM_EXIT_SHARED_DOMAIN having
+    over, waits contract.SHARED_DOMAIN_WAIT_S for the first to go, then exits with EXIT_DOMAIN_TAKEN having
     played no cycle; the first, in play, logs a warning once and plays on."""
     g = ros_graph
     first = g.start('/sim', python_node('il_sim.node', 'sim', '', {
@@ -237,7 +237,7 @@ def test_a_simulator_does_not_start_beside_another_and_the_one_in_play_says_it_o
     second = g.start('/sim_two', python_node('il_sim.node', 'sim', '', {
         'players_left': 1, 'players_right': 0, 'start_delay': 2.0}))       # 2 s: time to discover the first
     started = time.monotonic()
-    assert second.popen.wait(timeout=60) == contract.SIM_EXIT_SHARED_DOMAIN
+    assert second.popen.wait(timeout=60) == contract.EXIT_DOMAIN_TAKEN
     assert time.monotonic() - started >= contract.SHARED_DOMAIN_WAIT_S
     log = second.log_path.read_text()
     assert f'sim: another simulator publishes /game on ROS_DOMAIN_ID={g.domain}: another match is playing' in log

@@ -19,7 +19,13 @@ DISCOVERY_RANGES = ('LOCALHOST', 'SUBNET', 'OFF', 'SYSTEM_DEFAULT')
 
 
 class CliError(Exception):
-    """A user error: printed as one line, exit code 2, no traceback."""
+    """A user error: printed as one line, exit code 2 (or the class's exit_code), no traceback."""
+    exit_code = 2
+
+
+class DomainTaken(CliError):
+    """Another match holds the ROS domain: il match played nothing (il tournament tries another domain)."""
+    exit_code = contract.EXIT_DOMAIN_TAKEN
 
 
 def output_folder(path, flag: str) -> Path:
@@ -96,7 +102,7 @@ def main(argv=None) -> int:
         return int(args.run(args) or 0)
     except (CliError, WeightsError, FormationError) as e:
         print(f'il {args.command}: error: {e}', file=sys.stderr)
-        return 2
+        return getattr(e, 'exit_code', 2)
     except KeyboardInterrupt:          # il match and il tournament say what they stopped and return 130 themselves
         pass
     # said once the interrupted frames are gone, so that after any progress bar they held, which closes then

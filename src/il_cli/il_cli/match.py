@@ -29,7 +29,7 @@ from pathlib import Path
 from il_individual import formations
 from il_msgs_py import auth, contract
 
-from .main import CliError, output_folder, seed_flag
+from .main import CliError, DomainTaken, output_folder, seed_flag
 from .processes import ProcessGroup, python_node
 
 # Built-in teams: an implementation per layer.
@@ -342,7 +342,7 @@ def run(args) -> int:
         if stop.is_set():
             raise KeyboardInterrupt
         if state['taken_by'] is not None:
-            raise CliError(f'another match is playing on ROS_DOMAIN_ID={node.context.get_domain_id()} '
+            raise DomainTaken(f'another match is playing on ROS_DOMAIN_ID={node.context.get_domain_id()} '
                            f"({state['taken_by']}, before this match's first cycle): the players of two matches on "
                            "one domain take both simulators' percepts. Start this one with another ROS_DOMAIN_ID "
                            '(./run picks one from its PID when none is set)')
@@ -534,8 +534,8 @@ def run(args) -> int:
                 between_spins()
             if log.failure:
                 raise CliError(log.failure)
-            if sim_process.popen.returncode == contract.SIM_EXIT_SHARED_DOMAIN:
-                raise CliError(f'the simulator did not start the match (exit code {contract.SIM_EXIT_SHARED_DOMAIN}); '
+            if sim_process.popen.returncode == contract.EXIT_DOMAIN_TAKEN:
+                raise DomainTaken(f'the simulator did not start the match (exit code {contract.EXIT_DOMAIN_TAKEN}); '
                                'last lines:\n' + ''.join(sim_process.tail(5)))
             if sim_process.popen.returncode != 0:
                 print(f'the simulator exited with code {sim_process.popen.returncode}; last lines:\n'

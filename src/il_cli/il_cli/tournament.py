@@ -6,6 +6,7 @@ seed + 1, ...
 """
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import os
@@ -32,6 +33,9 @@ def add_parser(sub) -> None:
                    help="a pairing's matches have seeds SEED, SEED+1, ... (default 0)")
     p.add_argument('--jobs', type=int, default=max(1, (os.cpu_count() or 2) // 2),
                    help='matches at once (default: half the cores)')
+    p.add_argument('--domains', type=domains_flag, default=contract.SAFE_DOMAINS, metavar='LIST',
+                   help='ROS_DOMAIN_IDs the matches may take, e.g. 20-40,215 (default 1-100,215-231); one that '
+                        'another match holds is left for the next')
     p.add_argument('--out', type=Path, default=Path('runs/tournament'),
                    help='match logs go here (default runs/tournament)')
     for side in contract.SIDES:
@@ -39,6 +43,27 @@ def add_parser(sub) -> None:
                        help=f"every {side} team's learned layers from this folder (il match --{side}-weights)")
     p.add_argument('--json', action='store_true', help='print the table as one JSON line')
     p.set_defaults(run=run)
+
+
+def domains_flag(text: str) -> tuple[int, ...]:
+    """argparse type of --domains: comma-separated ROS_DOMAIN_IDs and ranges A-B, each one of
+    contract.SAFE_DOMAINS (the domains whose DDS ports stay out of the ephemeral range)."""
+    domains: list[int] = []
+    for item in text.split(','):
+        low, dash, high = item.strip().partition('-')
+        try:
+            ids = range(int(low), int(high) + 1) if dash else (int(low),)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'not a ROS_DOMAIN_ID or a range A-B: {item!r}') from None
+        for d in ids:
+            if d not in contract.SAFE_DOMAINS:
+                raise argparse.ArgumentTypeError(f'{d} is not one of 1-100, 215-231 (the domains whose DDS ports '
+                                                 'stay out of the ephemeral range)')
+            if d not in domains:
+                domains.append(d)
+    if not domains:
+        raise argparse.ArgumentTypeError(f'no domain in {text!r}')
+    return tuple(domains)
 
 
 def pairings(text: str) -> list[tuple[str, str]]:
@@ -125,9 +150,10 @@ def matches(args) -> list[dict]:
 
 
 def run(args) -> int:
-    if not 1 <= args.jobs < len(contract.SAFE_DOMAINS):
-        raise CliError(f'--jobs must be 1..{len(contract.SAFE_DOMAINS) - 1} (a domain for each match at once), '
-                       f'got {args.jobs}')
+    domains = [str(d) for d in args.domains if str(d) != os.environ.get('ROS_DOMAIN_ID')]   # not the tournament's
+    if not 1 <= args.jobs <= len(domains):
+        raise CliError(f'--jobs must be 1..{len(domains)} (a domain of --domains for each match at once, less the '
+                       f'tournament\'s own), got {args.jobs}')
     if args.matches < 1 or not 1 <= args.players <= contract.MAX_PLAYERS or \
             not 1 <= args.half_time <= contract.MAX_HALF_TIME:
         raise CliError(f'--matches must be at least 1, --players 1..{contract.MAX_PLAYERS} and --half-time '
@@ -137,7 +163,7 @@ def run(args) -> int:
     progress = sys.stderr if args.json else sys.stdout
     results, running = [], []
     try:
-        play(list(jobs), running, results, args.jobs, progress)
+        play(list(jobs), running, results, args.jobs, domains, progress)
     except KeyboardInterrupt:
         # each match runs in a session of its own, so a terminal's Ctrl-C reaches this process alone: pass it on
         # once to each running match (il match then stops every node it started; a second SIGINT while it does
@@ -168,16 +194,26 @@ def run(args) -> int:
     return 130 if interrupted else 0
 
 
-def play(pending: list, running: list, results: list, at_once: int, progress) -> None:
-    """Start the pending matches, at most `at_once` at a time, each in a domain of its own, until all have
-    finished; `running` and `results` are kept up to date (the caller stops what is running on Ctrl-C)."""
+def play(pending: list, running: list, results: list, at_once: int, domains: list[str], progress) -> None:
+    """Start the pending matches, at most `at_once` at a time, each in a domain of its own from `domains`, until
+    all have finished; `running` and `results` are kept up to date (the caller stops what is running on
+    Ctrl-C). A match that finds its domain held by another match (il match's exit code EXIT_DOMAIN_TAKEN: it
+    played nothing) is started again on another, and that domain is not taken again."""
     total, start = len(pending), time.monotonic()
+    held = set()                # domains another match was found on
+
+    def free() -> str | None:
+        taken = held | {j['domain'] for j in running}
+        return next((d for d in domains if d not in taken), None)
+
     while pending or running:
-        while pending and len(running) < at_once:
+        if pending and not running and free() is None:
+            raise CliError(f'every domain of --domains is held by another match ({", ".join(sorted(held, key=int))}): '
+                           f'{len(pending)} match(es) not played')
+        while pending and len(running) < at_once and free() is not None:
             job = pending.pop(0)
             job['log'].parent.mkdir(parents=True, exist_ok=True)
-            taken = {os.environ.get('ROS_DOMAIN_ID')} | {j['domain'] for j in running}
-            job['domain'] = next(str(d) for d in contract.SAFE_DOMAINS if str(d) not in taken)
+            job['domain'] = free()
             # its output to a file, not a pipe read at the end: a long match's progress lines would fill a pipe
             with open(job['out'], 'w') as out:
                 job['proc'] = subprocess.Popen(job['argv'], env=dict(os.environ, ROS_DOMAIN_ID=job['domain']),
@@ -189,8 +225,14 @@ def play(pending: list, running: list, results: list, at_once: int, progress) ->
             if job['proc'].poll() is None:
                 continue
             running.remove(job)
-            result = match_result(job['out'].read_text(errors='replace'))
             code = job['proc'].returncode
+            if code == contract.EXIT_DOMAIN_TAKEN:
+                held.add(job['domain'])
+                pending.insert(0, job)
+                print(f"ROS_DOMAIN_ID={job['domain']} is held by another match: {job['left']} v {job['right']} seed "
+                      f"{job['seed']} again on another domain", file=progress, flush=True)
+                continue
+            result = match_result(job['out'].read_text(errors='replace'))
             score = result['score'] if result is not None else None
             reproducible = result is not None and not result.get('waits_ran_out') and \
                 result.get('shared_domain_from_cycle') is None

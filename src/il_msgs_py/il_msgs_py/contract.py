@@ -51,9 +51,9 @@ REALTIME_INPUT_TIMEOUT_S = 0.04
 # One match a ROS domain: a second simulator on it would send its percepts to the same player topics and take the
 # same players' commands. The simulator waits SHARED_DOMAIN_WAIT_S before its first cycle for another one that
 # publishes /game to go (a killed process stays in the graph until its lease in fastdds_profile.xml, 10 s, runs
-# out), and else exits with SIM_EXIT_SHARED_DOMAIN; il match waits as long, then refuses, when it sees two.
+# out), and else exits with EXIT_DOMAIN_TAKEN, as il match does when another match holds its domain.
 SHARED_DOMAIN_WAIT_S = 12.0
-SIM_EXIT_SHARED_DOMAIN = 3
+EXIT_DOMAIN_TAKEN = 3
 
 # the simulator's modes, which its player nodes are told too: sync (a cycle when every command is in) | realtime
 MODES = ('sync', 'realtime')

@@ -479,7 +479,7 @@ def main(args=None) -> int:
         return 2
     except SharedDomainError as e:
         print(f'sim: {e}', file=sys.stderr)
-        return contract.SIM_EXIT_SHARED_DOMAIN
+        return contract.EXIT_DOMAIN_TAKEN
     except ExternalShutdownException:
         pass
     finally:
