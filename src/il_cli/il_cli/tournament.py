@@ -1,8 +1,8 @@
 """`il tournament`: many matches between team configurations, several at once, with a results table.
 
 Each match is an `il match` of its own (its own processes and its own ROS_DOMAIN_ID, one that no other match
-running at the same time has, nor the tournament's own, from contract.SAFE_DOMAINS), with seeds seed,
-seed + 1, ...
+running at the same time has, nor the tournament's own, nor one found held by another match, from --domains:
+by default contract.SAFE_DOMAINS), with seeds seed, seed + 1, ...
 """
 from __future__ import annotations
 
@@ -97,7 +97,8 @@ def match_result(output: str) -> dict | None:
 def table(results: list[dict]) -> dict:
     """Per pairing: wins, draws, losses (of the left team), goals for and against, mean goal difference with
     a 95% interval (normal approximation), how many of the matches played are not their seed's own (a wait
-    for a command or an input ran out: a rerun of the tournament may differ there), and the folder each
+    for a command or an input ran out, or another match shared the domain: a rerun of the tournament may
+    differ there), and the folder each
     side's learned layers came from (left_weights, right_weights: None for the shipped ones)."""
     rows = {}
     for r in results:
