@@ -177,7 +177,7 @@ class SimNode(Node):
         self.logged = set()                         # (player, reason) already logged once
         self.connected: list[int] = []
         self.missing: set[int] = set()              # sync mode: players not waited for until they send again
-        self.shared_from: int | None = None         # cycle at which another simulator was first seen in play
+        self.another_seen = False                   # another simulator seen in play (warned once)
         self.get_logger().info(
             f'{n_left} v {n_right}, {self.mode} mode, seed {g("seed")}, half_time {self.params.half_time}')
 
@@ -432,8 +432,8 @@ class SimNode(Node):
             if cycle % 10 == 0:
                 self.refresh_connected()
                 self.publish_stats()
-                if self.shared_from is None and self.other_simulators():
-                    self.shared_from = cycle
+                if not self.another_seen and self.other_simulators():
+                    self.another_seen = True
                     self.get_logger().warning(
                         f'another simulator publishes {contract.GAME_TOPIC} on ROS_DOMAIN_ID='
                         f'{self.context.get_domain_id()} at cycle {cycle}: its players and this match\'s may take '
