@@ -343,9 +343,9 @@ def run(args) -> int:
             raise KeyboardInterrupt
         if state['taken_by'] is not None:
             raise DomainTaken(f'another match is playing on ROS_DOMAIN_ID={node.context.get_domain_id()} '
-                           f"({state['taken_by']}, before this match's first cycle): the players of two matches on "
-                           "one domain take both simulators' percepts. Start this one with another ROS_DOMAIN_ID "
-                           '(./run picks one from its PID when none is set)')
+                              f"({state['taken_by']}, before this match's first cycle): the players of two matches "
+                              "on one domain take both simulators' percepts. Start this one with another "
+                              'ROS_DOMAIN_ID (./run picks one from its PID when none is set)')
     decisions: dict[str, dict] = {}     # 'left/3' -> {'individual': ..., 'command': ...}
     strategy: dict[str, dict] = {}      # side -> latest TeamStrategy / CaptainDecision
 
@@ -536,7 +536,7 @@ def run(args) -> int:
                 raise CliError(log.failure)
             if sim_process.popen.returncode == contract.EXIT_DOMAIN_TAKEN:
                 raise DomainTaken(f'the simulator did not start the match (exit code {contract.EXIT_DOMAIN_TAKEN}); '
-                               'last lines:\n' + ''.join(sim_process.tail(5)))
+                                  'last lines:\n' + ''.join(sim_process.tail(5)))
             if sim_process.popen.returncode != 0:
                 print(f'the simulator exited with code {sim_process.popen.returncode}; last lines:\n'
                       + ''.join(sim_process.tail(10)), flush=True)
