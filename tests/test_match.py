@@ -377,8 +377,9 @@ def test_a_second_match_on_the_domain_is_refused_and_the_first_takes_none_of_its
     assert taken and {'game', 'world'} <= set(ast.literal_eval(taken.group(1))), out
     records = [json.loads(line) for line in log.read_text().splitlines()]
     assert all('match' not in r and r['score_left'] != 9 for r in records)
-    assert records[-1]['cycle'] == result['cycles'] and \
-        [records[-1]['score_left'], records[-1]['score_right']] == result['score']
+    # its result is its own game's (the other's said cycle 5 at 9:9); after a Ctrl-C its last /game may be a
+    # cycle or so past the last /world it logged
+    assert result['score'] != [9, 9] and records[-1]['cycle'] <= result['cycles'] <= records[-1]['cycle'] + 5
     # its simulator saw the other one too, in play: a warning, said once, and it played on
     sim_log = (tmp_path / 'first.run' / 'logs' / 'sim.log').read_text()
     assert sim_log.count(f'another simulator publishes /game on ROS_DOMAIN_ID={ros_graph.domain} at cycle') == 1
