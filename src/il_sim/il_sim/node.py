@@ -318,22 +318,24 @@ class SimNode(Node):
         take this one's percepts and send it their commands, or a killed one the graph still lists."""
         return self.count_publishers(contract.GAME_TOPIC) - 1
 
+    def another_simulator(self) -> str:
+        """The start of every line that says another simulator is on the domain."""
+        return f'another simulator publishes {contract.GAME_TOPIC} on ROS_DOMAIN_ID={self.context.get_domain_id()}'
+
     def wait_for_a_domain_of_its_own(self, executor, live) -> None:
         """Before the first cycle: wait up to SHARED_DOMAIN_WAIT_S for every other simulator on the domain to go
         (a killed one is listed until its lease runs out), else SharedDomainError."""
         if not self.other_simulators():
             return
-        domain = self.context.get_domain_id()
-        self.get_logger().warning(f'another simulator publishes {contract.GAME_TOPIC} on ROS_DOMAIN_ID={domain}: '
-                                  f'waiting up to {contract.SHARED_DOMAIN_WAIT_S:.0f} s for it to go')
+        self.get_logger().warning(f'{self.another_simulator()}: waiting up to {contract.SHARED_DOMAIN_WAIT_S:.0f} s '
+                                  'for it to go')
         end = time.monotonic() + contract.SHARED_DOMAIN_WAIT_S
         while live() and self.other_simulators() and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.1)
         if live() and self.other_simulators():
             raise SharedDomainError(
-                f'another simulator publishes {contract.GAME_TOPIC} on ROS_DOMAIN_ID={domain}: another match is '
-                f'playing there, and the players of two matches on one domain take both simulators\' percepts. '
-                f'Start this one with another ROS_DOMAIN_ID')
+                f'{self.another_simulator()}: another match is playing there, and the players of two matches on '
+                "one domain take both simulators' percepts. Start this one with another ROS_DOMAIN_ID")
 
     def percept_readers(self) -> int:
         return sum(pub.get_subscription_count() for pub in self.percept_pubs)
@@ -435,9 +437,8 @@ class SimNode(Node):
                 if not self.another_seen and self.other_simulators():
                     self.another_seen = True
                     self.get_logger().warning(
-                        f'another simulator publishes {contract.GAME_TOPIC} on ROS_DOMAIN_ID='
-                        f'{self.context.get_domain_id()} at cycle {cycle}: its players and this match\'s may take '
-                        f'each other\'s percepts and skill requests (said once)')
+                        f"{self.another_simulator()} at cycle {cycle}: its players and this match's may take each "
+                        "other's percepts and skill requests (said once)")
             if self.checkpoint and cycle % self.checkpoint_period == 0:
                 self.save_checkpoint(cycle)
             self.publish()
