@@ -349,6 +349,22 @@ def run(args) -> int:
     decisions: dict[str, dict] = {}     # 'left/3' -> {'individual': ..., 'command': ...}
     strategy: dict[str, dict] = {}      # side -> latest TeamStrategy / CaptainDecision
 
+    # Two matches on one domain. What another simulator publishes is not taken. Received before this match's
+    # first cycle, it comes from a match that was there first: il match stops at once, before its players
+    # disturb that one for long (its simulator would not start beside the other either:
+    # contract.SHARED_DOMAIN_WAIT_S). Seen in play, the other joined (or is a simulator started by hand): this
+    # match goes on, but its players may have taken the other's messages, so it is not its seed's own.
+    foreign = Counter()         # topic -> messages of another match's simulator, not taken
+
+    def shared(what: str):
+        if state['last_cycle'] < 0:
+            state['taken_by'] = state['taken_by'] or what
+        elif state['shared_from'] is None:
+            state['shared_from'] = state['last_cycle']
+            print(f'another match shares ROS_DOMAIN_ID={node.context.get_domain_id()} from cycle '
+                  f'{state["shared_from"]} ({what}): its messages are not taken, but the players of both may '
+                  "take each other's, so this match is not its seed's own (said once)", flush=True)
+
     # a malformed message is counted by reason and logged the first time (a flood of them once filled the pipe
     # to a caller that reads il match's output only at the end: il match blocked writing, its /world reader's
     # last 100 messages moved on without it, and the log lost every cycle of the flood)
@@ -365,22 +381,6 @@ def run(args) -> int:
             else:
                 on(value)
         return callback
-
-    # Two matches on one domain. What another simulator publishes is not taken. Received before this match's
-    # first cycle, it comes from a match that was there first: il match stops at once, before its players
-    # disturb that one for long (its simulator would not start beside the other either:
-    # contract.SHARED_DOMAIN_WAIT_S). Seen in play, the other joined (or is a simulator started by hand): this
-    # match goes on, but its players may have taken the other's messages, so it is not its seed's own.
-    foreign = Counter()         # topic -> messages of another match's simulator, not taken
-
-    def shared(what: str):
-        if state['last_cycle'] < 0:
-            state['taken_by'] = state['taken_by'] or what
-        elif state['shared_from'] is None:
-            state['shared_from'] = state['last_cycle']
-            print(f'another match shares ROS_DOMAIN_ID={node.context.get_domain_id()} from cycle '
-                  f'{state["shared_from"]} ({what}): its messages are not taken, but the players of both may '
-                  "take each other's, so this match is not its seed's own (said once)", flush=True)
 
     restarted: dict[str, dict] = {}     # player key -> its restarted node's name, cycle it died, cycle it was up
     restarts: dict[str, int] = {}       # node name -> times it died
