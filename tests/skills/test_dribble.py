@@ -65,7 +65,7 @@ def test_tiny_training_beats_random(trained):
 
 
 def _game(opp_dist=12.0):
-    game = T.Dribbling(1, 3, T.Config(), T.load_interceptor()[0], lambda b, s, wm: 2)
+    game = T.Dribbling(1, 3, T.Config(), T.learned_intercept()[0], lambda b, s, wm: 2)
     game.reset(0, (-20.0, 0.0, 0.0, -20.0 + opp_dist, 2.0, 180.0))
     a = game.arena
     for _ in range(3):
@@ -135,15 +135,15 @@ def test_weights_errors(tmp_path, trained):
 
 def test_the_opponent_runs_the_lower_dir_intercept_when_it_is_there_else_the_shipped_one(tmp_path):
     shipped = nets.default_path('intercept')
-    _, desc = T.load_interceptor(tmp_path)              # no intercept weights there: the shipped ones
+    _, desc = T.learned_intercept(tmp_path)              # no intercept weights there: the shipped ones
     assert desc == f'learned intercept, {paths.fingerprint(shipped)}'
     mine = tmp_path / 'intercept.npz'
     shutil.copyfile(shipped, mine)
-    opp, desc = T.load_interceptor(tmp_path)
+    opp, desc = T.learned_intercept(tmp_path)
     assert desc == f'learned intercept, {paths.fingerprint(mine)}' and opp.name == 'intercept'
     mine.write_bytes(b'not a weights file')             # corrupt: an error naming it, never a stand-in
     with pytest.raises(nets.WeightsError, match='intercept.npz'):
-        T.load_interceptor(tmp_path)
+        T.learned_intercept(tmp_path)
 
 
 @pytest.mark.slow

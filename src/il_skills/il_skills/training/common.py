@@ -15,6 +15,7 @@ from tqdm import tqdm
 
 from il_msgs_py import paths
 
+from .. import nets
 from ..nets import MLP
 
 
@@ -114,6 +115,15 @@ def evaluated_lower_dir(weights_dir, lower_dir=None) -> str:
     """The lower layers an evaluation runs: lower_dir when given, else those of the folder evaluated (weights_dir;
     None: the shipped ones), each file by nets.lower_file's rule."""
     return str(weights_dir or '') if lower_dir is None else str(lower_dir)
+
+
+def learned_intercept(lower_dir=''):
+    """(the learned intercept skill, 'learned intercept, <file's fingerprint>'), as the frozen opponents and
+    goalies of the skill trainings run it: lower_dir's intercept.npz when it is there, else the shipped one
+    (nets.lower_file); WeightsError naming the file when it is corrupt, never a stand-in."""
+    from ..skills import intercept
+    file = nets.lower_file(lower_dir, f'{intercept.NAME}.npz', nets.WEIGHTS_DIR)
+    return intercept.load(file.parent), f'learned intercept, {paths.fingerprint(file)}'
 
 
 def lower_dir_problem(cfg) -> str | None:

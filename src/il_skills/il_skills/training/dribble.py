@@ -54,16 +54,14 @@ from pathlib import Path
 
 import numpy as np
 
-from il_msgs_py import paths
 from il_sim.core.state import PLAY_MODE
 
 from .. import nets
 from ..skills import dribble as skill
-from ..skills import intercept
 from ..world_model import WorldModel
 from .arena import Arena
-from .common import (LOWER_DIR_HELP, Hyperparameters, config_json, evaluated_lower_dir, hp, lower_dir_problem,
-                     ordered, progress, rounded, seed_everything, writable_dir, write_metrics)
+from .common import (LOWER_DIR_HELP, Hyperparameters, config_json, evaluated_lower_dir, hp, learned_intercept,
+                     lower_dir_problem, ordered, progress, rounded, seed_everything, writable_dir, write_metrics)
 
 D, O = 0, 1                     # player indices: the dribbler (left 1), the opponent (right 1)
 N_ACTIONS = len(skill.ACTIONS)
@@ -114,13 +112,6 @@ class Config(Hyperparameters):
 
 # ---------------------------------------------------------------------------------------------------------
 # the opponent
-
-def load_interceptor(lower_dir=''):
-    """(skill, description): the learned intercept skill, with lower_dir's intercept.npz when it is there,
-    else the shipped one (nets.lower_file); WeightsError naming the file when it is corrupt."""
-    file = nets.lower_file(lower_dir, f'{intercept.NAME}.npz', nets.WEIGHTS_DIR)
-    return intercept.load(file.parent), f'learned intercept, {paths.fingerprint(file)}'
-
 
 # ---------------------------------------------------------------------------------------------------------
 # situations and episodes
@@ -302,7 +293,7 @@ def train(cfg: Config) -> dict:
     writable_dir(cfg.out)
     rng = seed_everything(cfg.seed)
     t0 = time.time()
-    opponent, opponent_desc = load_interceptor(cfg.lower_dir)
+    opponent, opponent_desc = learned_intercept(cfg.lower_dir)
     learner = Learner(cfg, rng)
     game = Dribbling(cfg.batch, cfg.seed, cfg, opponent, learner.choose, learner.learn)
     situations = np.random.default_rng(cfg.seed + 1)
@@ -427,7 +418,7 @@ def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = 
     cfg = Config(**{k: v for k, v in cfg_meta.items() if k in Config.__dataclass_fields__
                     and k not in ('out', 'lower_dir')})
     episodes = episodes or cfg.eval_episodes
-    opponent, opponent_desc = load_interceptor(lower_dir)
+    opponent, opponent_desc = learned_intercept(lower_dir)
     rng = np.random.default_rng(seed)
     situations = [sample_situation(rng, cfg) for _ in range(episodes)]
     rand = np.random.default_rng(seed + 1)

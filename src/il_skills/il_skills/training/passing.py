@@ -41,15 +41,15 @@ from pathlib import Path
 
 import numpy as np
 
-from il_msgs_py import paths
 from il_msgs_py.messages import Command
 
 from .. import motion, nets
 from ..skills import base
 from ..skills import passing as skill
 from .arena import Arena
-from .common import (LOWER_DIR_HELP, Hyperparameters, config_json, evaluated_lower_dir, hp, lower_dir_problem,
-                     plot_curves, progress, seed_everything, train_mlp, wilson, writable_dir, write_metrics)
+from .common import (LOWER_DIR_HELP, Hyperparameters, config_json, evaluated_lower_dir, hp, learned_intercept,
+                     lower_dir_problem, plot_curves, progress, seed_everything, train_mlp, wilson, writable_dir,
+                     write_metrics)
 from il_sim.core.params import NoiseConfig
 from il_sim.core.state import PLAY_MODE
 
@@ -107,15 +107,12 @@ class AnalyticIntercept:
 
 def intercept_policy(kind: str = 'learned', lower_dir=''):
     """(policy object with act(wm, args), description). 'learned': the intercept skill with lower_dir's
-    intercept.npz when it is there, else the shipped one (nets.lower_file)."""
+    intercept.npz when it is there, else the shipped one (common.learned_intercept)."""
     if kind == 'analytic':
         return AnalyticIntercept(), 'analytic stand-in (motion.interception_point + go_to)'
     if kind != 'learned':
         raise ValueError(f"intercept must be 'learned' or 'analytic', got {kind!r}")
-    from ..skills import intercept
-    file = nets.lower_file(lower_dir, f'{intercept.NAME}.npz', nets.WEIGHTS_DIR)
-    policy = intercept.load(file.parent)   # WeightsError naming the file if it is corrupt
-    return policy, f'learned, {paths.fingerprint(file)}'
+    return learned_intercept(lower_dir)
 
 
 # ---------------------------------------------------------------------------------------------------------

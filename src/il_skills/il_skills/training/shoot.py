@@ -29,7 +29,6 @@ from pathlib import Path
 
 import numpy as np
 
-from il_msgs_py import paths
 from il_msgs_py.messages import Catch, Command
 from il_msgs_py.server_params import ServerParams
 from il_sim.core.state import LEFT, PLAY_MODE, RIGHT
@@ -39,9 +38,9 @@ from ..skills import intercept as intercept_skill
 from ..skills import shoot as skill
 from ..skills.base import hold
 from .arena import Arena
-from .common import (LOWER_DIR_HELP, Hyperparameters, config_json, evaluated_lower_dir, hp, lower_dir_problem,
-                     number_list, plot_curves, progress, seed_everything, train_mlp, wilson, writable_dir,
-                     write_metrics)
+from .common import (LOWER_DIR_HELP, Hyperparameters, config_json, evaluated_lower_dir, hp, learned_intercept,
+                     lower_dir_problem, number_list, plot_curves, progress, seed_everything, train_mlp, wilson,
+                     writable_dir, write_metrics)
 
 
 @dataclass
@@ -175,7 +174,7 @@ def try_aims(arena: Arena, goalie_net: nets.MLP, horizon: int) -> np.ndarray:
 
 def generate(cfg: Config, n: int, seed: int, desc: str, salt: int = 0):
     """Shooter features (N, F), the mirror signs (N,) and the outcomes per aim in the real order (N, K)."""
-    goalie_net = intercept_skill.Intercept.load(goalie_file(cfg.lower_dir).parent).net
+    goalie_net = learned_intercept(cfg.lower_dir)[0].net
     rng = np.random.default_rng(np.random.SeedSequence([seed, salt]))
     sit = sample_situations(rng, n, ServerParams())
     xs, signs, ys = [], [], []
@@ -208,11 +207,6 @@ def _rate(goals: np.ndarray) -> dict:
     return {'success': s, 'failure': n - s, 'rate': s / max(n, 1), 'rate_95': [lo, hi]}
 
 
-def goalie_file(lower_dir) -> Path:
-    """The intercept weights the goalie runs (nets.lower_file's rule)."""
-    return nets.lower_file(lower_dir, f'{intercept_skill.NAME}.npz', nets.WEIGHTS_DIR)
-
-
 def evaluate(seed: int = 0, episodes: int | None = None, weights_dir: Path | None = None,
              horizon: int = 40, warmup: int = 3, chunk: int = 100, lower_dir=None) -> dict:
     """Goal rate of the net's aim, the goal centre and a random aim on the same situations (every aim is
@@ -233,7 +227,7 @@ def evaluate(seed: int = 0, episodes: int | None = None, weights_dir: Path | Non
            'best_in_hindsight': _rate(y.max(1)),
            'per_aim_rate': {f'{a:g}': float(r) for a, r in zip(AIMS, y.mean(0))},
            'episodes': episodes, 'horizon': horizon, 'seed': seed,
-           'goalie_intercept_weights': paths.fingerprint(goalie_file(lower_dir))}
+           'goalie_intercept_weights': learned_intercept(lower_dir)[1]}
     return out
 
 
@@ -249,7 +243,7 @@ def train(cfg: Config) -> dict:
     hidden = tuple(int(h) for h in str(cfg.hidden).split(',') if h.strip())
     meta = {'name': skill.NAME, 'features': list(skill.FEATURES), 'aims': [float(a) for a in AIMS],
             'outputs': 'P(goal | aim k), aims in the mirrored frame (shooter at y >= 0)',
-            'goalie': f'learned intercept ({paths.fingerprint(goalie_file(cfg.lower_dir))}) + catch',
+            'goalie': learned_intercept(cfg.lower_dir)[1] + ' + catch',
             'trained_by': 'il_skills.training.shoot', 'seed': cfg.seed,
             'recreate': f'il train {skill.NAME}'}
     t1 = time.time()
