@@ -92,8 +92,11 @@ class Config(Hyperparameters):
                       'more than the formations differ by)', within='(0, 1]')
     gamma: float = hp(0.5, 'discount per decision (per 100 cycles): a formation is judged mostly by the next '
                        'few windows; a long horizon adds the noise of many windows', within='[0, 1]')
-    prior_visits: float = hp(50.0, "weight, in visits, of the ball band's Q-values in a state's (the back-off of "
-                             'rarely seen states; 0: the plain table)', within='[0, inf)')
+    prior_visits: float = hp(100_000.0, "weight, in visits, of the ball band's Q-values in a state's (the back-off "
+                             'of rarely seen states; 0: the plain table). 1e5, more than a run visits any state: '
+                             "every state plays its band's values, because at 360 matches the states' own "
+                             'estimates (weight 50) cost 0.24 goals a match over 300 evaluation matches',
+                             within='[0, inf)')
     band_prior_visits: float = hp(100.0, "weight, in visits, of a formation's overall Q-value in a ball band's "
                                   '(0: each band on its own)', within='[0, inf)')
     epsilon_start: float = hp(1.0, 'exploration rate of the first match', within='[0, 1]')
