@@ -172,9 +172,9 @@ def try_aims(arena: Arena, goalie_net: nets.MLP, horizon: int) -> np.ndarray:
     return (big.sim.world.score[:, LEFT] > start).astype(np.float32).reshape(arena.batch, K)
 
 
-def generate(cfg: Config, n: int, seed: int, desc: str, salt: int = 0):
-    """Shooter features (N, F), the mirror signs (N,) and the outcomes per aim in the real order (N, K)."""
-    goalie_net = learned_intercept(cfg.lower_dir)[0].net
+def generate(cfg: Config, goalie_net: nets.MLP, n: int, seed: int, desc: str, salt: int = 0):
+    """Shooter features (N, F), the mirror signs (N,) and the outcomes per aim in the real order (N, K), against
+    a goalie intercepting with goalie_net."""
     rng = np.random.default_rng(np.random.SeedSequence([seed, salt]))
     sit = sample_situations(rng, n, ServerParams())
     xs, signs, ys = [], [], []
@@ -216,7 +216,8 @@ def evaluate(seed: int = 0, episodes: int | None = None, weights_dir: Path | Non
     shooter = skill.Shoot.load(weights_dir)
     lower_dir = evaluated_lower_dir(weights_dir, lower_dir)
     cfg = Config(lower_dir=lower_dir, horizon=horizon, warmup=warmup, chunk=chunk)
-    x, signs, y = generate(cfg, episodes, seed, 'shoot evaluation', salt=1)
+    goalie, goalie_desc = learned_intercept(lower_dir)
+    x, signs, y = generate(cfg, goalie.net, episodes, seed, 'shoot evaluation', salt=1)
     p = shooter.net(x)
     p = np.where(signs[:, None] > 0, p, p[:, ::-1])
     rows = np.arange(len(y))
@@ -227,7 +228,7 @@ def evaluate(seed: int = 0, episodes: int | None = None, weights_dir: Path | Non
            'best_in_hindsight': _rate(y.max(1)),
            'per_aim_rate': {f'{a:g}': float(r) for a, r in zip(AIMS, y.mean(0))},
            'episodes': episodes, 'horizon': horizon, 'seed': seed,
-           'goalie_intercept_weights': learned_intercept(lower_dir)[1]}
+           'goalie_intercept_weights': goalie_desc}
     return out
 
 
@@ -237,13 +238,14 @@ def train(cfg: Config) -> dict:
     writable_dir(cfg.out)
     seed_everything(cfg.seed)
     t0 = time.time()
-    x, signs, y = generate(cfg, cfg.situations, cfg.seed, 'shoot trials')
+    goalie, goalie_desc = learned_intercept(cfg.lower_dir)
+    x, signs, y = generate(cfg, goalie.net, cfg.situations, cfg.seed, 'shoot trials')
     gen_s = time.time() - t0
     target = mirrored(y, signs)
     hidden = tuple(int(h) for h in str(cfg.hidden).split(',') if h.strip())
     meta = {'name': skill.NAME, 'features': list(skill.FEATURES), 'aims': [float(a) for a in AIMS],
             'outputs': 'P(goal | aim k), aims in the mirrored frame (shooter at y >= 0)',
-            'goalie': learned_intercept(cfg.lower_dir)[1] + ' + catch',
+            'goalie': goalie_desc + ' + catch',
             'trained_by': 'il_skills.training.shoot', 'seed': cfg.seed,
             'recreate': f'il train {skill.NAME}'}
     t1 = time.time()
