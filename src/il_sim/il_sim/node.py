@@ -266,10 +266,13 @@ class SimNode(Node):
             pub.publish(percept.encode())
         self.published_at = time.monotonic()
         self.game_pub.publish(replace(sim.game_state(0), match=self.match_id).encode())
-        if cycle % self.world_period == 0:
-            self.world_pub.publish(replace(sim.world_state(0), match=self.match_id).encode())
-        if cycle % self.markers_period == 0:
-            self.markers_pub.publish(world_markers(sim.world_state(0)))
+        world_due, markers_due = cycle % self.world_period == 0, cycle % self.markers_period == 0
+        if world_due or markers_due:
+            world = sim.world_state(0)          # built once for both
+            if world_due:
+                self.world_pub.publish(replace(world, match=self.match_id).encode())
+            if markers_due:
+                self.markers_pub.publish(world_markers(world))
 
     def late_summary(self) -> str:
         """Where the late commands came: spread over the match (slow players) or bunched in a few cycles
