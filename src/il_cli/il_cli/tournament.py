@@ -98,8 +98,8 @@ def table(results: list[dict]) -> dict:
     """Per pairing: wins, draws, losses (of the left team), goals for and against, mean goal difference with
     a 95% interval (normal approximation), how many of the matches played are not their seed's own (a wait
     for a command or an input ran out, or another match shared the domain: a rerun of the tournament may
-    differ there), and the folder each
-    side's learned layers came from (left_weights, right_weights: None for the shipped ones)."""
+    differ there), and the folder each side's learned layers came from (left_weights, right_weights: None for
+    the shipped ones)."""
     rows = {}
     for r in results:
         key = f"{r['left']}:{r['right']}"
