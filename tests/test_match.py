@@ -350,8 +350,10 @@ def test_a_second_match_on_the_domain_is_refused_and_the_first_takes_none_of_its
     second = il('--players', '1', '--log', str(tmp_path / 'second.jsonl'), env_domain=ros_graph.domain)
     out, _ = second.communicate(timeout=120)
     assert second.returncode == contract.EXIT_DOMAIN_TAKEN, out
-    # the first match's /game came in before the second's first cycle: it stopped at once, its players soon gone
-    assert f'another match is playing on ROS_DOMAIN_ID={ros_graph.domain} (a game message of another match' in out
+    # the first match's latched /game (or its /sim/stats, whichever came first: CI saw both) came in before the
+    # second's first cycle: it stopped at once, its players soon gone
+    assert re.search(rf'another match is playing on ROS_DOMAIN_ID={ros_graph.domain} \(a (game|sim_stats) message '
+                     'of another match', out), out
     assert 'final score' not in out and not (tmp_path / 'second.jsonl').read_text()
 
     # a simulator of another match (a foreign match id) that calls time over at 9:9: not taken for the first's
