@@ -4,7 +4,8 @@ Main test: a 3 v 3 world in play_on with hand-placed players doing scripted dash
 kicks (every noise on); every player's percept and command go into its own WorldModel, which is compared
 with the truth in that player's team frame (errors printed with -s). Then small scenarios: the mirrored
 frame of the right team, temporal decay and the remembered last opponent, dead reckoning without visuals,
-sightings without numbers, our own kick, collisions, a ball sensed behind, speed, and the import rule.
+sightings without numbers, our own kick, collisions, a ball sensed behind and one gone from near the player,
+speed, and the import rule.
 """
 import math
 import subprocess
@@ -387,6 +388,32 @@ def test_ball_behind_within_visible_distance():
     assert percept.see is not None and percept.see.ball is not None and not percept.see.ball.in_cone
     assert math.hypot(wm.ball.x + 22.0, wm.ball.y - 0.5) < 0.3
     assert not wm.kickable() and wm.cycles_since_ball_seen == 0
+
+
+def test_ball_and_player_gone_from_near_the_player_are_lost_at_the_next_visual():
+    """Within visible_distance the ball and players are sensed in every direction, so a visual without them
+    shows they are gone (an opponent took the ball away behind the player), not merely out of view."""
+    sim = idle_world(seed=9)
+    me = sim.world.index(LEFT, 1)
+    sim.place_player(LEFT, 1, -20.0, 0.0, 0.0)
+    sim.place_player(RIGHT, 2, -21.5, 1.0, 0.0)    # 1.8 m behind: outside the cone, sensed
+    sim.place_ball(-19.3, 0.0)                       # at the player's feet
+    wm = WorldModel('left', 1)
+    for _ in range(6):
+        step_with(sim, {})
+        wm.update(sim.percept_messages(0)[me])
+    assert wm.kickable() and wm.ball.conf > 0.5
+    assert any(math.hypot(t.x + 21.5, t.y - 1.0) < 0.5 for t in wm.players)    # team unknown out of the cone
+    sim.place_ball(-40.0, -10.0)                     # behind, 22 m away: out of the cone and out of reach
+    sim.place_player(RIGHT, 2, -30.0, 15.0, 0.0)
+    visuals = 0
+    while visuals < 1:
+        step_with(sim, {})
+        percept = sim.percept_messages(0)[me]
+        wm.update(percept)
+        visuals += percept.see is not None
+    assert percept.see.ball is None
+    assert wm.ball.conf == 0.0 and not any(math.hypot(t.x + 21.5, t.y - 1.0) < 3.0 for t in wm.players)
 
 
 def test_imports_only_numpy_stdlib_and_il_msgs_py():

@@ -28,7 +28,8 @@ sent in the previous cycle (the one the simulator carried out in the step that l
   the nearest compatible track within a gate that grows with the time since it was seen, else they start
   an anonymous track. Tracks are carried forward (players with a seen velocity pos += v, v *= player_decay;
   anonymous players keep still) with conf = decay ** (cycles since seen), and dropped below conf_floor, or
-  when a visual should have shown them (well inside the view cone) and did not.
+  when a visual should have shown them (well inside the view cone, or well within visible_distance, where
+  the ball and players are sensed in every direction) and did not.
 
 Only numpy, the standard library and il_msgs_py: it runs inside player nodes and in training.
 """
@@ -93,7 +94,7 @@ class SelfState:
 @dataclass(frozen=True)
 class BallState:
     """The ball, team frame, velocity in m/cycle. conf = decay ** (cycles since seen); 0 when a visual that
-    should have shown it (the model's ball well inside the view cone) did not."""
+    should have shown it (the model's ball well inside the view cone or well within visible_distance) did not."""
 
     x: float
     y: float
@@ -668,15 +669,16 @@ class WorldModel:
         if check:
             half = 0.5 * self.params.view_width({'narrow': 0, 'normal': 1, 'wide': 2}[self._view_width])
             face = self._body + self._neck
-            far = self.params.visible_distance + 1.0
+            near = self.params.visible_distance
             sd_self = math.sqrt(self._pos_var)
 
             def in_view(x, y, var):
                 dx, dy = x - self._x, y - self._y
                 d = math.hypot(dx, dy)
-                if d < far:
-                    return False
-                margin = 3.0 + math.sqrt(self._body_var) + _RAD * math.atan2(2.0 * (math.sqrt(var) + sd_self), d)
+                slack = 2.0 * (math.sqrt(var) + sd_self)
+                if d + slack < near:     # the ball and players this near are sensed all round, cone or not
+                    return True
+                margin = 3.0 + math.sqrt(self._body_var) + _RAD * math.atan2(slack, d)
                 return abs(normalize_angle(math.atan2(dy, dx) * _RAD - face)) < half - margin
         keep = []
         for t in self._tracks:
