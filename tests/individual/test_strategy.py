@@ -106,6 +106,17 @@ def test_return_home_or_hold():
     assert individual().decide(home, HALF).skill == 'hold'
 
 
+def test_goalie_catches_a_ball_in_reach_in_its_area_even_at_its_feet():
+    mate = [Thing(-30.0, 10.0, unum=2)]
+    for d in (0.8, 1.15):                             # kickable (<= 1.085 m) and just beyond, within 1.2 m
+        wm = FakeWorld(unum=1, me=Me(x=-50.0), ball=Thing(-50.0 + d, 0.0), teammates=mate)
+        assert individual().decide(wm, HALF).skill == 'catch'
+    outside = FakeWorld(unum=1, me=Me(x=-30.0), ball=Thing(-29.5, 0.0), teammates=mate)     # out of its area
+    assert individual().decide(outside, HALF).skill in ('pass', 'dribble')
+    field_player = FakeWorld(unum=2, me=Me(x=-50.0), ball=Thing(-49.5, 0.0), teammates=[Thing(-30.0, 10.0, unum=3)])
+    assert individual().decide(field_player, HALF).skill in ('pass', 'dribble')
+
+
 def test_set_up_before_kick_off_and_their_set_plays():
     wm = FakeWorld(unum=3, play_mode='before_kick_off', me=Me(x=-30.0), ball=Thing(0.0, 0.0))
     d = individual().decide(wm, HALF)

@@ -23,7 +23,8 @@ Auxiliary, in order (analytic: none of these has a reward as clear as the aggres
 Set plays: before a kick-off and after a goal every player `move`s to its home area (pulled into our own
 half and out of the centre circle); at our kick-off the player whose home is nearest the centre spot takes it;
 at our other set plays the nearest player goes to the ball; at theirs, everyone keeps to its home area.
-The goalie (unum 1) catches a ball within its catchable area inside its own penalty area.
+The goalie (unum 1) catches a ball within its catchable area inside its own penalty area in play on, also one
+at its feet: that comes before the aggressive choices.
 """
 from __future__ import annotations
 
@@ -85,10 +86,13 @@ class Individual:
             return Decision(kind, 'hold', reason='ball unknown: looking for it')
         if _their_set_play(wm):
             return self._go_home(kind, wm, home, 'their set play')
+        # before the aggressive branch: a ball within kickable distance is within catchable reach too, and held
+        # it is safe (a free kick of ours) where a kick under pressure may not be; the shoot skill was trained
+        # against a goalie that catches whatever it can
+        if wm.unum == wm.params.goalie_unum and self._catchable(wm):
+            return Decision(kind, 'catch', reason='goalie: ball in reach inside our area')
         if kind.startswith('aggressive'):
             return self._aggressive(kind, wm)
-        if wm.unum == 1 and self._catchable(wm):
-            return Decision(kind, 'catch', reason='goalie: ball in reach inside our area')
         return self._auxiliary(kind, wm, home)
 
     # -- aggressive --------------------------------------------------------------------------------------
