@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 
 from il_sim.core.params import NoiseConfig, ServerParams
-from il_sim.core.physics import DASH, KICK, MOVE, TURN, Actions
+from il_sim.core.physics import CATCH, DASH, KICK, MOVE, NOT_FINITE, REFUSED_REASONS, TURN, Actions
 from il_sim.core.sim import Simulator
-from il_sim.core.state import LEFT, RIGHT
+from il_sim.core.state import LEFT, RIGHT, WIDE
 
 P = ServerParams()
 
@@ -188,3 +188,49 @@ def test_copy_gives_the_same_future():
         sim.step(a)
         twin.step(a)
     assert np.array_equal(sim.world.pos, twin.world.pos)
+
+
+@pytest.mark.parametrize('kind, a1, a2', [(DASH, np.nan, 0.0), (DASH, 100.0, np.inf), (TURN, -np.inf, 0.0),
+                                          (KICK, 100.0, np.nan), (CATCH, np.nan, 0.0), (MOVE, np.nan, 0.0)])
+def test_a_command_with_an_argument_that_is_not_finite_is_refused_whole(kind, a1, a2):
+    """np.clip keeps a NaN, which would spread to the player's position and stamina: the command is refused,
+    its extras too, and the caller's arrays are left as they were."""
+    sim = quiet_sim()
+    sim.place_player(LEFT, 1, 0.0, 0.0, body=0.0)
+    sim.place_ball(0.7, 0.0)                              # kickable
+    a = act(sim, 0, kind, a1, a2)
+    a.turn_neck[0, 0], a.change_view[0, 0] = 30.0, WIDE
+    before = sim.world.copy()
+    report = sim.step(a)
+    assert REFUSED_REASONS[report.refused[0, 0]] == 'not_finite' and not report.kicked.any()
+    w = sim.world
+    for name in ('pos', 'vel', 'body', 'neck', 'stamina', 'view_width', 'counts', 'ball_pos'):
+        assert np.array_equal(getattr(w, name), getattr(before, name)), name
+    assert a.kind[0, 0] == kind and a.turn_neck[0, 0] == 30.0 and a.change_view[0, 0] == WIDE
+
+
+def test_an_infinite_turn_neck_refuses_the_command_an_unused_nan_argument_does_not():
+    sim = quiet_sim()
+    sim.place_player(LEFT, 1, 0.0, 0.0, body=0.0)
+    a = act(sim, 0, DASH, 100.0, 0.0)
+    a.turn_neck[0, 0] = -np.inf
+    report = sim.step(a)
+    assert report.refused[0, 0] == NOT_FINITE
+    assert sim.world.vel[0, 0].tolist() == [0.0, 0.0] and sim.world.neck[0, 0] == 0.0
+    report = sim.step(act(sim, 0, TURN, 30.0, np.nan))   # a turn has no second argument
+    assert report.refused[0, 0] == 0 and sim.world.body[0, 0] == pytest.approx(30.0)
+
+
+@pytest.mark.parametrize('place, name', [
+    (lambda sim: sim.place_player(LEFT, 1, np.nan, 0.0), 'x'),
+    (lambda sim: sim.place_player(LEFT, 1, 0.0, 0.0, body=np.inf), 'body'),
+    (lambda sim: sim.place_player(LEFT, 1, 0.0, 0.0, vy=-np.inf), 'vy'),
+    (lambda sim: sim.place_ball(0.0, np.nan), 'y'),
+    (lambda sim: sim.place_ball(0.0, 0.0, vx=np.inf), 'vx'),
+])
+def test_placing_a_value_that_is_not_finite_is_a_value_error_naming_it(place, name):
+    sim = quiet_sim()
+    before = sim.world.copy()
+    with pytest.raises(ValueError, match=rf'^{name} must be finite'):
+        place(sim)
+    assert np.array_equal(sim.world.pos, before.pos) and np.array_equal(sim.world.ball_pos, before.ball_pos)

@@ -284,3 +284,39 @@ def test_simultaneous_kicks_give_either_team_the_last_touch_at_random():
     assert set(touch.tolist()) == {LEFT, RIGHT}
     assert 0.45 < np.mean(touch == LEFT) < 0.55          # 0.5 +- 4.5 standard deviations
     assert np.array_equal(touch, last_touch(5))
+
+
+def seen_by_left_1(sim, first_action, cycles):
+    """What left player 1 perceives after each of `cycles` steps (first_action, then idling): the play mode
+    and the referee's words it heard."""
+    idle = Actions.idle(1, sim.world.n_players)
+    seen = []
+    for t in range(cycles):
+        sim.step(first_action if t == 0 else idle)
+        p = sim.percept_messages(0)[0]
+        seen.append((p.play_mode, [h.message for h in p.hear if h.sender == 'referee']))
+    return seen
+
+
+def assert_seen_for(seen, first, wait, then):
+    """Mode `first` is seen in exactly `wait` cycles in a row from the first step, announced as it begins, and
+    `then` follows it, announced too."""
+    assert [m for m, _ in seen[:wait + 1]] == [first] * wait + [then]
+    assert seen[0][1] == [first] and all(not heard for _, heard in seen[1:wait]) and seen[wait][1] == [then]
+
+
+@pytest.mark.parametrize('wait', [1, P.after_goal_wait])
+def test_a_goal_is_seen_for_after_goal_wait_cycles(wait):
+    sim, a = kick_sim(51.0, 0.0, 0.0, params=ServerParams(after_goal_wait=wait))   # in the goal in one cycle
+    assert_seen_for(seen_by_left_1(sim, a, wait + 1), 'goal_l', wait, 'kick_off_r')
+
+
+@pytest.mark.parametrize('wait', [1, P.drop_ball_time])
+def test_an_untaken_kick_in_is_seen_for_drop_ball_time_cycles(wait):
+    sim, a = kick_sim(10.0, 33.5, 90.0, params=ServerParams(drop_ball_time=wait))  # over the line in one cycle
+    assert_seen_for(seen_by_left_1(sim, a, wait + 1), 'kick_in_r', wait, 'play_on')
+
+
+def test_an_untaken_free_kick_after_a_catch_is_seen_for_drop_ball_time_cycles():
+    sim, g, catch = goalie_before_the_ball(LEFT, params=ServerParams(drop_ball_time=3))
+    assert_seen_for(seen_by_left_1(sim, catch, 4), 'free_kick_l', 3, 'play_on')

@@ -1,4 +1,5 @@
-"""The simulator node and one scripted player per side, as separate processes, seen through the ROS graph."""
+"""The simulator node and one scripted player per side, as separate processes, seen through the ROS graph;
+the node's start-up (resume, replay protection) also built in the test's own process."""
 import json
 import re
 import shutil
@@ -6,13 +7,16 @@ import signal
 import time
 
 import pytest
+import rclpy
 from std_msgs.msg import String
 
 from il_cli.processes import python_node
-from il_msgs_py import contract
+from il_msgs_py import auth, contract
 from il_msgs_py.messages import Command, Dash, Percept, SimStats, Turn, WorldState
 from il_msgs_py.qos import topic_qos
-from il_sim.node import MALFORMED_OTHER, MAX_MALFORMED_REASONS
+from il_sim.core.physics import Actions
+from il_sim.core.sim import Simulator
+from il_sim.node import MALFORMED_OTHER, MAX_MALFORMED_REASONS, SimNode
 
 pytestmark = [pytest.mark.node, pytest.mark.timeout(120)]
 
@@ -246,3 +250,48 @@ def test_a_simulator_does_not_start_beside_another_and_the_one_in_play_says_it_o
     first.popen.send_signal(signal.SIGINT)
     first.popen.wait(timeout=30)
     assert first.log_path.read_text().count('another simulator publishes /game') == 1
+
+
+@pytest.fixture
+def sim_node(ros_domain):
+    """make(**parameters): the simulator node built in this process on the test's own domain, as far as its
+    start-up (parameters, resume, keys), without running it; once a test."""
+    made = []
+
+    def make(**params):
+        rclpy.init(args=['--ros-args', *(a for k, v in params.items() for a in ('-p', f'{k}:={v}'))],
+                   domain_id=ros_domain)
+        made.append(SimNode())
+        return made[-1]
+    yield make
+    for node in made:
+        node.destroy_node()
+    rclpy.try_shutdown()
+
+
+def test_after_a_resume_a_signed_command_made_before_the_checkpoint_is_a_replay(sim_node, tmp_path):
+    """A command captured before the checkpoint and sent again after the resume is refused, even before the
+    player's first command since; the player's own command for the resumed cycle is taken."""
+    key = auth.load_key(auth.write_keys(tmp_path / 'keys', [('left', 1)])[('left', 1)])
+    saved = Simulator(batch=1, n_left=1, n_right=0)
+    for _ in range(30):
+        saved.step(Actions.idle(1, 1))
+    saved.save(tmp_path / 'game.ckpt')
+    node = sim_node(players_left=1, players_right=0, keys_dir=tmp_path / 'keys', checkpoint=tmp_path / 'game.ckpt',
+                    resume=True)
+    assert int(node.sim.world.cycle[0]) == 30
+    node.on_command('left', 1, auth.sign(key, 'left', 1, Command(cycle=29, body=Turn(90.0))).encode())
+    assert node.rejected == {'auth:replay': 1} and not node.pending
+    node.on_command('left', 1, auth.sign(key, 'left', 1, Command(cycle=30, body=Dash(50.0))).encode())
+    assert node.rejected == {'auth:replay': 1} and node.pending[0].body == Dash(50.0)
+
+
+def test_resume_without_a_checkpoint_is_a_bad_parameter(sim_node):
+    with pytest.raises(ValueError, match='resume is true but checkpoint is empty'):
+        sim_node(players_left=1, players_right=0, resume=True)
+
+
+def test_resume_before_the_first_checkpoint_says_it_starts_a_new_match(sim_node, tmp_path, capfd):
+    node = sim_node(players_left=1, players_right=0, checkpoint=tmp_path / 'game.ckpt', resume=True)
+    assert int(node.sim.world.cycle[0]) == 0
+    assert f'resume: no checkpoint {tmp_path / "game.ckpt"} yet, starting a new match' in capfd.readouterr().err

@@ -121,6 +121,8 @@ class SimNode(Node):
         self.checkpoint = g('checkpoint')
         if self.checkpoint and (why := checkpoint_problem(self.checkpoint)):
             problems.append(why)
+        if g('resume') and not self.checkpoint:
+            problems.append('resume is true but checkpoint is empty: there is no file to resume from')
         if problems:
             raise ValueError('; '.join(problems))
         self.period, self.timeout = float(value['cycle_period']), float(value['command_timeout'])
@@ -132,7 +134,7 @@ class SimNode(Node):
         noise = NoiseConfig(motion=g('noise_motion'), kick=g('noise_kick'), turn=g('noise_turn'),
                             vision=g('noise_vision'))
         self.checkpoint_period = value['checkpoint_period']
-        if g('resume') and self.checkpoint and Path(self.checkpoint).is_file():
+        if g('resume') and Path(self.checkpoint).is_file():
             self.sim = Simulator.load(self.checkpoint)
             w = self.sim.world
             if (w.n_left, w.n_right) != (n_left, n_right):
@@ -142,6 +144,8 @@ class SimNode(Node):
             self.get_logger().info(f'resumed from {self.checkpoint} at cycle {int(w.cycle[0])}, '
                                    f'score {int(w.score[0, 0])}:{int(w.score[0, 1])}')
         else:
+            if g('resume'):         # the first start of a match that may be resumed later: said, not silent
+                self.get_logger().info(f'resume: no checkpoint {self.checkpoint} yet, starting a new match')
             self.sim = Simulator(batch=1, n_left=n_left, n_right=n_right, params=self.params, noise=noise,
                                  seed=value['seed'])
 
@@ -167,7 +171,9 @@ class SimNode(Node):
         keys_dir = g('keys_dir')
         self.keys = {p: auth.load_key(auth.key_path(keys_dir, s, u)) for p, (s, u) in enumerate(self.players)} \
             if keys_dir else None
-        self.last_accepted = [-1] * len(self.players)   # cycle of each player's last authenticated command
+        # cycle of each player's last authenticated command; after a resume, every command made before the
+        # checkpoint counts as one, so that a signed command captured before it is refused as a replay
+        self.last_accepted = [int(w.cycle[0]) - 1] * len(self.players)
         self.published_at = time.monotonic()        # when this cycle's percepts went out
         self.latencies: list[float] = []            # percept out -> that cycle's command in, seconds
         self.late_at = Counter()                    # cycle -> commands that came in during it, made for one before

@@ -1,6 +1,8 @@
 """A player's Command message into the core's action arrays: the one translation the node and trainers share."""
 from __future__ import annotations
 
+import math
+
 from il_msgs_py.messages import Catch, Command, Dash, Kick, Move, Turn
 from il_msgs_py.server_params import ServerParams
 
@@ -29,17 +31,21 @@ def _ranges(body, params: ServerParams):
 
 def set_command(actions: physics.Actions, b: int, p: int, cmd: Command, params: ServerParams) -> list[str]:
     """Write cmd (body command, turn_neck, change_view) into row (b, p) of actions. Returns the names of the
-    arguments that are out of range; the physics clamps them, as the server does. `say` is the caller's."""
-    if cmd.body is not None:
-        args = _ranges(cmd.body, params)
+    arguments that are out of range; the physics clamps them, as the server does. `say` is the caller's.
+    A ValueError naming the argument for one that is not finite (a NaN has no clamped value: it would spread
+    to the player's position and stamina), before anything is written."""
+    body = _ranges(cmd.body, params) if cmd.body is not None else ()
+    neck = ((cmd.turn_neck, params.minneckmoment, params.maxneckmoment, 'turn_neck.moment'),) \
+        if cmd.turn_neck is not None else ()
+    for value, _, _, name in body + neck:
+        if not math.isfinite(value):
+            raise ValueError(f'{name} must be finite, got {value}')
+    if body:
         actions.kind[b, p] = BODY_KIND[type(cmd.body)]
-        actions.arg1[b, p] = args[0][0]
-        actions.arg2[b, p] = args[1][0] if len(args) > 1 else 0.0
-        clamped = [name for value, lo, hi, name in args if not lo <= value <= hi]
-    else:
-        clamped = []
-    if cmd.turn_neck is not None:
+        actions.arg1[b, p] = body[0][0]
+        actions.arg2[b, p] = body[1][0] if len(body) > 1 else 0.0
+    if neck:
         actions.turn_neck[b, p] = cmd.turn_neck
     if cmd.change_view is not None:
         actions.change_view[b, p] = VIEW_WIDTHS.index(cmd.change_view)
-    return clamped
+    return [name for value, lo, hi, name in body + neck if not lo <= value <= hi]

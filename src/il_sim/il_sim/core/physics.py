@@ -6,7 +6,7 @@ rarer commands (kick, catch, move) on the gathered indices of the players that s
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -16,9 +16,11 @@ from .state import COUNT, LEFT, WorldBatch
 NO_BODY, DASH, TURN, KICK, CATCH, MOVE = range(6)
 BODY_KINDS = ('none', 'dash', 'turn', 'kick', 'catch', 'move')
 
-# Why a body command was not carried out (StepReport.refused); 0 means it was.
-REFUSED_REASONS = ('', 'not_kickable', 'kick_not_allowed', 'move_not_allowed', 'catch_not_allowed')
-NOT_KICKABLE, KICK_NOT_ALLOWED, MOVE_NOT_ALLOWED, CATCH_NOT_ALLOWED = 1, 2, 3, 4
+# Why a body command was not carried out (StepReport.refused); 0 means it was. not_finite refuses the player's
+# whole command, extras included (refuse_non_finite).
+REFUSED_REASONS = ('', 'not_kickable', 'kick_not_allowed', 'move_not_allowed', 'catch_not_allowed', 'not_finite')
+NOT_KICKABLE, KICK_NOT_ALLOWED, MOVE_NOT_ALLOWED, CATCH_NOT_ALLOWED, NOT_FINITE = 1, 2, 3, 4, 5
+_TWO_ARGS = (DASH, KICK, MOVE)     # the body commands that use arg2
 
 DEG = np.float32(np.pi / 180.0)
 _PAIR_BLOCK_ELEMENTS = 65536     # worlds x P x P per block of the pair test (about 256 kB a temporary)
@@ -41,6 +43,20 @@ class Actions:
                    arg2=np.zeros((batch, players), np.float32),
                    turn_neck=np.full((batch, players), np.nan, np.float32),
                    change_view=np.full((batch, players), -1, np.int8))
+
+
+def refuse_non_finite(act: Actions) -> tuple[Actions, np.ndarray]:
+    """act less the commands with an argument that is not finite, and (B, P) bool: whose were taken out. A NaN
+    has no clamped value (np.clip keeps it) and would spread to the player's position and stamina, so such a
+    command is refused whole: body command, turn_neck and change_view (turn_neck's NaN is "not sent", an
+    infinite one is refused). act itself is left as it was: a trainer may step the same arrays again."""
+    body_ok = np.isfinite(act.arg1) & (np.isfinite(act.arg2) | ~np.isin(act.kind, _TWO_ARGS))
+    bad = ((act.kind != NO_BODY) & ~body_ok) | np.isinf(act.turn_neck)
+    if not bad.any():
+        return act, bad
+    kind, turn_neck, change_view = act.kind.copy(), act.turn_neck.copy(), act.change_view.copy()
+    kind[bad], turn_neck[bad], change_view[bad] = NO_BODY, np.nan, -1
+    return replace(act, kind=kind, turn_neck=turn_neck, change_view=change_view), bad
 
 
 def normalize_deg(a):

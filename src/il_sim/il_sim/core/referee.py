@@ -115,6 +115,10 @@ def referee(w: WorldBatch, params: ServerParams, kicked: np.ndarray, touched: np
     f = params.field
     before = w.play_mode.copy()
     side = w.side
+    # one cycle more in the mode it was in, counted before anything below changes it: a mode set in this cycle
+    # starts at 0 however it was set, so that the goal mode lasts after_goal_wait cycles and a set play is
+    # dropped after drop_ball_time ones (rcssserver's waits), and a wait of 1 still shows (announces) the mode
+    w.mode_cycles += 1
     # who touched the ball last: a kicker if any kicked, else a player it collided with; among several in one
     # cycle, one at random, as the server processes its players in a shuffled order
     cands = np.where(kicked.any(axis=1)[:, None], kicked, touched)
@@ -190,7 +194,6 @@ def referee(w: WorldBatch, params: ServerParams, kicked: np.ndarray, touched: np
         w.ball_vel[bi] = 0.0
 
     # timed transitions
-    w.mode_cycles += 1
     kick_off_side = np.where(w.half == 1, M['kick_off_l'], M['kick_off_r'])
     start = (w.play_mode == M['before_kick_off']) & (w.mode_cycles >= params.kick_off_wait)
     after_goal = np.isin(w.play_mode, (M['goal_l'], M['goal_r'])) & (w.mode_cycles >= params.after_goal_wait)

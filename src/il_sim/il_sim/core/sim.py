@@ -7,6 +7,7 @@ from __future__ import annotations
 import contextlib
 import copy
 import hashlib
+import math
 import os
 import pickle
 from dataclasses import dataclass
@@ -25,6 +26,14 @@ from .state import COUNT, PLAY_MODE, SIDE_NAMES, VIEW_WIDTHS, WorldBatch
 CHECKPOINT_FORMAT = 2
 _CHECKPOINT_HEADER = f'il_sim checkpoint {CHECKPOINT_FORMAT}\n'.encode()
 _DIGEST_BYTES = hashlib.sha256().digest_size
+
+
+def _check_finite(**values: float) -> None:
+    """A ValueError naming the first value that is not finite: a NaN placed in a world would spread to every
+    object that touches it."""
+    for name, v in values.items():
+        if not math.isfinite(v):
+            raise ValueError(f'{name} must be finite, got {v}')
 
 
 @dataclass
@@ -66,14 +75,18 @@ class Simulator:
 
     def place_player(self, side: int, unum: int, x: float, y: float, body: float = 0.0,
                      vx: float = 0.0, vy: float = 0.0, worlds=slice(None)) -> None:
-        """Put a player exactly where a scenario wants it (global frame)."""
+        """Put a player exactly where a scenario wants it (global frame); a ValueError for a player that does not
+        exist or a value that is not finite."""
         p = self.world.index(side, unum)
+        _check_finite(x=x, y=y, body=body, vx=vx, vy=vy)
         self.world.pos[worlds, p] = (x, y)
         self.world.vel[worlds, p] = (vx, vy)
         self.world.body[worlds, p] = body
         self.world.neck[worlds, p] = 0.0
 
     def place_ball(self, x: float, y: float, vx: float = 0.0, vy: float = 0.0, worlds=slice(None)) -> None:
+        """Put the ball where a scenario wants it; a ValueError for a value that is not finite."""
+        _check_finite(x=x, y=y, vx=vx, vy=vy)
         self.world.ball_pos[worlds] = (x, y)
         self.world.ball_vel[worlds] = (vx, vy)
 
@@ -125,8 +138,10 @@ class Simulator:
         score_before = w.score.copy()
         ball_before = w.ball_pos.copy()
         caught_allowed = w.play_mode == PLAY_MODE['play_on']
+        actions, not_finite = physics.refuse_non_finite(actions)
         accel, ball_accel, refused, kicked = physics.apply_commands(
             w, actions, p, noise, rng, referee.kick_allowed(w), referee.move_allowed(w))
+        refused[not_finite] = physics.NOT_FINITE
         caught = physics.catch(w, actions, p, caught_allowed, refused)
         free = referee.ball_free(w, kicked) & (caught < 0)
         physics.move_objects(w, accel, ball_accel, p, noise, rng, free)
