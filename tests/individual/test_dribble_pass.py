@@ -2,6 +2,7 @@
 determinism), the statistical tie rule, a tiny training run that learns (beats the random choice and the
 majority label), the net at play time, its weights file."""
 import math
+import re
 
 import numpy as np
 import pytest
@@ -315,6 +316,18 @@ def test_missing_or_corrupt_weights_raise_naming_the_file(tmp_path):
     wrong.save(tmp_path / 'dribble_pass.npz')
     with pytest.raises(nets.WeightsError, match='19 inputs and 1 sigmoid outputs'):
         dp.load(tmp_path)
+
+
+def test_a_net_made_for_other_features_is_refused_naming_the_file_and_the_entry(tmp_path):
+    """The net is fed FEATURES in their order: a file that records others (here the dribble's cos and sin
+    swapped) was made for other code and is refused, not fed these."""
+    net = nets.MLP.load(dp.WEIGHTS_DIR / f'{dp.FILE}.npz', dp.NAME)
+    assert dp.LearnedChoice(net, STRAIGHT).net is net                 # the shipped net fits
+    net.meta = dict(net.meta, features=list(dp.FEATURES[:-2]) + ['drib_sin', 'drib_cos'])
+    net.save(tmp_path / f'{dp.FILE}.npz')
+    with pytest.raises(nets.WeightsError, match=re.escape(f"{tmp_path / 'dribble_pass.npz'} has meta 'features' = ")
+                       + '.*the value this code computes with.*il train dribble-pass'):
+        dp.load(tmp_path, STRAIGHT)
 
 
 def test_a_skills_folder_holding_one_retrained_skill_plays_it_with_the_shipped_others(tmp_path):

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from il_skills import nets
-from il_skills.skills import anticipate, intercept, passing
+from il_skills.skills import anticipate, dribble, intercept, passing, shoot
 
 SHIPPED = sorted(Path(__file__).resolve().parents[2].glob('src/*/*/weights/*.npz'))
 
@@ -133,6 +133,49 @@ def test_check_refuses_the_meta_entries_a_user_reads_when_they_do_not_fit(tmp_pa
     net = nets.MLP.load(path, 'pass')
     with refused(path, 'pass', why):
         net.check('pass', inputs=4, meta=passing.META)
+
+
+SKILLS = {'intercept': intercept, 'shoot': shoot, 'pass': passing, 'dribble': dribble, 'anticipate': anticipate}
+
+UNLIKE_THE_CODE = {   # id: (skill, change to its shipped meta, what the error says)
+    'candidates descending': ('intercept', lambda m: {'candidates': m['candidates'][::-1]},
+                              r"'candidates' = \[50\.0, 43\.0, .*expected a strictly increasing list"),
+    'a candidate twice': ('intercept', lambda m: {'candidates': [0.0] + m['candidates'][:-1]},
+                          "'candidates' = .*expected a strictly increasing list"),
+    'aims not symmetric': ('shoot', lambda m: {'aims': [float(k) for k in range(9)]},
+                           r"'aims' = \[0\.0, 1\.0, .*expected a list symmetric about 0"),
+    'features in another order': ('pass', lambda m: {'features': m['features'][::-1]},
+                                  r"'features' = \['opponent_dir_from_teammate', .*expected \['teammate_dist', "
+                                  r".*the value this code computes with"),
+    'another feature': ('intercept', lambda m: {'features': m['features'][:-1] + ['ball_dir']}, "'features' = "),
+    'shoot features': ('shoot', lambda m: {'features': m['features'][::-1]}, "'features' = "),
+    'other distance bins': ('dribble', lambda m: {'dist_edges': [3.0, 5.0, 8.0, 12.0, 17.0, 26.0]},
+                            r"'dist_edges' = \[3\.0, .*expected \[2\.0, 4\.0, .*the value this code computes with"),
+    'other goal bins': ('dribble', lambda m: {'goal_edges': [-40.0, -10.0, 10.0, 40.0]}, "'goal_edges' = "),
+    'other direction bins': ('dribble', lambda m: {'dir_edges': m['dir_edges'][1:] + [170.0]}, "'dir_edges' = "),
+    'actions in another order': ('dribble', lambda m: {'action_directions': m['action_directions'][::-1]},
+                                 "'action_directions' = "),
+    'another kick': ('dribble', lambda m: {'kick_dist': 3.0}, "'kick_dist' = 3.0, expected 4.0"),
+    'right and left swapped': ('anticipate', lambda m: {'action_names': [m['action_names'][i] for i in (0, 1, 3, 2)]},
+                               "'action_names' = "),
+}
+
+
+@pytest.mark.parametrize('name', SKILLS)
+def test_the_shipped_weights_fit_what_their_skills_check(name):
+    assert SKILLS[name].load(nets.WEIGHTS_DIR).name == name
+
+
+@pytest.mark.parametrize('case', UNLIKE_THE_CODE)
+def test_meta_unlike_what_the_skill_reads_its_net_by_is_refused(tmp_path, case):
+    """Meta entries that decide how a skill reads its net (the order of its candidates, the symmetry of its aims,
+    the bins, actions and features it was made with) and that do not fit the skill's code: refused naming the
+    file and the entry, not read with the code's own values to a wrong result."""
+    name, change, why = UNLIKE_THE_CODE[case]
+    arrays, meta = contents(name)
+    write(tmp_path / f'{name}.npz', arrays, meta | change(meta))
+    with refused(tmp_path / f'{name}.npz', name, f'has meta {why}'):
+        SKILLS[name].load(tmp_path)
 
 
 def test_check_sizes_and_required_entries():

@@ -168,7 +168,9 @@ class LearnedChoice:
     name = 'learned'
 
     def __init__(self, net: nets.MLP, dribble):
-        net.check(NAME, inputs=len(FEATURES), outputs=1, output='sigmoid')
+        # a net made for other features (another order, another set) would be fed these
+        net.check(NAME, inputs=len(FEATURES), outputs=1, output='sigmoid',
+                  meta={'features': nets.Entry(equals=META['features'])})
         self.net, self.dribble = net, dribble
 
     def p_pass_better(self, x: np.ndarray) -> np.ndarray:

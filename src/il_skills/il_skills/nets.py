@@ -16,6 +16,7 @@ import zipfile
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -135,13 +136,19 @@ class Entry:
     """A meta entry that a net's user reads, declared to the net's `check`: one number (length None) or a
     list of `length` items, numbers or strings (kind float or str), where length is an int or the name of
     one of the net's sizes ('inputs' or 'outputs' of an MLP, 'states' or 'actions' of a Q-table); numbers
-    above gt and at least ge where given. An entry may be absent (its user has a default) unless required."""
+    above gt and at least ge where given; a list that passes rule's test where rule, a pair (what the test
+    asks, the test), is given (an order or a symmetry the user reads the list by). With equals, the entry
+    records a value its user computes with rather than reads (bin edges, feature names; as JSON has it, a list
+    not a tuple): a file that records another was made for other code and would be misread. An entry may be
+    absent (its user has a default) unless required."""
 
     length: int | str | None = None
     kind: type = float
     gt: float | None = None
     ge: float | None = None
     required: bool = False
+    rule: tuple[str, Callable[[list], bool]] | None = None
+    equals: object = None
 
     def _fits(self, v) -> bool:
         if self.kind is str:
@@ -158,13 +165,18 @@ class Entry:
     def problem(self, value, sizes: dict[str, int]) -> str | None:
         """What is wrong with value as such an entry, as it reads after the entry's name ("= 2, expected a
         list ..."), or None; sizes: the net's, by name."""
+        if self.equals is not None:
+            return None if value == self.equals else \
+                f' = {_show(value)}, expected {_show(self.equals)}, the value this code computes with'
         if self.length is None:
             return None if self._fits(value) else f' = {_show(value)}, expected {self._item()}'
         n = sizes[self.length] if isinstance(self.length, str) else self.length
         if not isinstance(value, list) or len(value) != n:
             return f' = {_show(value)}, expected a list of {n} items, each {self._item()}'
         bad = next((i for i, v in enumerate(value) if not self._fits(v)), None)
-        return None if bad is None else f'[{bad}] = {_show(value[bad])}, expected {self._item()}'
+        if bad is not None:
+            return f'[{bad}] = {_show(value[bad])}, expected {self._item()}'
+        return None if self.rule is None or self.rule[1](value) else f' = {_show(value)}, expected {self.rule[0]}'
 
 
 def _check(path: Path | None, name: str, meta: dict, entries: dict[str, Entry] | None,

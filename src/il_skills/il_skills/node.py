@@ -129,7 +129,10 @@ class SkillNode(Node):
         try:
             return self.skills[name].act(self.wm, self.request.args), name
         except SkillError as e:
-            self.say_once(f'cannot:{name}:{e}', f'cannot serve {name} {self.request.args}: {e}; holding')
+            # by the skill and the kind of refusal, not the message: it holds the values a request sent, which
+            # may differ every cycle; counted for each cycle the request was not served
+            self.rejections.reject('skill', f'{name}:{e.reason}', f'cannot serve {name} {self.request.args}: {e}; '
+                                   f'holding')
             return hold(self.wm), 'hold'
 
     def summary(self, skill: str, command: Command) -> WorldModelSummary:

@@ -81,7 +81,8 @@ class MoveTo:
         x = number(args, 'x', lo=-f.pitch_length / 2, hi=0.0)
         y = number(args, 'y', lo=-f.pitch_width / 2, hi=f.pitch_width / 2)
         if wm.play_mode not in ('before_kick_off', 'goal_l', 'goal_r'):
-            raise SkillError(f'move is only obeyed before a kick-off or after a goal, not in {wm.play_mode}')
+            raise SkillError(f'move is only obeyed before a kick-off or after a goal, not in {wm.play_mode}',
+                             'play_mode')
         return Command(cycle=wm.cycle, body=Move(x, y))
 
 
@@ -93,5 +94,5 @@ class CatchBall:
     def act(self, wm, args: dict) -> Command:
         rel = wm.ball_relative()
         if rel is None:
-            raise SkillError('catch: the ball is not known')
+            raise SkillError('catch: the ball is not known', 'no_ball')
         return Command(cycle=wm.cycle, body=Catch(rel[1]))

@@ -61,6 +61,9 @@ META = {
     'action_names': list(ACTIONS),
     'action_meaning': 'stay / dash toward the passer / run 90 deg right of it / run 90 deg left of it',
 }
+# the meta entries the skill reads or computes with, checked when the table loads: the coarse table's weight,
+# and the actions in their order (a table learned with other ones would be read as these)
+CHECKED = {'prior_visits': nets.Entry(ge=0), 'action_names': nets.Entry(equals=META['action_names'])}
 
 
 def find_passer(wm, unum: int | None = None):
@@ -177,7 +180,7 @@ class Anticipate:
     name = NAME
 
     def __init__(self, table: nets.QTable):
-        table.check(NAME, states=viewcone.N_STATES, actions=len(ACTIONS), meta={'prior_visits': nets.Entry(ge=0)})
+        table.check(NAME, states=viewcone.N_STATES, actions=len(ACTIONS), meta=CHECKED)
         self.table = table
         coarse = fallback_table(table.q, table.visits)
         keys = np.array([coarse_key(s) for s in range(viewcone.N_STATES)])
@@ -196,7 +199,7 @@ class Anticipate:
 
     def act(self, wm, args: dict) -> Command:
         if not isinstance(args, dict):
-            raise SkillError(f'anticipate arguments must be a dict, got {type(args).__name__}')
+            raise SkillError(f'anticipate arguments must be a dict, got {type(args).__name__}', 'args')
         unum = player(args, 'passer') if 'passer' in args else None
         p = find_passer(wm, unum)
         if p is None:

@@ -8,14 +8,20 @@ from .. import motion
 
 
 class SkillError(ValueError):
-    """A request this skill cannot serve (missing or bad argument); the node falls back to `hold`."""
+    """A request this skill cannot serve (missing or bad argument); the node falls back to `hold`. reason: the
+    kind of refusal without its values (the argument's name, or e.g. 'no_ball'), by which the node counts
+    refusals and logs the first of each kind: the message may hold any value a request sends."""
+
+    def __init__(self, message: str, reason: str):
+        super().__init__(message)
+        self.reason = reason
 
 
 def number(args: dict, key: str, default: float | None = None, lo: float = -1e9, hi: float = 1e9) -> float:
     """A numeric argument of a skill request, checked."""
     v = args.get(key, default)
     if v is None or isinstance(v, bool) or not isinstance(v, (int, float)) or not lo <= v <= hi:
-        raise SkillError(f'argument {key!r} must be a number in [{lo:g}, {hi:g}], got {v!r}')
+        raise SkillError(f'argument {key!r} must be a number in [{lo:g}, {hi:g}], got {v!r}', key)
     return float(v)
 
 
@@ -23,7 +29,7 @@ def player(args: dict, key: str) -> int:
     """A uniform-number argument of a skill request: a whole number 1..MAX_PLAYERS (5.9 is no player, not 5)."""
     v = number(args, key, lo=1, hi=MAX_PLAYERS)
     if v != int(v):
-        raise SkillError(f'argument {key!r} must be a uniform number, got {args[key]!r}')
+        raise SkillError(f'argument {key!r} must be a uniform number, got {args[key]!r}', key)
     return int(v)
 
 

@@ -57,6 +57,10 @@ META = {
     'kick_dist': KICK_DIST,
     'kick_end_speed': KICK_END_SPEED,
 }
+# the entries of META that record what this code computes with, checked when the table loads: a table learned
+# with other bins, actions or kicks would be read with this code's and mean something else
+CHECKED = {k: nets.Entry(equals=META[k]) for k in ('goal_edges', 'dist_edges', 'dir_edges', 'action_directions',
+                                                    'kick_dist', 'kick_end_speed')}
 
 
 def goal_direction(wm) -> float:
@@ -128,7 +132,7 @@ class Dribble:
     name = NAME
 
     def __init__(self, table: nets.QTable):
-        table.check(NAME, states=N_STATES, actions=len(ACTIONS))
+        table.check(NAME, states=N_STATES, actions=len(ACTIONS), meta=CHECKED)
         self.table = table
 
     @classmethod
@@ -145,7 +149,7 @@ class Dribble:
 
     def act(self, wm, args: dict) -> Command:
         if not isinstance(args, dict):
-            raise SkillError(f'dribble arguments must be a dict, got {type(args).__name__}')
+            raise SkillError(f'dribble arguments must be a dict, got {type(args).__name__}', 'args')
         if wm.ball is None or wm.ball.conf < 0.2:
             return hold(wm)
         if controlled(wm):

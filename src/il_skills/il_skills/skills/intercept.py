@@ -52,7 +52,7 @@ def features(wm) -> tuple[np.ndarray, float]:
     direction of the ball relative to the body. Mirrored when the ball's tangential velocity is negative."""
     b = wm.ball
     if b is None:
-        raise SkillError('intercept needs a ball in the world model')
+        raise SkillError('intercept needs a ball in the world model', 'no_ball')
     me = wm.me
     dist, ball_dir = wm.relative(b.x, b.y)
     a = math.atan2(b.y - me.y, b.x - me.x)
@@ -65,8 +65,11 @@ def features(wm) -> tuple[np.ndarray, float]:
     return x, sign
 
 
-# the meta entries the skill reads, checked when the net loads: a meeting time per output, a time scale
-META = {'candidates': nets.Entry(length='outputs', ge=0), 'time_scale': nets.Entry(gt=0)}
+# the meta entries the skill reads, checked when the net loads: a meeting time per output (in increasing
+# order, as np.interp reads them between candidates), a time scale; and the features it computes
+META = {'candidates': nets.Entry(length='outputs', ge=0, rule=('a strictly increasing list',
+                                                               lambda v: all(a < b for a, b in zip(v, v[1:])))),
+        'time_scale': nets.Entry(gt=0), 'features': nets.Entry(equals=list(FEATURES))}
 
 
 class Intercept:

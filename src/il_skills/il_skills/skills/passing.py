@@ -73,9 +73,9 @@ def kick_towards(wm, teammate, end_speed: float):
     return motion.kick_to(wm, teammate.x, teammate.y, end_speed=end_speed)
 
 
-# the meta entries the skill reads, checked when the net loads
+# the meta entries the skill reads, checked when the net loads (and the features it computes)
 META = {'feature_min': nets.Entry(length='inputs'), 'feature_max': nets.Entry(length='inputs'),
-        'end_speed': nets.Entry(gt=0)}
+        'end_speed': nets.Entry(gt=0), 'features': nets.Entry(equals=list(FEATURES))}
 
 
 class Pass:
@@ -84,7 +84,8 @@ class Pass:
     name = 'pass'
 
     def __init__(self, net: nets.MLP):
-        net.check(FILE, inputs=len(FEATURES), meta=META)
+        # one sigmoid: success() reads its only output as P(success)
+        net.check(FILE, inputs=len(FEATURES), outputs=1, output='sigmoid', meta=META)
         self.net = net
         lo = net.meta.get('feature_min')
         hi = net.meta.get('feature_max')
@@ -111,23 +112,23 @@ class Pass:
     def choose_receiver(self, wm, teammates: list, opponents: list):
         """(teammate i*, S): the max-min choice among the given teammates against the given opponents."""
         if not teammates:
-            raise SkillError('no teammate to pass to')
+            raise SkillError('no teammate to pass to', 'no_teammate')
         S = self.matrix(wm, teammates, opponents)
         return teammates[max_min(S)], S
 
     def act(self, wm, args: dict) -> Command:
         if wm.ball is None or not wm.kickable():
-            raise SkillError('pass needs the ball within kickable distance')
+            raise SkillError('pass needs the ball within kickable distance', 'ball_not_kickable')
         end_speed = number(args, 'end_speed', self.end_speed, 0.0, wm.params.ball_speed_max)
         mates = [t for t in known(wm.teammates) if math.hypot(t.x - wm.me.x, t.y - wm.me.y) > 1.0]
         if not mates:
-            raise SkillError('pass: no teammate is known')
+            raise SkillError('pass: no teammate is known', 'no_teammate')
         target = args.get('target')
         if target is not None:
             unum = player(args, 'target')
             named = [t for t in mates if t.unum == unum]
             if not named:
-                raise SkillError(f'pass: teammate {unum} is not known')
+                raise SkillError(f'pass: teammate {unum} is not known', 'target_unknown')
             receiver = max(named, key=lambda t: t.conf)
         else:
             receiver, _ = self.choose_receiver(wm, mates, known(wm.opponents))

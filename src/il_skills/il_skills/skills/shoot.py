@@ -86,7 +86,12 @@ def features(wm) -> tuple[np.ndarray, float]:
     return x, sign
 
 
-META = {'aims': nets.Entry(length='outputs')}      # an aim point per output, checked when the net loads
+# the meta entries the skill reads, checked when the net loads: an aim point per output, symmetric about the
+# x axis as a shooter below it reads the probabilities in reverse order (to a micrometre, which rounding in
+# evenly spaced aims may leave); and the features it computes
+META = {'aims': nets.Entry(length='outputs', rule=('a list symmetric about 0 (aims[k] = -aims[-1 - k])',
+                                                   lambda v: all(abs(a + b) <= 1e-6 for a, b in zip(v, v[::-1])))),
+        'features': nets.Entry(equals=list(FEATURES))}
 
 
 class Shoot:
