@@ -8,6 +8,7 @@ world model of a small arena, the max-min rule on a hand-made S, the dummy oppon
 weights files, and the inference time.
 """
 import math
+import re
 
 import numpy as np
 import pytest
@@ -118,6 +119,27 @@ def test_no_opponents_uses_dummy_and_no_teammate_raises(trained):
         p.act(wm, {})
 
 
+def test_a_pass_without_a_target_goes_to_a_candidate_beyond_the_least_distance(trained):
+    """The pass skill and the individual layer pick the receiver among the same teammates (`candidates`), so a
+    target-less pass (the chosen receiver's number unknown) goes where the individual layer chose."""
+    out, _ = trained
+    p = skill.Pass.load(out)
+    rng = np.random.default_rng(2)
+    arena = Arena(1, 3, 0, seed=2, noise=NoiseConfig())
+    P.place(arena, [P.Situation((-10.0, 0.0, 0.0), [(-8.5, 0.8), (2.0, -8.0)], [])], rng)   # 1.7 m, 14.4 m
+    P.warm_up(arena, 4)
+    wm = arena.models[0][0]
+    near = [t for t in skill.known(wm.teammates)
+            if math.hypot(t.x - wm.me.x, t.y - wm.me.y) <= skill.RECEIVER_MIN_DIST]
+    assert len(near) == 1 and len(skill.known(wm.teammates)) == 2
+    (far,) = skill.candidates(wm)
+    assert math.hypot(far.x - wm.me.x, far.y - wm.me.y) > 10.0
+    _, far_dir = wm.relative(far.x, far.y)
+    assert abs(p.act(wm, {}).body.direction - far_dir) < 20.0
+    with pytest.raises(SkillError, match='not known'):
+        p.act(wm, {'target': near[0].unum})
+
+
 def test_features_mirror_form():
     arena, wm = _scene(n_mates=2, n_opps=2)
     mates = sorted(skill.known(wm.teammates), key=lambda t: t.unum)
@@ -137,6 +159,21 @@ def test_bad_weights_raise(tmp_path, trained):
     (tmp_path / 'pass.npz').write_bytes(b'not a zip file')
     with pytest.raises(nets.WeightsError, match='pass.npz'):
         skill.load(tmp_path)
+
+
+@pytest.mark.parametrize('outputs, output', [(3, 'linear'), (1, 'linear'), (2, 'sigmoid')])
+def test_a_net_of_other_outputs_is_refused_at_load(tmp_path, outputs, output):
+    """success() reads the net's one output as P(success): a file of the same inputs with other outputs (another
+    model saved as pass.npz) is refused naming the file, not read as a 'probability' of 10."""
+    shipped = nets.MLP.load(nets.default_path('pass'), 'pass')
+    width = shipped.weights[-1].shape[0]
+    nets.MLP(shipped.weights[:-1] + [np.ones((width, outputs), np.float32)],
+             shipped.biases[:-1] + [np.zeros(outputs, np.float32)], shipped.mean, shipped.std, shipped.activation,
+             output, dict(shipped.meta)).save(tmp_path / 'pass.npz')
+    with pytest.raises(nets.WeightsError, match=re.escape(
+            f'{tmp_path / "pass.npz"} has 4 inputs and {outputs} {output} outputs, expected 4 inputs and 1 sigmoid '
+            f'outputs; re-create it with `il train pass`')):
+        skill.Pass.load(tmp_path)
 
 
 def test_evaluate_shape_and_determinism(trained):

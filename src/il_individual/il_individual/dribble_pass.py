@@ -38,10 +38,11 @@ goal_sin >= 0 and never has to learn the symmetry.
   that a net could learn from a few thousand examples: it is a learned table's argmax. So the choice reads it
   from the dribble skill it would hand the ball to (LearnedChoice holds that skill).
 
-The max-min receiver is the pass skill's (il_skills.skills.passing) among `pass_candidates` (the known
-teammates more than RECEIVER_MIN_DIST m away): il_individual.strategy finds it and its P(success) with
-`best_pass` and hands both to `LearnedChoice.choose`; the training does the same
-(il_individual.training.dribble_pass.receiver_of).
+The max-min receiver is the pass skill's (il_skills.skills.passing) among its `candidates` (the known
+teammates more than RECEIVER_MIN_DIST m away, those a pass without a target picks among too):
+il_individual.strategy finds it and its P(success) with `best_pass` and hands both to `LearnedChoice.choose`;
+the training does the same among those of them whose uniform number is known, as its play-out of the pass
+needs to know who receives (il_individual.training.dribble_pass.receiver_of).
 
 Its output (sigmoid): P(pass is better), the probability that passing to the pass skill's max-min receiver
 gains more reward than dribbling, where reward = distance gained - 0.01 x time consumed (the labels:
@@ -70,7 +71,6 @@ FEATURES = PAPER_FEATURES + ADDED_FEATURES
 THRESHOLD = 0.5
 FAR = 40.0                               # m: distances are capped here (also: nobody known)
 AHEAD = 45.0                             # degrees either side of the goal direction for ahead_dist
-RECEIVER_MIN_DIST = 2.0                  # m: teammates nearer than this are not passed to (strategy and training)
 
 META = {
     'features': list(FEATURES),
@@ -109,12 +109,6 @@ def _opponents(wm) -> list:
     """The opponents the learner knows, as the viewcone counts them (passing.known, and tracked players
     whose team it could not tell)."""
     return known(wm.opponents) + [t for t in known(getattr(wm, 'players', ())) if getattr(t, 'side', 'us') is None]
-
-
-def pass_candidates(wm) -> list:
-    """The teammates a pass may go to: those the pass skill counts as known, more than RECEIVER_MIN_DIST m
-    from the learner."""
-    return [t for t in known(wm.teammates) if math.hypot(t.x - wm.me.x, t.y - wm.me.y) > RECEIVER_MIN_DIST]
 
 
 def best_pass(wm, pass_skill, mates: list, opponents: list) -> tuple:

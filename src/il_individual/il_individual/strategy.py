@@ -33,6 +33,7 @@ import random
 from dataclasses import dataclass, field
 
 from il_skills import motion
+from il_skills.skills import passing
 from il_skills.skills.passing import known
 
 from . import dribble_pass
@@ -98,7 +99,7 @@ class Individual:
     # -- aggressive --------------------------------------------------------------------------------------
     def _aggressive(self, kind: str, wm) -> Decision:
         gx, gy = wm.opponent_goal
-        mates = dribble_pass.pass_candidates(wm)
+        mates = passing.candidates(wm)
         opps = known(wm.opponents)
         scores = {}
         if self.randomize:

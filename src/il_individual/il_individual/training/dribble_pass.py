@@ -257,7 +257,7 @@ def receiver_of(wm, skills):
     """(the pass skill's max-min receiver among the teammates the learner knows (TrackedPlayer), its max-min
     P(success)), or (None, 0.0)."""
     from il_skills.skills import passing
-    mates = [t for t in runtime.pass_candidates(wm) if t.unum is not None]
+    mates = [t for t in passing.candidates(wm) if t.unum is not None]     # the play-out needs who receives
     if not mates or wm.ball is None or not wm.kickable():
         return None, 0.0
     return runtime.best_pass(wm, skills['pass'], mates, passing.known(wm.opponents))

@@ -20,7 +20,7 @@ is scored against one far-away dummy opponent (DUMMY_DISTANCE m away, DUMMY_DIRE
 passing lane), so the choice falls on the teammate the net likes best for its own distance and direction.
 
 Request args: 'target' (optional): the uniform number of the teammate to pass to; without it the max-min
-choice. 'end_speed' (optional): the ball's speed on arrival (m/cycle), default the one trained with.
+choice among `candidates` (known teammates more than RECEIVER_MIN_DIST m away). 'end_speed' (optional): the ball's speed on arrival (m/cycle), default the one trained with.
 """
 from __future__ import annotations
 
@@ -40,6 +40,7 @@ CONF_MIN = 0.3              # a tracked player counts as known above this confid
 DUMMY_DISTANCE = 45.0       # m: the stand-in opponent when none is known
 DUMMY_DIRECTION = 90.0      # degrees off the passing lane
 END_SPEED = 1.2             # m/cycle on arrival at the receiver (overridden by the weights' meta)
+RECEIVER_MIN_DIST = 2.0     # m: teammates nearer than this are not passed to
 
 
 def features(wm, teammate, opponent) -> np.ndarray:
@@ -66,6 +67,13 @@ def max_min(S: np.ndarray) -> int:
 
 def known(players, conf_min: float = CONF_MIN) -> list:
     return [p for p in players if p.conf >= conf_min]
+
+
+def candidates(wm) -> list:
+    """The teammates a pass may go to: the known ones more than RECEIVER_MIN_DIST m away. A pass without a
+    target picks among these, as the individual layer does when it chooses its receiver (il_individual), so
+    that the two agree on the receiver when the one chosen has no known uniform number."""
+    return [t for t in known(wm.teammates) if math.hypot(t.x - wm.me.x, t.y - wm.me.y) > RECEIVER_MIN_DIST]
 
 
 def kick_towards(wm, teammate, end_speed: float):
@@ -120,7 +128,7 @@ class Pass:
         if wm.ball is None or not wm.kickable():
             raise SkillError('pass needs the ball within kickable distance', 'ball_not_kickable')
         end_speed = number(args, 'end_speed', self.end_speed, 0.0, wm.params.ball_speed_max)
-        mates = [t for t in known(wm.teammates) if math.hypot(t.x - wm.me.x, t.y - wm.me.y) > 1.0]
+        mates = candidates(wm)
         if not mates:
             raise SkillError('pass: no teammate is known', 'no_teammate')
         target = args.get('target')
