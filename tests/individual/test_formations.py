@@ -79,3 +79,18 @@ def test_a_user_adds_a_fourth_formation_as_a_file(tmp_path):
     fs = formations.load_dir(tmp_path)
     assert sorted(fs) == ['all_out', 'defensive', 'half_half', 'offensive']
     assert fs['all_out'].home(3).x > fs['offensive'].home(3).x
+
+
+def test_two_formations_a_player_would_announce_alike_are_refused_naming_both_files(tmp_path):
+    # a say carries the first 9 characters of a name: offensive and offensive_wide would both be 'Foffensive'
+    for f in formations.BUILTIN_DIR.glob('*.json'):
+        shutil.copy(f, tmp_path)
+    doc = json.loads((formations.BUILTIN_DIR / 'offensive.json').read_text())
+    (tmp_path / 'offensive_wide.json').write_text(json.dumps(doc | {'name': 'offensive_wide'}))
+    with pytest.raises(formations.FormationError) as e:
+        formations.load_dir(tmp_path)
+    assert str(e.value).startswith(f"{tmp_path / 'offensive.json'} and {tmp_path / 'offensive_wide.json'}: both "
+                                   "names start with 'offensive'")
+    (tmp_path / 'offensive_wide.json').unlink()
+    (tmp_path / 'offensiv2.json').write_text(json.dumps(doc | {'name': 'offensiv2'}))      # its ninth differs
+    assert sorted(formations.load_dir(tmp_path)) == ['defensive', 'half_half', 'offensiv2', 'offensive']

@@ -16,6 +16,10 @@ from il_msgs_py.messages import MAX_STR_CHARS, load_json
 
 BUILTIN_DIR = Path(__file__).resolve().parent / 'formations'
 NAME_CHARS = set('abcdefghijklmnopqrstuvwxyz0123456789_-')
+# a captain's player announces a new formation by `say` with the first this many characters of its name
+# (il_individual.node.say_message: a say carries at most 10, one of them the 'F'): teammates tell the formations
+# of one folder apart by them
+ANNOUNCED_CHARS = 9
 
 
 class FormationError(ValueError):
@@ -94,9 +98,19 @@ def load(path: Path) -> Formation:
 
 
 def load_dir(directory: Path | None = None) -> dict[str, Formation]:
-    """Every formation file (*.json) of a directory, by name; the built-in ones by default."""
+    """Every formation file (*.json) of a directory, by name; the built-in ones by default. Two whose names
+    start with the same ANNOUNCED_CHARS characters are a FormationError naming both files."""
     directory = Path(directory) if directory else BUILTIN_DIR
-    found = {f.name: f for f in (load(p) for p in sorted(directory.glob('*.json')))}
+    found, announced = {}, {}       # name -> formation; the start of a name -> the file of that name
+    for path in sorted(directory.glob('*.json')):
+        formation = load(path)
+        start = formation.name[:ANNOUNCED_CHARS]
+        if start in announced:
+            raise FormationError(f'{announced[start]} and {path}: both names start with {start!r}, all that a '
+                                 f'player announcing its team\'s formation says of it (its first {ANNOUNCED_CHARS} '
+                                 'characters): rename one')
+        announced[start] = path
+        found[formation.name] = formation
     if not found:
         raise FormationError(f'{directory}: no formation files (*.json)')
     return found

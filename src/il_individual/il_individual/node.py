@@ -44,7 +44,7 @@ STRATEGY_STALE_CYCLES = 50
 
 def say_message(formation: str) -> str:
     """What a captain's player says to announce a formation (the server's say carries at most 10 characters)."""
-    return 'F' + formation[:9]
+    return 'F' + formation[:formations.ANNOUNCED_CHARS]
 
 
 def heard_formation(heard, side: str, names) -> str | None:
@@ -52,7 +52,7 @@ def heard_formation(heard, side: str, names) -> str | None:
     for h in heard:
         if h.sender == side and h.message.startswith('F'):
             prefix = h.message[1:]
-            match = [n for n in names if n[:9] == prefix]
+            match = [n for n in names if n[:formations.ANNOUNCED_CHARS] == prefix]
             if len(match) == 1:
                 return match[0]
     return None
