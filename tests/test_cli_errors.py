@@ -28,6 +28,11 @@ def il(*args, timeout=60, cwd=None):
     (['match', '--startup-timeout', '-5'], '--startup-timeout must be a number of seconds > 0, got -5.0'),
     (['match', '--left-host', "'unclosed"], '--left-host: cannot read'),
     (['match', '--right-individual', 'cmd:my_node {bogus}'], '--right-individual: bad placeholder'),
+    (['match', '--right-individual', 'cmd:my_node {side.x}'],
+     "--right-individual: bad placeholder in 'cmd:my_node {side.x}' ('str' object has no attribute 'x')"),
+    (['match', '--left-captain', 'cmd:my_node {unum[0]}'],
+     "--left-captain: bad placeholder in 'cmd:my_node {unum[0]}' ('int' object is not subscriptable)"),
+    (['match', '--left-skills', 'cmd:my_node {unum:q}'], "--left-skills: bad placeholder in 'cmd:my_node {unum:q}'"),
     (['match', '--left-skills', 'cmd:'], "--left-skills: 'cmd:' names no program to run"),
     (['match', '--left-captain', 'fixed:nowhere'], "--left-captain: no formation 'nowhere' in 'fixed:nowhere' "
                                                    '(one of defensive, half_half, offensive)'),
@@ -39,6 +44,10 @@ def il(*args, timeout=60, cwd=None):
     (['match', '--right', 'chase', '--right-weights', '/'], '--right-weights: the right team plays no learned layer'),
     (['train', 'shoot', '--lower-dir', '/nonexistent/stack'], 'lower_dir (--lower-dir): no such folder: /nonexistent'),
     (['tournament', '--pairings', 'learned-random'], 'is not LEFT:RIGHT'),
+    (['tournament', '--pairings', 'learned:random,learned:scripted,learned:random'],
+     "--pairings: 'learned:random' is given twice"),
+    (['tournament', '--seed', str(2 ** 63 - 2), '--matches', '3'],
+     f"--seed {2 ** 63 - 2} with --matches 3: the last match's seed would be above the largest, 2^63 - 1"),
     (['tournament', '--right-weights', '/nonexistent/weights'], '--right-weights: no such folder: /nonexistent'),
     (['tournament', '--jobs', '0'], '--jobs must be 1..116'),
     (['tournament', '--domains', '215,216', '--jobs', '3'], '--jobs must be 1..2 (a domain of --domains'),
@@ -70,6 +79,10 @@ def il(*args, timeout=60, cwd=None):
     (['train', 'captain', '--out', '/proc/il-no-such-dir'], 'out (--out): cannot write into /proc/il-no-such-dir'),
     (['match', '--log', '/proc/il-no-such-dir/m.jsonl'], '--log: cannot write into /proc/il-no-such-dir'),
     (['match', '--render', '/proc/il-no-such-dir/pic'], '--render: cannot write into /proc/il-no-such-dir'),
+    (['match', '--render', '/'], "argument --render: '/' names no file: OUT of OUT.png and OUT.gif, e.g. runs/pic"),
+    (['match', '--render', '.'], "argument --render: '.' names no file"),
+    (['match', '--log', 'x.run'], '--log: x.run is named as the folder of its keys and node logs (x.run): name it '
+                                  'otherwise, e.g. x.jsonl'),
     (['match', '--log', '/proc'], '--log: /proc is a folder: name the log file, e.g. /proc/match.jsonl'),
     (['tournament', '--out', '/proc/il-no-such-dir'], '--out: cannot write into /proc/il-no-such-dir'),
     (['report', '/proc/il-no-such-dir'], 'report folder: cannot write into /proc/il-no-such-dir'),
@@ -111,6 +124,16 @@ def test_a_log_file_that_cannot_be_opened_is_named_before_any_process_starts(tmp
     assert out.returncode == 2, out.stderr
     assert f'--log: cannot write {log}: No such file or directory' in out.stderr, out.stderr
     assert 'Traceback' not in out.stderr and 'started' not in out.stdout
+
+
+def test_a_file_where_the_match_would_keep_its_keys_and_node_logs_is_named_before_any_process_starts(tmp_path):
+    (tmp_path / 'match.run').write_text('not a folder')
+    out = il('match', '--players', '1', '--log', str(tmp_path / 'match.jsonl'))
+    assert out.returncode == 2, out.stderr
+    assert f'--log: {tmp_path / "match.run"}, the folder of the keys and node logs beside the log, is a file' in \
+        out.stderr, out.stderr
+    assert 'Traceback' not in out.stderr and 'started' not in out.stdout
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['match.run']        # the log was not opened
 
 
 def test_a_program_that_is_not_there_is_named_and_nothing_is_left_running(tmp_path):

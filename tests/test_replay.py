@@ -62,6 +62,50 @@ def test_lines_damaged_anywhere_are_skipped_and_counted_and_every_other_cycle_ke
     assert 'skipped 5 line(s)' in out.stderr
 
 
+DAMAGED_BUT_JSON = [
+    lambda r: r.update(decisions=['left/1']),
+    lambda r: r['decisions'].update({'left/1': 'dribble'}),
+    lambda r: r['decisions']['left/1'].update(skill=['dribble']),
+    lambda r: r.update(strategy={'left': 'offensive'}),
+    lambda r: r['strategy']['left'].update(formation=7),
+    lambda r: r.update(players=[1, 2]),
+    lambda r: r['players'][0].pop('side'),
+    lambda r: r['players'][1].update(side='middle'),
+    lambda r: r['players'][0].update(unum='1'),
+    lambda r: r['players'][1].update(body=float('nan')),
+    lambda r: r['players'][0].update(x=10 ** 400),
+    lambda r: r['players'][1].update(view_width=None),
+    lambda r: r['ball'].pop('x'),
+    lambda r: r['ball'].update(y='0'),
+]
+
+
+@pytest.mark.parametrize('damage', DAMAGED_BUT_JSON)
+def test_a_damaged_line_that_is_still_json_is_skipped_and_counted(log, tmp_path, damage):
+    """A record whose fields the summary or the pictures read are of another type, or missing: not a cycle's."""
+    from il_cli.render import read_log
+    records = [json.loads(line) for line in log.read_text().splitlines()]
+    damage(records[20])
+    damaged = tmp_path / 'damaged.jsonl'
+    damaged.write_text('\n'.join(json.dumps(r) for r in records) + '\n')
+    kept, skipped = read_log(damaged)
+    assert skipped == 1 and [r['cycle'] for r in kept] == [c for c in range(41) if c != 20]
+
+
+def test_a_log_with_lines_damaged_but_json_is_summed_up_and_drawn_without_them(log, tmp_path):
+    records = [json.loads(line) for line in log.read_text().splitlines()]
+    for damage, cycle in zip(DAMAGED_BUT_JSON, range(1, 41, 3)):      # the last cycle's record among them
+        damage(records[cycle])
+    damaged = tmp_path / 'damaged.jsonl'
+    damaged.write_text('\n'.join(json.dumps(r) for r in records) + '\n')
+    out = il(damaged, '--json', '--render', tmp_path / 'pic')
+    assert out.returncode == 0 and 'Traceback' not in out.stderr, out.stderr
+    assert f'skipped {len(DAMAGED_BUT_JSON)} line(s)' in out.stderr
+    s = json.loads(out.stdout.splitlines()[0])
+    assert s['cycles'] == 39 and s['score'] == [1, 1]
+    assert (tmp_path / 'pic.png').is_file() and (tmp_path / 'pic.gif').is_file()
+
+
 def test_the_ground_truth_digest_tells_two_matches_apart_and_leaves_the_layers_out(log, tmp_path):
     """Two runs of one match may log the layers' decisions as they arrived in another order: one digest for
     both. One coordinate of one cycle otherwise is another match."""
@@ -84,9 +128,10 @@ def test_the_ground_truth_digest_tells_two_matches_apart_and_leaves_the_layers_o
 
 
 def test_render_writes_the_snapshots_and_the_replay(log, tmp_path):
-    out = il(log, '--render', tmp_path / 'pic', '--cycles', '0,20,40', '--view', 'right/1')
+    # OUT.png and OUT.gif: a suffix of OUT's own is kept, not replaced
+    out = il(log, '--render', tmp_path / 'pic.v2', '--cycles', '0,20,40', '--view', 'right/1')
     assert out.returncode == 0, out.stderr
-    png, gif = tmp_path / 'pic.png', tmp_path / 'pic.gif'
+    png, gif = tmp_path / 'pic.v2.png', tmp_path / 'pic.v2.gif'
     assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' and gif.read_bytes()[:6] in (b'GIF89a', b'GIF87a')
     assert f'wrote {png}' in out.stdout and f'wrote {gif}' in out.stdout
 
@@ -96,8 +141,20 @@ def test_render_writes_the_snapshots_and_the_replay(log, tmp_path):
     (['--cycles', '2,x'], "not comma-separated integers: '2,x'"),
     (['--view', 'left/7'], "--view: 'left/7' is not a player of this match (side/unum, e.g. left/1: left/1, right/1)"),
     (['--render', '/proc/il-no-such-dir/pic'], '--render: cannot write into /proc/il-no-such-dir'),
+    (['--render', ''], "argument --render: '' names no file: OUT of OUT.png and OUT.gif, e.g. runs/pic"),
+    (['--render', '..'], "argument --render: '..' names no file"),
 ])
 def test_what_the_log_does_not_hold_is_refused_before_drawing(log, tmp_path, flags, says):
     out = il(log, '--render', tmp_path / 'pic', *flags)          # a later --render takes the place of this one
     assert out.returncode == 2 and says in out.stderr, out.stderr
     assert 'Traceback' not in out.stderr and not (tmp_path / 'pic.png').exists()
+
+
+def test_il_match_says_in_one_line_that_a_log_without_a_cycle_has_nothing_to_draw(tmp_path, capsys):
+    # a match stopped before its first cycle's record: the pictures give way, the result (printed after) stays
+    from il_cli.match import render_pictures
+    empty = tmp_path / 'match.jsonl'
+    empty.write_text('')
+    render_pictures(empty, tmp_path / 'pic')
+    assert capsys.readouterr().out == f'--render: {empty} holds no cycle to draw: no pictures written\n'
+    assert list(tmp_path.iterdir()) == [empty]

@@ -41,3 +41,15 @@ def test_a_layer_without_trained_policies_says_so(tmp_path, monkeypatch):
     args = type('Args', (), {'out': tmp_path / 'page', 'tournament': None})()
     assert report.run(args) == 0
     assert 'No trained policy found.' in (tmp_path / 'page' / 'index.html').read_text()
+
+
+def test_a_tournament_file_missing_or_not_json_is_named_before_anything_is_written(tmp_path):
+    table = tmp_path / 'table.txt'
+    table.write_text('pairing W D L\nlearned:random 18 2 0\n')          # the table as printed, not --json's
+    for path, says in ((tmp_path / 'absent.json', f'cannot read {tmp_path / "absent.json"}: No such file'),
+                       (table, f"{table} is not JSON (il tournament --json's output): Expecting value")):
+        run = subprocess.run([sys.executable, '-m', 'il_cli.main', 'report', str(tmp_path / 'page'),
+                              '--tournament', str(path)], capture_output=True, text=True, timeout=120)
+        assert run.returncode == 2 and f'il report: error: --tournament: {says}' in run.stderr, run.stderr
+        assert 'Traceback' not in run.stderr
+    assert not (tmp_path / 'page').exists()

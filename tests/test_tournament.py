@@ -1,5 +1,5 @@
 """`il tournament`: matches at once, each in a domain of its own that keeps its DDS ports out of the
-ephemeral range, a results table that counts every match, and Ctrl-C leaving no match behind."""
+ephemeral range, a results table that counts every match, and Ctrl-C or SIGTERM leaving no match behind."""
 import json
 import os
 import re
@@ -62,9 +62,14 @@ def test_a_match_that_finds_its_domain_held_by_another_match_is_played_on_the_ne
     assert (row['played'], row['failed'], row['not_reproducible']) == (2, 0, 0)
 
 
-def test_ctrl_c_stops_the_running_match_and_every_node_it_started(tmp_path):
+@pytest.mark.parametrize('stop', [
+    lambda pid: os.killpg(pid, signal.SIGINT),          # what the terminal does on Ctrl-C
+    lambda pid: os.kill(pid, signal.SIGTERM),           # what a service manager or a job scheduler does
+], ids=['ctrl-c', 'sigterm'])
+def test_ctrl_c_or_sigterm_stops_the_running_match_and_every_node_it_started(tmp_path, stop):
     # started with SIGINT ignored, as a script's background job is (`il tournament ... &`): where Python then
-    # installs no KeyboardInterrupt handler, il must still answer SIGINT (it ran both matches to the end)
+    # installs no KeyboardInterrupt handler, il must still answer SIGINT (it ran both matches to the end); before
+    # il answered SIGTERM as it does Ctrl-C, SIGTERM killed the tournament alone and left its match playing
     env = dict(os.environ, ROS_DOMAIN_ID=str(fresh_domain()), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     proc = subprocess.Popen([sys.executable, '-m', 'il_cli.main', 'tournament', '--pairings', 'random:chase',
                              '--matches', '2', '--players', '1', '--half-time', '3000', '--json',
@@ -79,7 +84,7 @@ def test_ctrl_c_stops_the_running_match_and_every_node_it_started(tmp_path):
             time.sleep(0.2)
         started = descendants(proc.pid)
         assert len(alive(started)) >= 6                # il match, the sim, 2 x (skills, individual), a captain...
-        os.killpg(proc.pid, signal.SIGINT)              # what the terminal does on Ctrl-C
+        stop(proc.pid)
         stdout, stderr = proc.communicate(timeout=90)
     finally:
         if proc.poll() is None:
@@ -121,3 +126,18 @@ def test_the_table_names_the_folder_each_sides_learned_layers_came_from():
                'left_weights': 'my-stack', 'right_weights': None} for s in range(2)]
     row = table(played)['a:b']
     assert (row['left_weights'], row['right_weights']) == ('my-stack', None)
+
+
+@pytest.mark.parametrize('matches, t', [(2, 12.706), (20, 2.093), (60, 2.021), (121, 1.980)])
+def test_the_tables_interval_is_students_t_and_never_narrower_between_the_tabulated_ones(matches, t):
+    # goal differences 0, 2, 0, 2, ...: mean 1; 59 degrees of freedom take the t of 40 (2.021), not of 60 (2.000)
+    from il_cli.tournament import table
+    played = [{'left': 'a', 'right': 'b', 'seed': s, 'score': [2 * (s % 2), 0], 'reproducible': True}
+              for s in range(matches)]
+    row = table(played)['a:b']
+    diffs = [2 * (s % 2) for s in range(matches)]
+    mean = sum(diffs) / matches
+    sd = (sum((d - mean) ** 2 for d in diffs) / (matches - 1)) ** 0.5
+    lo, hi = row['goal_diff_interval']
+    assert row['goal_diff_mean'] == round(mean, 3)
+    assert (hi - lo) / 2 == pytest.approx(t * sd / matches ** 0.5, abs=1e-3)

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import sys
 
 from il_msgs_py.contract import MAX_PLAYERS
@@ -164,42 +165,50 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
     out_dir = Path(tempfile.mkdtemp(prefix='il-bench-'))
     argv = [sys.executable, '-m', 'il_cli.main', 'match', '--players', str(players), '--cycles', str(cycles),
             '--mode', mode, '--log', str(out_dir / 'match.jsonl')]
-    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
-    # at each progress line of the match (every 2 s): (cycle, CPU seconds summed over il match and the node
-    # processes it started, how many of those there are)
-    cpu_at: list[tuple[int, float, int]] = []
+    # in a session of its own, as il tournament's matches: Ctrl-C or SIGTERM reaches il bench alone, which
+    # passes one SIGINT on and waits while il match stops every node it started
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+                            start_new_session=True)
+    try:
+        # at each progress line of the match (every 2 s): (cycle, CPU seconds summed over il match and the node
+        # processes it started, how many of those there are)
+        cpu_at: list[tuple[int, float, int]] = []
 
-    def read_progress():
-        for line in proc.stdout:
-            found = re.match(r'cycle\s+(\d+)', line)
-            if found:
-                nodes = _children(proc.pid)
-                cpu_at.append((int(found.group(1)), _cpu_seconds(nodes | {proc.pid}), len(nodes)))
-    reader = threading.Thread(target=read_progress, daemon=True)
-    reader.start()
-    peak: dict[int, tuple[str, float, float]] = {}       # pid -> kind, peak RSS, peak PSS
-    union = None                                         # peak of one player's two processes together
-    last_union = 0.0
-    while proc.poll() is None:
-        time.sleep(0.5)
-        if not memory:
-            continue
-        player = []
-        for pid in _children(proc.pid):
-            remaps = _remaps(pid)
-            kind = remaps.get('__node')
-            if kind in ('sim', 'skills', 'individual', 'captain'):
-                rss, pss = _memory_mb(pid)
-                _, top_rss, top_pss = peak.get(pid, ('', 0.0, 0.0))
-                peak[pid] = (kind, max(rss, top_rss), max(pss, top_pss))
-                if kind in ('skills', 'individual') and remaps.get('__ns') == '/left/p1':
-                    player.append(pid)
-        if len(player) == 2 and time.monotonic() - last_union > 2.0:    # pagemap reads are not free
-            last_union = time.monotonic()
-            mb = _union_mb(player)
-            if mb is not None:
-                union = max(union or 0.0, mb)
-    reader.join(timeout=5.0)
+        def read_progress():
+            for line in proc.stdout:
+                found = re.match(r'cycle\s+(\d+)', line)
+                if found:
+                    nodes = _children(proc.pid)
+                    cpu_at.append((int(found.group(1)), _cpu_seconds(nodes | {proc.pid}), len(nodes)))
+        reader = threading.Thread(target=read_progress, daemon=True)
+        reader.start()
+        peak: dict[int, tuple[str, float, float]] = {}       # pid -> kind, peak RSS, peak PSS
+        union = None                                         # peak of one player's two processes together
+        last_union = 0.0
+        while proc.poll() is None:
+            time.sleep(0.5)
+            if not memory:
+                continue
+            player = []
+            for pid in _children(proc.pid):
+                remaps = _remaps(pid)
+                kind = remaps.get('__node')
+                if kind in ('sim', 'skills', 'individual', 'captain'):
+                    rss, pss = _memory_mb(pid)
+                    _, top_rss, top_pss = peak.get(pid, ('', 0.0, 0.0))
+                    peak[pid] = (kind, max(rss, top_rss), max(pss, top_pss))
+                    if kind in ('skills', 'individual') and remaps.get('__ns') == '/left/p1':
+                        player.append(pid)
+            if len(player) == 2 and time.monotonic() - last_union > 2.0:    # pagemap reads are not free
+                last_union = time.monotonic()
+                mb = _union_mb(player)
+                if mb is not None:
+                    union = max(union or 0.0, mb)
+        reader.join(timeout=5.0)
+    except KeyboardInterrupt:
+        proc.send_signal(signal.SIGINT)
+        proc.wait()
+        raise
     sim_log = (out_dir / 'match.run' / 'logs' / 'sim.log').read_text()
     m = re.search(r'ran (\d+) cycles in ([\d.]+) s: ([\d.]+) cycles/s; percept-to-command latency median '
                   r'([\d.na]+) ms, p99 ([\d.na]+) ms', sim_log)

@@ -2,7 +2,7 @@
 
 DDS discovery stays on this machine unless --discovery-range says otherwise: every process `il` starts
 inherits ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a ROS_DOMAIN_ID of its own. Every command stops on
-Ctrl-C (SIGINT) with exit code 130.
+Ctrl-C (SIGINT), and on SIGTERM as on Ctrl-C, with exit code 130.
 """
 from __future__ import annotations
 
@@ -58,6 +58,15 @@ def int_list_flag(text: str) -> list[int]:
         raise argparse.ArgumentTypeError(f'not comma-separated integers: {text!r}') from None
 
 
+def render_flag(text: str) -> Path:
+    """argparse type of --render OUT (il match, il replay): a path whose last part can start the names of the
+    files OUT.png and OUT.gif (not '', '.', '/' or '..'), checked before a match is played or a log is read."""
+    out = Path(text)
+    if out.name in ('', '..'):
+        raise argparse.ArgumentTypeError(f'{text!r} names no file: OUT of OUT.png and OUT.gif, e.g. runs/pic')
+    return out
+
+
 def ros_environment(discovery_range: str | None) -> None:
     """Keep DDS on loopback by default and give this run a domain of its own."""
     if discovery_range is not None:
@@ -93,9 +102,12 @@ def main(argv=None) -> int:
     args.extra = extra
     ros_environment(args.discovery_range)
     # Ctrl-C (SIGINT) stops every command, also when a script started il in the background: the shell then has
-    # SIGINT ignored and Python installs no KeyboardInterrupt handler. The nodes and il match answer SIGINT
-    # whatever they inherit (node_main.init); il tournament, il train and the rest answer it here
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+    # SIGINT ignored and Python installs no KeyboardInterrupt handler. SIGTERM (a service manager's, a job
+    # scheduler's) takes the same way out, so that il tournament and il bench stop the matches they started,
+    # each in a session of its own, instead of dying without them. The nodes and il match answer both whatever
+    # they inherit (node_main.init); il tournament, il train and the rest answer them here
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.default_int_handler)
     from il_individual.formations import FormationError
     from il_skills.nets import WeightsError
     try:

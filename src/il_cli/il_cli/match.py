@@ -3,10 +3,10 @@
 It starts, as separate processes, the simulator node and, for each player of each side, its skill node and
 its individual-strategy node, and each side's captain node, with namespaces /<side>/p<n> and parameters as
 ROS parameters. It waits (by the ROS graph, not by sleeping) until every node is up, shows progress, writes
-the match log, and at the end or on Ctrl-C stops every process it started, by PID. A node that dies is
-reported (exit code, last log lines) and the match goes on without it. Exit code 0 for a match played to the
-end; 130 when it was interrupted (Ctrl-C / SIGINT), whose score line then says so (`interrupted: score ...`,
-and `"interrupted": true` with --json).
+the match log, and at the end or on Ctrl-C stops every process it started, each by its process group (with
+what it started in turn). A node that dies is reported (exit code, last log lines) and the match goes on
+without it. Exit code 0 for a match played to the end; 130 when it was interrupted (Ctrl-C / SIGINT), whose
+score line then says so (`interrupted: score ...`, and `"interrupted": true` with --json).
 
 Each layer of each side is an implementation name or `cmd:<command line>`: an external node that speaks the
 contract (placeholders {side} {unum} {ns} {captain} {key_file} are filled in), so a user swaps one layer
@@ -29,7 +29,7 @@ from pathlib import Path
 from il_individual import formations
 from il_msgs_py import auth, contract
 
-from .main import CliError, DomainTaken, output_folder, seed_flag
+from .main import CliError, DomainTaken, output_folder, render_flag, seed_flag
 from .processes import ProcessGroup, python_node
 
 # Built-in teams: an implementation per layer.
@@ -85,7 +85,7 @@ def add_parser(sub) -> None:
     p.add_argument('--restart-dead', action='store_true',
                    help=f'restart a player node that dies (the simulator excepted; at most {MAX_RESTARTS} times '
                         'each) and report the cycles lost')
-    p.add_argument('--render', type=Path, default=None,
+    p.add_argument('--render', type=render_flag, default=None, metavar='OUT',
                    help='after the match, write OUT.png (the field at six cycles) and OUT.gif (the replay)')
     p.add_argument('--json', action='store_true', help='print one JSON line with the result at the end')
     p.add_argument('--startup-timeout', type=float, default=120.0,
@@ -155,6 +155,20 @@ def weights_folder(side: str, impl: dict, folder: Path | None) -> str:
     return str(folder.resolve())
 
 
+def captain_unum(side: Side, players: int) -> int:
+    """The uniform number of a side's captain. A learned captain plays from the view of the player its Q-table
+    was trained as (its meta's 'captain': `il train captain --captain`, which `il eval team` plays too) where
+    the team has that player; every other captain, and a learned one whose player the team lacks, is player 6,
+    or the last one of a smaller team."""
+    if side.captain == 'learned':
+        from il_skills.nets import QTable
+        from il_team.node import WEIGHTS_DIR
+        trained = QTable.load(Path(side.weights or WEIGHTS_DIR) / 'captain.npz', 'captain').meta.get('captain')
+        if type(trained) is int and 1 <= trained <= players:
+            return trained
+    return min(6, players)
+
+
 def _check(args) -> None:
     if not 1 <= args.players <= contract.MAX_PLAYERS:
         raise CliError(f'--players must be 1..{contract.MAX_PLAYERS}, got {args.players}')
@@ -176,9 +190,9 @@ def _split(option: str, text: str) -> list[str]:
 
 
 def _external(command: str, option: str, **fill) -> list[str]:
-    try:
+    try:         # a placeholder unknown ({bogus}, {0}) or that misuses its value ({side:d}, {side.x}, {unum[0]})
         text = command[len('cmd:'):].format(**fill)
-    except (KeyError, IndexError, ValueError) as e:
+    except (KeyError, IndexError, ValueError, AttributeError, TypeError) as e:
         raise CliError(f'{option}: bad placeholder in {command!r} ({e}); known: {{side}} {{unum}} {{ns}} '
                        f'{{captain}} {{key_file}}') from None
     argv = _split(option, text)
@@ -192,7 +206,6 @@ def plan(args, keys_dir: Path, match_id: str) -> list[tuple[str, list[str]]]:
     keys_dir/<side>-p<n>.key: the simulator refuses commands not signed with it. The simulator stamps
     match_id on its /game, /world and /sim/stats, so il match takes only its own match's."""
     n = args.players
-    captain = min(6, n)
 
     def waits(share: float) -> dict:
         """A player node's mode and, in sync mode, its longest wait for a cycle's inputs: its share of the
@@ -212,6 +225,7 @@ def plan(args, keys_dir: Path, match_id: str) -> list[tuple[str, list[str]]]:
         'command_timeout': args.command_timeout, 'keys_dir': str(keys_dir), 'match_id': match_id}))]
     for s in teams:
         first = len(nodes)
+        captain = captain_unum(s, n)
         weights = {'weights_dir': s.weights} if s.weights else {}     # the nodes' default: the shipped weights
         table = {'policy_path': str(Path(s.weights) / 'captain.npz')} if s.weights else {}
         for unum in range(1, n + 1):
@@ -306,6 +320,18 @@ def waits_ran_out(group: ProcessGroup, sim_timeouts: int) -> dict[str, dict[str,
     return out
 
 
+def render_pictures(log_path: Path, out: Path) -> None:
+    """--render, once the match is over: OUT.png and OUT.gif from its log, or one line saying why there are none
+    (a log without a cycle: the match was stopped before its first), the result still printed after it."""
+    from .render import read_log, render
+    records = read_log(log_path)[0]
+    if not records:
+        print(f'--render: {log_path} holds no cycle to draw: no pictures written', flush=True)
+        return
+    for path in render(records, out):
+        print(f'wrote {path}', flush=True)
+
+
 def run(args) -> int:
     from rclpy.node import Node
     from std_msgs.msg import String
@@ -323,6 +349,11 @@ def run(args) -> int:
     log_path = args.log or run_dir / 'match.jsonl'
     # keys and node logs beside the match log, in a folder of this match's own (matches may share a folder)
     own = log_path.with_name(log_path.stem + '.run')
+    if own == log_path:
+        raise CliError(f'--log: {log_path} is named as the folder of its keys and node logs ({own}): name it '
+                       f'otherwise, e.g. {log_path.with_suffix(".jsonl")}')
+    if own.exists() and not own.is_dir():
+        raise CliError(f'--log: {own}, the folder of the keys and node logs beside the log, is a file')
     keys_dir = own / 'keys'
     match_id = secrets.token_hex(8)
     planned = plan(args, keys_dir, match_id)       # every layer's flag checked before a file is made
@@ -579,9 +610,7 @@ def run(args) -> int:
         print(f'{head} {g.score_left}:{g.score_right} after {g.cycle} cycles ({g.play_mode}); log {log.path}',
               flush=True)
         if args.render:
-            from .render import read_log, render
-            for path in render(read_log(log.path)[0], args.render):
-                print(f'wrote {path}', flush=True)
+            render_pictures(log.path, args.render)
         if args.json:
             print(json.dumps({'score': [g.score_left, g.score_right], 'cycles': g.cycle, 'log': str(log.path),
                               'interrupted': was_interrupted, 'log_missing_cycles': missing,

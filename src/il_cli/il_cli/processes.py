@@ -1,4 +1,5 @@
-"""Start ROS 2 nodes as OS processes, watch them, and stop every one of them by PID."""
+"""Start ROS 2 nodes as OS processes, watch them, and stop every one of them, with whatever it started, by its
+process group."""
 from __future__ import annotations
 
 import ast
@@ -73,7 +74,8 @@ def python_node(module: str, node_name: str, namespace: str, params: dict) -> li
 @dataclass
 class ProcessGroup:
     """Every process this run started. Each runs in its own session, so a Ctrl-C on the terminal reaches
-    only us, and we stop the children ourselves, by PID, in order."""
+    only us, and we stop the children ourselves, in order, each by its process group: the session's, which
+    also holds what a wrapped command (`cmd:sh -c ...`, `cmd:ros2 run ...`) started."""
 
     log_dir: Path
     nodes: list[NodeProcess] = field(default_factory=list)
@@ -103,30 +105,41 @@ class ProcessGroup:
         return dead
 
     def alive(self) -> list[NodeProcess]:
-        return [n for n in self.nodes if n.popen.poll() is None]
+        """The nodes whose process group still holds a process: the one started, or one it started."""
+        return [n for n in self.nodes if _group_alive(n)]
 
     def interrupt(self, keep: NodeProcess) -> None:
-        """SIGINT to every live process but `keep`, without waiting; stop_all then waits for them."""
+        """SIGINT to the process group of every live node but `keep`, without waiting; stop_all then waits."""
         for node in self.alive():
             if node is not keep:
-                try:
-                    os.kill(node.popen.pid, signal.SIGINT)
-                except ProcessLookupError:
-                    pass
+                _signal_group(node, signal.SIGINT)
 
     def stop_all(self, grace_s: float = 3.0) -> None:
-        """SIGINT (the nodes exit cleanly on it), then SIGTERM, then SIGKILL, each to the PID we started."""
+        """SIGINT (the nodes exit cleanly on it), then SIGTERM, then SIGKILL, each to the process group of every
+        node with a process left in it."""
         for sig, wait in ((signal.SIGINT, grace_s), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
             alive = self.alive()
             if not alive:
                 return
             for node in alive:
-                try:
-                    os.kill(node.popen.pid, sig)
-                except ProcessLookupError:
-                    pass
+                _signal_group(node, sig)
             end = time.monotonic() + wait
             while time.monotonic() < end and self.alive():
                 time.sleep(0.05)
         for node in self.nodes:
             node.popen.wait()
+
+
+def _group_alive(node: NodeProcess) -> bool:
+    node.popen.poll()      # reaps the started process once it has exited: a zombie would count as alive
+    return _signal_group(node, 0)
+
+
+def _signal_group(node: NodeProcess, sig: int) -> bool:
+    """sig to the node's process group (its session's: started with start_new_session, the group's id is the
+    started process's PID); False when no process is left in it."""
+    try:
+        os.killpg(node.popen.pid, sig)
+    except ProcessLookupError:
+        return False
+    return True

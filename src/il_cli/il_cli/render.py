@@ -19,11 +19,43 @@ VIEW_WIDTH = {'narrow': 45.0, 'normal': 90.0, 'wide': 180.0}
 
 # what every cycle's record holds, and of which JSON type (the rest is optional: the layers' decisions)
 RECORD_KEYS = {'cycle': int, 'play_mode': str, 'score_left': int, 'score_right': int, 'ball': dict, 'players': list}
+# what il replay and the pictures read of each player: its side, and these of a JSON type (number: a finite one)
+PLAYER_KEYS = {'unum': int, 'x': float, 'y': float, 'body': float, 'neck': float, 'view_width': str}
+
+
+def _finite(value) -> bool:
+    """A JSON number a float holds, finite (json reads NaN, Infinity and integers beyond any float)."""
+    try:
+        return type(value) in (int, float) and math.isfinite(value)
+    except OverflowError:
+        return False
+
+
+def _of_type(value, kind: type) -> bool:
+    return _finite(value) if kind is float else type(value) is kind
+
+
+def _layer_records(value, key: str) -> bool:
+    """A record's strategy (side -> what its captain said) or decisions ('side/unum' -> what its layers did):
+    an object of objects, each one's `key` (formation, skill), where there, a string; absent or null: none."""
+    return value is None or isinstance(value, dict) and all(
+        isinstance(v, dict) and type(v.get(key, '')) is str for v in value.values())
+
+
+def _is_record(record) -> bool:
+    """A cycle's record of a match log with every field summary(), il replay and draw() read."""
+    return (isinstance(record, dict) and all(type(record.get(k)) is t for k, t in RECORD_KEYS.items())
+            and all(_finite(record['ball'].get(k)) for k in ('x', 'y'))
+            and all(isinstance(p, dict) and p.get('side') in COLOURS
+                    and all(_of_type(p.get(k), t) for k, t in PLAYER_KEYS.items()) for p in record['players'])
+            and _layer_records(record.get('strategy'), 'formation')
+            and _layer_records(record.get('decisions'), 'skill'))
 
 
 def read_log(path: Path) -> tuple[list[dict], int]:
     """The records of a match log, and how many lines were not a cycle's record (a last line cut short by a
-    crash, a line damaged on disk): those are skipped, and every cycle on either side of them kept."""
+    crash, a line damaged on disk, even one still JSON: _is_record): those are skipped, and every cycle on
+    either side of them kept."""
     records, skipped = [], 0
     with open(path, encoding='utf-8', errors='replace') as f:
         for line in f:
@@ -31,7 +63,7 @@ def read_log(path: Path) -> tuple[list[dict], int]:
                 record = json.loads(line)
             except json.JSONDecodeError:
                 record = None
-            if isinstance(record, dict) and all(type(record.get(k)) is t for k, t in RECORD_KEYS.items()):
+            if _is_record(record):
                 records.append(record)
             else:
                 skipped += 1
@@ -106,8 +138,9 @@ def draw(ax, record: dict, view: str | None = 'left/1', formations: dict | None 
 
 def render(records: list[dict], out: Path, cycles: list[int] | None = None, view: str = 'left/1',
            gif_every: int = 10) -> list[Path]:
-    """out.png: the field at the chosen cycles (default: six spread over the match); out.gif: the whole
-    match, one frame every gif_every cycles. Returns the paths written."""
+    """OUT.png: the field at the chosen cycles (default: six spread over the match); OUT.gif: the whole
+    match, one frame every gif_every cycles; OUT is `out` with its name as it is (a suffix of it kept: pic.v2 gives
+    pic.v2.png). Returns the paths written."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -130,13 +163,13 @@ def render(records: list[dict], out: Path, cycles: list[int] | None = None, view
     for ax in list(axes.flat)[len(picks):]:
         ax.axis('off')
     fig.tight_layout()
-    png = out.with_suffix('.png')
+    png = out.with_name(out.name + '.png')
     fig.savefig(png)
     plt.close(fig)
     frames = records[::max(1, gif_every)]
     fig, ax = plt.subplots(figsize=(6, 4), dpi=80)
     anim = FuncAnimation(fig, lambda i: draw(ax, frames[i], view, forms), frames=len(frames))
-    gif = out.with_suffix('.gif')
+    gif = out.with_name(out.name + '.gif')
     anim.save(gif, writer=PillowWriter(fps=10))
     plt.close(fig)
     return [png, gif]

@@ -5,13 +5,14 @@ import json
 import sys
 from pathlib import Path
 
-from .main import CliError, int_list_flag, output_folder
+from .main import CliError, int_list_flag, output_folder, render_flag
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser('replay', help='summarise a match log and render it again')
     p.add_argument('log', type=Path)
-    p.add_argument('--render', type=Path, default=None, help='write OUT.png (snapshots) and OUT.gif (replay)')
+    p.add_argument('--render', type=render_flag, default=None, metavar='OUT',
+                   help='write OUT.png (snapshots) and OUT.gif (replay)')
     p.add_argument('--cycles', type=int_list_flag, default=None,
                    help='comma-separated cycles for the PNG (default: six spread over the match)')
     p.add_argument('--view', default='left/1', help='whose view cone to draw, side/unum (default left/1)')

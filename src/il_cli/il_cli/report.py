@@ -11,7 +11,7 @@ import json
 import shutil
 from pathlib import Path
 
-from .main import output_folder
+from .main import CliError, output_folder
 
 # The paper's figures, the floor to beat.
 PAPER = {
@@ -48,7 +48,18 @@ def _summary(value):
     return value
 
 
+def _tournament(path: Path):
+    """The tournament table of --tournament, read before any picture is copied."""
+    try:
+        return json.loads(path.read_text())
+    except OSError as e:
+        raise CliError(f'--tournament: cannot read {path}: {e.strerror or e}') from None
+    except ValueError as e:         # not JSON, or not UTF-8
+        raise CliError(f"--tournament: {path} is not JSON (il tournament --json's output): {e}") from None
+
+
 def run(args) -> int:
+    tournament = _tournament(args.tournament) if args.tournament else None
     out = output_folder(args.out, 'report folder')
     parts = ['<!doctype html><meta charset="utf-8"><title>il: inter-layer learning report</title>',
              '<style>body{font-family:sans-serif;max-width:1100px;margin:auto}pre{background:#f4f4f4;'
@@ -80,8 +91,8 @@ def run(args) -> int:
                              + html.escape(json.dumps(_summary(json.loads(saved.read_text())), indent=1,
                                                       sort_keys=True)) + '</pre>')
     if args.tournament:
-        parts.append('<h2>tournament</h2><pre>' + html.escape(
-            json.dumps(json.loads(args.tournament.read_text()), indent=1, sort_keys=True)) + '</pre>')
+        parts.append('<h2>tournament</h2><pre>' + html.escape(json.dumps(tournament, indent=1, sort_keys=True))
+                     + '</pre>')
     (out / 'index.html').write_text('\n'.join(parts) + '\n')
     print(f'wrote {out / "index.html"} ({found} policies)')
     return 0

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import signal
 import subprocess
@@ -72,6 +71,8 @@ def pairings(text: str) -> list[tuple[str, str]]:
         left, sep, right = item.partition(':')
         if not sep or left not in TEAMS or right not in TEAMS:
             raise CliError(f'--pairings: {item!r} is not LEFT:RIGHT of known teams ({", ".join(sorted(TEAMS))})')
+        if (left, right) in out:         # its matches would share seeds, logs and output files with the first's
+            raise CliError(f'--pairings: {item!r} is given twice')
         out.append((left, right))
     return out
 
@@ -96,10 +97,11 @@ def match_result(output: str) -> dict | None:
 
 def table(results: list[dict]) -> dict:
     """Per pairing: wins, draws, losses (of the left team), goals for and against, mean goal difference with
-    a 95% interval (normal approximation), how many of the matches played are not their seed's own (a wait
-    for a command or an input ran out, or another match shared the domain: a rerun of the tournament may
-    differ there), and the folder each side's learned layers came from (left_weights, right_weights: None for
-    the shipped ones)."""
+    a 95% interval (Student's t), how many of the matches played are not their seed's own (a wait for a
+    command or an input ran out, or another match shared the domain: a rerun of the tournament may differ
+    there), and the folder each side's learned layers came from (left_weights, right_weights: None for the
+    shipped ones)."""
+    from il_skills.training.common import mean_interval     # here: numpy and tqdm, not for every il command
     rows = {}
     for r in results:
         key = f"{r['left']}:{r['right']}"
@@ -108,15 +110,13 @@ def table(results: list[dict]) -> dict:
     for key, rs in rows.items():
         diffs = [r['score'][0] - r['score'][1] for r in rs if r['score'] is not None]
         n = len(diffs)
-        mean = sum(diffs) / n if n else 0.0
-        sd = math.sqrt(sum((d - mean) ** 2 for d in diffs) / (n - 1)) if n > 1 else 0.0
-        half = 1.96 * sd / math.sqrt(n) if n > 1 else 0.0
+        mean, interval = mean_interval(diffs) if n else (0.0, [0.0, 0.0])
         out[key] = {'matches': len(rs), 'played': n, 'wins': sum(d > 0 for d in diffs),
                     'draws': sum(d == 0 for d in diffs), 'losses': sum(d < 0 for d in diffs),
                     'goals_for': sum(r['score'][0] for r in rs if r['score']),
                     'goals_against': sum(r['score'][1] for r in rs if r['score']),
                     'goal_diff_mean': round(mean, 3),
-                    'goal_diff_interval': [round(mean - half, 3), round(mean + half, 3)],
+                    'goal_diff_interval': [round(x, 3) for x in interval],
                     'failed': len(rs) - n, 'not_reproducible': sum(r['score'] is not None and not r['reproducible']
                                                                    for r in rs),
                     **{f'{side}_weights': rs[0].get(f'{side}_weights') for side in contract.SIDES}}
@@ -159,13 +159,16 @@ def run(args) -> int:
             not 1 <= args.half_time <= contract.MAX_HALF_TIME:
         raise CliError(f'--matches must be at least 1, --players 1..{contract.MAX_PLAYERS} and --half-time '
                        f'1..{contract.MAX_HALF_TIME}, got {args.matches}, {args.players}, {args.half_time}')
+    if args.seed + args.matches - 1 > contract.MAX_SEED:
+        raise CliError(f'--seed {args.seed} with --matches {args.matches}: the last match\'s seed would be above '
+                       'the largest, 2^63 - 1')
     jobs = matches(args)
     output_folder(args.out, '--out')
     progress = sys.stderr if args.json else sys.stdout
     results, running = [], []
     try:
         play(list(jobs), running, results, args.jobs, domains, progress)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:          # Ctrl-C, or SIGTERM (il_cli.main)
         # each match runs in a session of its own, so a terminal's Ctrl-C reaches this process alone: pass it on
         # once to each running match (il match then stops every node it started; a second SIGINT while it does
         # could cut that short) and wait for them; the finished matches still make the table

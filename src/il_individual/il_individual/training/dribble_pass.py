@@ -78,8 +78,8 @@ from il_skills import nets as skill_nets
 from il_skills.skills import base
 from il_skills.training.arena import Arena
 from il_skills.training.common import (LOWER_DIR_HELP, Hyperparameters, config_json, evaluated_lower_dir, hp,
-                                       lower_dir_problem, ordered, plot_curves, progress, seed_everything, train_mlp,
-                                       writable_dir, write_metrics)
+                                       lower_dir_problem, mean_interval, ordered, plot_curves, progress,
+                                       seed_everything, train_mlp, writable_dir, write_metrics)
 
 from .. import dribble_pass as runtime
 
@@ -661,11 +661,8 @@ def by_goal_direction(x: np.ndarray, y: np.ndarray, wrong: np.ndarray) -> dict:
 # evaluation
 
 def _mean_ci(v: np.ndarray) -> dict:
-    v = np.asarray(v, np.float64)
-    n = len(v)
-    m = float(v.mean()) if n else math.nan
-    h = 1.96 * float(v.std(ddof=1)) / math.sqrt(n) if n > 1 else math.nan
-    return {'mean': round(m, 3), 'interval': [round(m - h, 3), round(m + h, 3)]}
+    m, interval = mean_interval(v)
+    return {'mean': round(m, 3), 'interval': [round(x, 3) for x in interval]}
 
 
 def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = None,

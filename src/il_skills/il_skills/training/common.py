@@ -278,3 +278,22 @@ def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
     c = (p + z * z / (2 * n)) / d
     h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
     return (c - h, c + h)
+
+
+# Student's t distribution's 0.975 quantile by degrees of freedom
+T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228,
+        11: 2.201, 12: 2.179, 13: 2.160, 14: 2.145, 15: 2.131, 16: 2.120, 17: 2.110, 18: 2.101, 19: 2.093,
+        20: 2.086, 25: 2.060, 30: 2.042, 40: 2.021, 60: 2.000, 120: 1.980}
+
+
+def mean_interval(values) -> tuple[float, list[float]]:
+    """Mean and its 95% t interval ([mean, mean] for one value, NaN for none). Degrees of freedom between two
+    tabulated ones take the t of the lower (the larger t: an interval never narrower than the true one)."""
+    v = np.asarray(values, np.float64)
+    m = float(v.mean()) if len(v) else math.nan
+    if len(v) < 2:
+        return m, [m, m]
+    df = len(v) - 1
+    t = T975[max(k for k in T975 if k <= df)]
+    h = t * float(v.std(ddof=1)) / math.sqrt(len(v))
+    return m, [m - h, m + h]

@@ -58,7 +58,8 @@ from il_msgs_py.contract import PLAY_MODES
 from il_msgs_py.field import FIELD
 from il_skills import nets
 from il_skills.training.common import (LOWER_DIR_HELP, ConfigError, Hyperparameters, config_json, evaluated_lower_dir,
-                                       hp, lower_dir_problem, ordered, progress, writable_dir, write_metrics)
+                                       hp, lower_dir_problem, mean_interval, ordered, progress, writable_dir,
+                                       write_metrics)
 
 from .. import captain
 
@@ -539,23 +540,6 @@ def plot(path: Path, curve: dict, evaluation: dict | None = None) -> None:
 
 
 # -- evaluation ------------------------------------------------------------------------------------------------
-T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228,
-        11: 2.201, 12: 2.179, 13: 2.160, 14: 2.145, 15: 2.131, 16: 2.120, 17: 2.110, 18: 2.101, 19: 2.093,
-        20: 2.086, 25: 2.060, 30: 2.042, 40: 2.021, 60: 2.000, 120: 1.980}
-
-
-def mean_interval(values) -> tuple[float, list[float]]:
-    """Mean and its 95% t interval."""
-    v = np.asarray(values, np.float64)
-    m = float(v.mean()) if len(v) else float('nan')
-    if len(v) < 2:
-        return m, [m, m] if len(v) else [m, m]
-    df = len(v) - 1
-    t = next((T975[k] for k in sorted(T975) if k >= df), 1.96)
-    h = t * float(v.std(ddof=1)) / math.sqrt(len(v))
-    return m, [m - h, m + h]
-
-
 def _paired(a: dict, b: dict, key: str) -> tuple[float, list[float]]:
     return mean_interval(np.array(a[f'per_match_{key}']) - np.array(b[f'per_match_{key}']))
 
