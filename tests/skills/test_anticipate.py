@@ -159,6 +159,12 @@ def test_tiny_training_beats_random(trained):
     assert T.evaluate(seed=11, episodes=100, weights_dir=out) == result      # same seed, same result
 
 
+def test_a_table_trained_without_evaluation_is_evaluated_on_the_default_number_of_placements(trained, monkeypatch):
+    """il eval anticipate on a table made with --eval-episodes 0: the default number of placements, not none."""
+    monkeypatch.setattr(T.Config, 'eval_episodes', 3)       # the default, made small for the test
+    assert T.evaluate(seed=3, weights_dir=trained[0])['learned']['total'] == 12       # 4 situations a placement
+
+
 def test_default_config_meets_the_paper_budget():
     assert T.Config().iterations >= 28000
 

@@ -75,6 +75,13 @@ def _game(opp_dist=12.0):
     return game, a.models[0][T.D]
 
 
+def test_a_table_trained_without_evaluation_is_evaluated_on_the_default_number_of_situations(trained, monkeypatch):
+    """il eval dribble on a table made with --eval-episodes 0 (as the shipped-table test makes one): the
+    default number of situations, not none (which crashed)."""
+    monkeypatch.setattr(T.Config, 'eval_episodes', 6)       # the default, made small for the test
+    assert T.evaluate(seed=3, weights_dir=trained[0])['episodes'] == 6
+
+
 def test_act_from_world_model(trained):
     out, _, _ = trained
     dribble = skill.load(out)

@@ -384,7 +384,8 @@ def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = 
     learned = skill.Anticipate.load(weights_dir)
     cfg_meta = learned.table.meta.get('config', {})
     cfg = Config(**{k: v for k, v in cfg_meta.items() if k in Config.__dataclass_fields__ and k != 'out'})
-    episodes = episodes or cfg.eval_episodes
+    # the table's own setting, or (for one trained with --eval-episodes 0) the default
+    episodes = episodes or cfg.eval_episodes or Config.eval_episodes
     rng = np.random.default_rng(seed)
     rand = np.random.default_rng(seed + 1)
     policies = {'learned': lambda st: 0 if st is None else learned.best(st),

@@ -417,7 +417,8 @@ def evaluate(seed: int, episodes: int | None = None, weights_dir: Path | None = 
     cfg_meta = learned.table.meta.get('config', {})
     cfg = Config(**{k: v for k, v in cfg_meta.items() if k in Config.__dataclass_fields__
                     and k not in ('out', 'lower_dir')})
-    episodes = episodes or cfg.eval_episodes
+    # the table's own setting, or (for one trained with --eval-episodes 0) the default
+    episodes = episodes or cfg.eval_episodes or Config.eval_episodes
     opponent, opponent_desc = learned_intercept(lower_dir)
     rng = np.random.default_rng(seed)
     situations = [sample_situation(rng, cfg) for _ in range(episodes)]
