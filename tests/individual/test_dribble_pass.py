@@ -268,7 +268,8 @@ def test_tiny_training_learns_and_beats_random(training):
     assert metrics['features']['inputs'] == list(dp.FEATURES)
     # learning happened: the held-out error is below what the majority label would give
     assert metrics['holdout_error'] < metrics['majority_error']
-    result = tr.evaluate(seed=8, episodes=30, weights_dir=cfg.out)
+    # 60 fresh configurations (about 36 labelled): with 30 (23 labelled) one label moved the error by 4 points
+    result = tr.evaluate(seed=8, episodes=60, weights_dir=cfg.out)
     assert result['learned']['reward']['mean'] > result['random']['reward']['mean']
     assert result['eval_error'] < 0.3
     for split in (result['eval_error_by_label_clarity'], metrics['holdout_by_label_clarity']):
@@ -279,7 +280,7 @@ def test_tiny_training_learns_and_beats_random(training):
     for weighted in (result['eval_error_weighted_by_margin'], metrics['holdout_error_weighted_by_margin']):
         assert 0.0 <= weighted <= 1.0
     assert result['relabel']['compared'] > 0 and 0.5 <= result['relabel']['agreement'] <= 1.0
-    again = tr.evaluate(seed=8, episodes=30, weights_dir=cfg.out)
+    again = tr.evaluate(seed=8, episodes=60, weights_dir=cfg.out)
     assert again['learned'] == result['learned']          # same seed, same result
     assert again['relabel'] == result['relabel']
 
