@@ -11,7 +11,7 @@ from conftest import fresh_domain, played
 from match_logs import first_difference, ground_truth
 
 pytestmark = [pytest.mark.node, pytest.mark.slow, pytest.mark.timeout(400)]
-MATCH = ['--players', '3', '--half-time', '150', '--seed', '2', '--right', 'random', '--json']   # 1:0 on this seed
+MATCH = ['--players', '3', '--half-time', '150', '--seed', '5', '--right', 'random', '--json']   # 1:0 on this seed
 
 
 def link_bytes(hosts, host: str) -> int:
