@@ -20,7 +20,8 @@ is scored against one far-away dummy opponent (DUMMY_DISTANCE m away, DUMMY_DIRE
 passing lane), so the choice falls on the teammate the net likes best for its own distance and direction.
 
 Request args: 'target' (optional): the uniform number of the teammate to pass to; without it the max-min
-choice among `candidates` (known teammates more than RECEIVER_MIN_DIST m away). 'end_speed' (optional): the ball's speed on arrival (m/cycle), default the one trained with.
+choice among `candidates` (known teammates more than RECEIVER_MIN_DIST m away). 'end_speed' (optional): the
+ball's speed on arrival (m/cycle), default the one trained with.
 """
 from __future__ import annotations
 
