@@ -1,8 +1,6 @@
 """A player's Command message into the core's action arrays: the one translation the node and trainers share."""
 from __future__ import annotations
 
-import math
-
 from il_msgs_py.messages import Catch, Command, Dash, Kick, Move, Turn
 from il_msgs_py.server_params import ServerParams
 
@@ -37,9 +35,7 @@ def set_command(actions: physics.Actions, b: int, p: int, cmd: Command, params: 
     body = _ranges(cmd.body, params) if cmd.body is not None else ()
     neck = ((cmd.turn_neck, params.minneckmoment, params.maxneckmoment, 'turn_neck.moment'),) \
         if cmd.turn_neck is not None else ()
-    for value, _, _, name in body + neck:
-        if not math.isfinite(value):
-            raise ValueError(f'{name} must be finite, got {value}')
+    physics.require_finite(**{name: value for value, _, _, name in body + neck})
     if body:
         actions.kind[b, p] = BODY_KIND[type(cmd.body)]
         actions.arg1[b, p] = body[0][0]

@@ -6,6 +6,7 @@ rarer commands (kick, catch, move) on the gathered indices of the players that s
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -43,6 +44,14 @@ class Actions:
                    arg2=np.zeros((batch, players), np.float32),
                    turn_neck=np.full((batch, players), np.nan, np.float32),
                    change_view=np.full((batch, players), -1, np.int8))
+
+
+def require_finite(**values: float) -> None:
+    """A ValueError naming the first value that is not finite: a NaN placed in a world, or in a command, would
+    spread to every object that touches it (np.clip keeps it)."""
+    for name, v in values.items():
+        if not math.isfinite(v):
+            raise ValueError(f'{name} must be finite, got {v}')
 
 
 def refuse_non_finite(act: Actions) -> tuple[Actions, np.ndarray]:

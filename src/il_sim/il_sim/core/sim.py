@@ -7,7 +7,6 @@ from __future__ import annotations
 import contextlib
 import copy
 import hashlib
-import math
 import os
 import pickle
 from dataclasses import dataclass
@@ -26,14 +25,6 @@ from .state import COUNT, PLAY_MODE, SIDE_NAMES, VIEW_WIDTHS, WorldBatch
 CHECKPOINT_FORMAT = 2
 _CHECKPOINT_HEADER = f'il_sim checkpoint {CHECKPOINT_FORMAT}\n'.encode()
 _DIGEST_BYTES = hashlib.sha256().digest_size
-
-
-def _check_finite(**values: float) -> None:
-    """A ValueError naming the first value that is not finite: a NaN placed in a world would spread to every
-    object that touches it."""
-    for name, v in values.items():
-        if not math.isfinite(v):
-            raise ValueError(f'{name} must be finite, got {v}')
 
 
 @dataclass
@@ -78,7 +69,7 @@ class Simulator:
         """Put a player exactly where a scenario wants it (global frame); a ValueError for a player that does not
         exist or a value that is not finite."""
         p = self.world.index(side, unum)
-        _check_finite(x=x, y=y, body=body, vx=vx, vy=vy)
+        physics.require_finite(x=x, y=y, body=body, vx=vx, vy=vy)
         self.world.pos[worlds, p] = (x, y)
         self.world.vel[worlds, p] = (vx, vy)
         self.world.body[worlds, p] = body
@@ -86,7 +77,7 @@ class Simulator:
 
     def place_ball(self, x: float, y: float, vx: float = 0.0, vy: float = 0.0, worlds=slice(None)) -> None:
         """Put the ball where a scenario wants it; a ValueError for a value that is not finite."""
-        _check_finite(x=x, y=y, vx=vx, vy=vy)
+        physics.require_finite(x=x, y=y, vx=vx, vy=vy)
         self.world.ball_pos[worlds] = (x, y)
         self.world.ball_vel[worlds] = (vx, vy)
 
