@@ -18,6 +18,7 @@ def add_parser(sub) -> None:
     s.add_argument('--seconds', type=float, default=1.0, help='measuring time per configuration')
     s.add_argument('--batches', type=int_list_flag, default=None,
                    help='comma-separated batch sizes (default 1,64,1024,4096)')
+    s.add_argument('--seed', type=seed_flag, default=0, help='random seed of the worlds and their commands (default 0)')
     s.add_argument('--json', action='store_true', help='print one JSON line {"results": [...]}')
     s.set_defaults(run=run_sim)
     m = which.add_parser('match', help='cycles/s of whole matches as process graphs against real time, latency, memory')
@@ -25,6 +26,7 @@ def add_parser(sub) -> None:
                    help='players a side to measure (default 1,5,11)')
     m.add_argument('--cycles', type=int, default=300, help='cycles per measured match')
     m.add_argument('--realtime', action='store_true', help='also run the largest size in realtime mode (late commands)')
+    m.add_argument('--seed', type=seed_flag, default=0, help='random seed of every measured match (default 0)')
     m.add_argument('--json', action='store_true', help='print one JSON line {"results": [...]}')
     m.set_defaults(run=run_match)
     g = which.add_parser('messaging', help="CPU a message delivery costs between two node processes, against the "
@@ -60,7 +62,7 @@ def run_sim(args) -> int:
     if (args.batches is not None and min(args.batches, default=0) < 1) or not args.seconds > 0:
         raise CliError(f'sim: --batches must be batch sizes of at least 1 and --seconds above 0, got '
                        f'{args.batches}, {args.seconds}')
-    results = bench.run(batches=args.batches or bench.BATCHES, seconds=args.seconds, progress=show)
+    results = bench.run(batches=args.batches or bench.BATCHES, seconds=args.seconds, seed=args.seed, progress=show)
     if args.json:
         print(json.dumps({'results': results}))
     return 0
@@ -151,7 +153,7 @@ def _remaps(pid: int) -> dict[str, str]:
     return dict(a.split(':=', 1) for a in argv if a.startswith(('__node:=', '__ns:=')))
 
 
-def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = False) -> dict:
+def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = False, seed: int = 0) -> dict:
     """One `il match` of `cycles` cycles: cycles/s and latency (from the simulator's log); with `memory`, also
     the peak resident memory of each kind of node process, sampled from /proc twice a second while it runs.
     The sampling takes CPU from the match (on this 2-core machine 11 v 11 ran 19.3-21.5 cycles/s sampled,
@@ -164,7 +166,7 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
     from pathlib import Path
     out_dir = Path(tempfile.mkdtemp(prefix='il-bench-'))
     argv = [sys.executable, '-m', 'il_cli.main', 'match', '--players', str(players), '--cycles', str(cycles),
-            '--mode', mode, '--log', str(out_dir / 'match.jsonl')]
+            '--mode', mode, '--seed', str(seed), '--log', str(out_dir / 'match.jsonl')]
     # in a session of its own, as il tournament's matches: Ctrl-C or SIGTERM reaches il bench alone, which
     # passes one SIGINT on and waits while il match stops every node it started
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
@@ -214,7 +216,7 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
                   r'([\d.na]+) ms, p99 ([\d.na]+) ms', sim_log)
     late = re.search(r'(\d+) commands, (\d+) late', sim_log)
     rate = float(m.group(3)) if m else 0.0
-    row = {'players_per_side': players, 'mode': mode, 'processes': max((k for _, _, k in cpu_at), default=0),
+    row = {'players_per_side': players, 'mode': mode, 'seed': seed, 'processes': max((k for _, _, k in cpu_at), default=0),
            'cycles_per_s': rate, 'realtime_ratio': round(rate / REAL_TIME, 2),
            'latency_median_ms': float(m.group(4)) if m else None, 'latency_p99_ms': float(m.group(5)) if m else None,
            'late_fraction': round(int(late.group(2)) / max(int(late.group(1)), 1), 4) if late else None,
@@ -247,7 +249,7 @@ def run_match(args) -> int:
     results = []
     out = sys.stderr if args.json else sys.stdout
     for n, mode in [(n, 'sync') for n in args.sizes] + ([(max(args.sizes), 'realtime')] if args.realtime else []):
-        row = measure_match(n, args.cycles, mode)
+        row = measure_match(n, args.cycles, mode, seed=args.seed)
         results.append(row)
         print(f"{n:2d} v {n:<2d} {mode:8s} {row['processes']:2d} processes  {row['cycles_per_s']:7.1f} cycles/s = "
               f"x{row['realtime_ratio']:<5} real time  latency median {row['latency_median_ms']} ms "
@@ -255,7 +257,7 @@ def run_match(args) -> int:
               f"(all processes; {os.cpu_count()} cores: at most {row['cpu_bound_cycles_per_s']} cycles/s)",
               file=out, flush=True)
     n = max(args.sizes)
-    row = measure_match(n, args.cycles, 'sync', memory=True)
+    row = measure_match(n, args.cycles, 'sync', memory=True, seed=args.seed)
     results.append(row)
     print(f"{n:2d} v {n:<2d} memory   {row['processes']:2d} processes  player's two processes "
           f"RSS {row['player_two_processes_rss_mb']} MB, together {row['player_two_processes_union_mb']} MB "

@@ -196,13 +196,13 @@ def naive_rate(n: int, percepts: bool, seconds: float, seed: int = 0) -> float:
     return steps / (time.perf_counter() - t0)
 
 
-def run(sizes=(1, 11), batches=BATCHES, seconds: float = 1.0, progress=None) -> list[dict]:
+def run(sizes=(1, 11), batches=BATCHES, seconds: float = 1.0, seed: int = 0, progress=None) -> list[dict]:
     results = []
     for n in sizes:
         for percepts in (False, True):
-            naive = naive_rate(n, percepts, seconds)
+            naive = naive_rate(n, percepts, seconds, seed)
             for batch in batches:
-                rate = vector_rate(n, batch, percepts, seconds)
+                rate = vector_rate(n, batch, percepts, seconds, seed)
                 row = {'players_per_side': n, 'batch': batch, 'percepts': percepts,
                        'world_steps_per_s': round(rate, 1), 'naive_world_steps_per_s': round(naive, 1),
                        'ratio': round(rate / naive, 2)}
