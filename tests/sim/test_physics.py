@@ -221,6 +221,25 @@ def test_an_infinite_turn_neck_refuses_the_command_an_unused_nan_argument_does_n
     assert report.refused[0, 0] == 0 and sim.world.body[0, 0] == pytest.approx(30.0)
 
 
+@pytest.mark.parametrize('field, value', [('kind', 6), ('kind', -1), ('change_view', 3), ('change_view', -2)])
+def test_a_hand_built_command_out_of_the_tables_is_refused_whole_as_unknown(field, value):
+    """Trainers build the Actions arrays themselves: a body kind or a view width no table has would be
+    ignored without a word (kind) or index past the view tables (change_view) a cycle later."""
+    sim = quiet_sim()
+    sim.place_player(LEFT, 1, 0.0, 0.0, body=0.0)
+    a = act(sim, 0, DASH, 100.0, 0.0)
+    a.turn_neck[0, 0] = 30.0
+    getattr(a, field)[0, 0] = value
+    before = sim.world.copy()
+    for _ in range(3):                                    # the view tables are read at the next visual
+        report = sim.step(a)
+        assert REFUSED_REASONS[report.refused[0, 0]] == 'unknown_command'
+        sim.percept_messages()
+    for name in ('vel', 'neck', 'view_width', 'counts'):
+        assert np.array_equal(getattr(sim.world, name), getattr(before, name)), name
+    assert getattr(a, field)[0, 0] == value
+
+
 @pytest.mark.parametrize('place, name', [
     (lambda sim: sim.place_player(LEFT, 1, np.nan, 0.0), 'x'),
     (lambda sim: sim.place_player(LEFT, 1, 0.0, 0.0, body=np.inf), 'body'),

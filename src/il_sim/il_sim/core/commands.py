@@ -27,21 +27,26 @@ def _ranges(body, params: ServerParams):
     return ((body.x, -hx, hx, 'move.x'), (body.y, -hy, hy, 'move.y'))
 
 
+def _clamped(value: float, low: float, high: float) -> float:
+    return min(max(value, low), high)
+
+
 def set_command(actions: physics.Actions, b: int, p: int, cmd: Command, params: ServerParams) -> list[str]:
     """Write cmd (body command, turn_neck, change_view) into row (b, p) of actions. Returns the names of the
-    arguments that are out of range; the physics clamps them, as the server does. `say` is the caller's.
-    A ValueError naming the argument for one that is not finite (a NaN has no clamped value: it would spread
-    to the player's position and stamina), before anything is written."""
+    arguments that are out of range, which are written clamped, as the server clamps them (the physics clamps
+    to the same ranges: a value beyond float32, e.g. 1e39, would otherwise be written as inf and refused).
+    `say` is the caller's. A ValueError naming the argument for one that is not finite (a NaN has no clamped
+    value: it would spread to the player's position and stamina), before anything is written."""
     body = _ranges(cmd.body, params) if cmd.body is not None else ()
     neck = ((cmd.turn_neck, params.minneckmoment, params.maxneckmoment, 'turn_neck.moment'),) \
         if cmd.turn_neck is not None else ()
     physics.require_finite(**{name: value for value, _, _, name in body + neck})
     if body:
         actions.kind[b, p] = BODY_KIND[type(cmd.body)]
-        actions.arg1[b, p] = body[0][0]
-        actions.arg2[b, p] = body[1][0] if len(body) > 1 else 0.0
+        actions.arg1[b, p] = _clamped(*body[0][:3])
+        actions.arg2[b, p] = _clamped(*body[1][:3]) if len(body) > 1 else 0.0
     if neck:
-        actions.turn_neck[b, p] = cmd.turn_neck
+        actions.turn_neck[b, p] = _clamped(*neck[0][:3])
     if cmd.change_view is not None:
         actions.change_view[b, p] = VIEW_WIDTHS.index(cmd.change_view)
     return [name for value, lo, hi, name in body + neck if not lo <= value <= hi]

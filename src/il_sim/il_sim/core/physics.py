@@ -12,15 +12,16 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .params import NoiseConfig, ServerParams
-from .state import COUNT, LEFT, WorldBatch
+from .state import COUNT, LEFT, VIEW_WIDTHS, WorldBatch
 
 NO_BODY, DASH, TURN, KICK, CATCH, MOVE = range(6)
 BODY_KINDS = ('none', 'dash', 'turn', 'kick', 'catch', 'move')
 
-# Why a body command was not carried out (StepReport.refused); 0 means it was. not_finite refuses the player's
-# whole command, extras included (refuse_non_finite).
-REFUSED_REASONS = ('', 'not_kickable', 'kick_not_allowed', 'move_not_allowed', 'catch_not_allowed', 'not_finite')
-NOT_KICKABLE, KICK_NOT_ALLOWED, MOVE_NOT_ALLOWED, CATCH_NOT_ALLOWED, NOT_FINITE = 1, 2, 3, 4, 5
+# Why a body command was not carried out (StepReport.refused); 0 means it was. not_finite and unknown_command
+# refuse the player's whole command, extras included (refuse_malformed).
+REFUSED_REASONS = ('', 'not_kickable', 'kick_not_allowed', 'move_not_allowed', 'catch_not_allowed', 'not_finite',
+                   'unknown_command')
+NOT_KICKABLE, KICK_NOT_ALLOWED, MOVE_NOT_ALLOWED, CATCH_NOT_ALLOWED, NOT_FINITE, UNKNOWN_COMMAND = range(1, 7)
 _TWO_ARGS = (DASH, KICK, MOVE)     # the body commands that use arg2
 
 DEG = np.float32(np.pi / 180.0)
@@ -54,18 +55,25 @@ def require_finite(**values: float) -> None:
             raise ValueError(f'{name} must be finite, got {v}')
 
 
-def refuse_non_finite(act: Actions) -> tuple[Actions, np.ndarray]:
-    """act less the commands with an argument that is not finite, and (B, P) bool: whose were taken out. A NaN
-    has no clamped value (np.clip keeps it) and would spread to the player's position and stamina, so such a
-    command is refused whole: body command, turn_neck and change_view (turn_neck's NaN is "not sent", an
-    infinite one is refused). act itself is left as it was: a trainer may step the same arrays again."""
+def refuse_malformed(act: Actions) -> tuple[Actions, np.ndarray]:
+    """act less the players' commands that cannot be carried out, and (B, P) int8: why each was taken out
+    (REFUSED_REASONS index, 0 for none). Such a command is refused whole: body command, turn_neck and
+    change_view. not_finite: an argument that is not finite; a NaN has no clamped value (np.clip keeps it) and
+    would spread to the player's position and stamina (turn_neck's NaN is "not sent", an infinite one is
+    refused). unknown_command: a kind outside BODY_KINDS or a change_view outside VIEW_WIDTHS (and not -1),
+    which nothing could carry out or would index past the view tables. act itself is left as it was: a
+    trainer may step the same arrays again."""
     body_ok = np.isfinite(act.arg1) & (np.isfinite(act.arg2) | ~np.isin(act.kind, _TWO_ARGS))
-    bad = ((act.kind != NO_BODY) & ~body_ok) | np.isinf(act.turn_neck)
+    not_finite = ((act.kind != NO_BODY) & ~body_ok) | np.isinf(act.turn_neck)
+    unknown = (act.kind < 0) | (act.kind >= len(BODY_KINDS)) | (act.change_view < -1) \
+        | (act.change_view >= len(VIEW_WIDTHS))
+    why = np.where(unknown, UNKNOWN_COMMAND, np.where(not_finite, NOT_FINITE, 0)).astype(np.int8)
+    bad = why > 0
     if not bad.any():
-        return act, bad
+        return act, why
     kind, turn_neck, change_view = act.kind.copy(), act.turn_neck.copy(), act.change_view.copy()
     kind[bad], turn_neck[bad], change_view[bad] = NO_BODY, np.nan, -1
-    return replace(act, kind=kind, turn_neck=turn_neck, change_view=change_view), bad
+    return replace(act, kind=kind, turn_neck=turn_neck, change_view=change_view), why
 
 
 def normalize_deg(a):

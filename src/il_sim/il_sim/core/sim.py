@@ -129,10 +129,10 @@ class Simulator:
         score_before = w.score.copy()
         ball_before = w.ball_pos.copy()
         caught_allowed = w.play_mode == PLAY_MODE['play_on']
-        actions, not_finite = physics.refuse_non_finite(actions)
+        actions, malformed = physics.refuse_malformed(actions)
         accel, ball_accel, refused, kicked = physics.apply_commands(
             w, actions, p, noise, rng, referee.kick_allowed(w), referee.move_allowed(w))
-        refused[not_finite] = physics.NOT_FINITE
+        refused = np.where(malformed > 0, malformed, refused)
         caught = physics.catch(w, actions, p, caught_allowed, refused)
         free = referee.ball_free(w, kicked) & (caught < 0)
         physics.move_objects(w, accel, ball_accel, p, noise, rng, free)
