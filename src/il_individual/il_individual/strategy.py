@@ -34,7 +34,6 @@ from dataclasses import dataclass, field
 
 from il_skills import motion
 from il_skills.skills import passing
-from il_skills.skills.passing import known
 
 from . import dribble_pass
 from .formations import Formation, HomeArea
@@ -100,7 +99,7 @@ class Individual:
     def _aggressive(self, kind: str, wm) -> Decision:
         gx, gy = wm.opponent_goal
         mates = passing.candidates(wm)
-        opps = known(wm.opponents)
+        opps = passing.known(wm.opponents)
         scores = {}
         if self.randomize:
             options = ['dribble', 'clear'] + (['pass'] if mates else []) + (
@@ -129,7 +128,7 @@ class Individual:
     # -- auxiliary ---------------------------------------------------------------------------------------
     def _auxiliary(self, kind: str, wm, home: HomeArea) -> Decision:
         b = wm.ball
-        mates, opps = known(wm.teammates), known(wm.opponents)
+        mates, opps = passing.known(wm.teammates), passing.known(wm.opponents)
         holder_mate = min(mates, key=lambda t: math.hypot(t.x - b.x, t.y - b.y), default=None)
         holder_opp = min(opps, key=lambda o: math.hypot(o.x - b.x, o.y - b.y), default=None)
         mate_has = holder_mate is not None and math.hypot(holder_mate.x - b.x, holder_mate.y - b.y) < CONTROL_DISTANCE
@@ -189,7 +188,7 @@ class ScriptedChoice:
     name = 'scripted'
 
     def choose(self, wm, pass_success: float, receiver) -> tuple[str, float]:
-        near = min((math.hypot(o.x - wm.me.x, o.y - wm.me.y) for o in known(wm.opponents)), default=99.0)
+        near = min((math.hypot(o.x - wm.me.x, o.y - wm.me.y) for o in passing.known(wm.opponents)), default=99.0)
         p = pass_success if near < 5.0 else pass_success - 0.15
         return ('pass' if p >= 0.7 else 'dribble'), p
 
