@@ -216,7 +216,8 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
                   r'([\d.na]+) ms, p99 ([\d.na]+) ms', sim_log)
     late = re.search(r'(\d+) commands, (\d+) late', sim_log)
     rate = float(m.group(3)) if m else 0.0
-    row = {'players_per_side': players, 'mode': mode, 'seed': seed, 'processes': max((k for _, _, k in cpu_at), default=0),
+    row = {'players_per_side': players, 'mode': mode, 'seed': seed,
+           'processes': max((k for _, _, k in cpu_at), default=0),
            'cycles_per_s': rate, 'realtime_ratio': round(rate / REAL_TIME, 2),
            'latency_median_ms': float(m.group(4)) if m else None, 'latency_p99_ms': float(m.group(5)) if m else None,
            'late_fraction': round(int(late.group(2)) / max(int(late.group(1)), 1), 4) if late else None,
