@@ -43,7 +43,7 @@ def test_the_dribble_opponent_is_the_lower_dir_intercept_in_training_and_evaluat
     lower.mkdir()
     lame = lame_intercept(lower)
     metrics = dribble_training.train(dribble_training.Config(seed=0, out=out, max_epochs=12, eval_episodes=0,
-                                                             lower_dir=str(lower)))
+                                                             restarts=1, validation_episodes=8, lower_dir=str(lower)))
     assert metrics['opponent'] == f'learned intercept, {paths.fingerprint(lame)}'
     table = nets.QTable.load(out / 'dribble.npz', 'dribble')
     assert table.meta['opponent'] == metrics['opponent']

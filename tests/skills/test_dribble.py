@@ -1,6 +1,7 @@
 """The dribble skill (Q-TD): its discretisation, the stopping rule, a tiny training run that must beat a
 random dribble direction, act() from a world model in a small arena, weights errors, inference time, and
 that the shipped table is what its training command makes now."""
+import json
 import math
 import shutil
 import subprocess
@@ -43,7 +44,7 @@ def test_stopping_rule():
 def trained(tmp_path_factory):
     out = tmp_path_factory.mktemp('dribble')
     t0 = time.time()
-    metrics = T.train(T.Config(seed=0, out=out, max_epochs=80, eval_episodes=0))
+    metrics = T.train(T.Config(seed=0, out=out, max_epochs=80, restarts=1, validation_episodes=8, eval_episodes=0))
     return out, metrics, time.time() - t0
 
 
@@ -62,6 +63,30 @@ def test_tiny_training_beats_random(trained):
         assert set(result[k]) >= {'min', 'mean', 'max', 'kept_rate'}
     assert result['learned']['mean'] > result['random']['mean'] + 1.0
     assert T.evaluate(seed=11, episodes=48, weights_dir=out) == result     # same seed, same result
+
+
+def test_restarts_keep_the_run_that_validates_best_and_each_run_is_the_single_run_of_its_seed(tmp_path):
+    cfg = dict(max_epochs=12, validation_episodes=24, eval_episodes=0)
+    metrics = T.train(T.Config(seed=5, out=tmp_path / 'both', restarts=3, **cfg))
+    runs = metrics['restarts']
+    assert [r['seed'] for r in runs] == [5, 6, 7] and all(r['epochs'] == 12 for r in runs)
+    gains = [r['validation']['mean'] for r in runs]
+    assert len(set(gains)) > 1, 'the seeds should make tables that dribble differently'
+    kept = metrics['kept_run']
+    assert gains[kept['run'] - 1] == max(gains) and kept['seed'] == runs[kept['run'] - 1]['seed']
+    saved = nets.QTable.load(tmp_path / 'both' / 'dribble.npz', 'dribble')
+    assert saved.meta['run_seed'] == kept['seed']
+    for r in runs:        # every run is the training of its seed alone: the kept table can be made again
+        alone = T.train(T.Config(seed=r['seed'], out=tmp_path / str(r['seed']), restarts=1, **cfg))
+        assert alone['restarts'][0]['epochs'] == r['epochs'] and alone['kept_run']['seed'] == r['seed']
+        table = nets.QTable.load(tmp_path / str(r['seed']) / 'dribble.npz', 'dribble')
+        assert np.array_equal(table.q, saved.q) == (r['seed'] == kept['seed'])
+
+
+def test_seed_plus_restarts_must_fit_a_seed():
+    with pytest.raises(ValueError, match='seed \\+ restarts - 1 must be at most'):
+        T.Config(seed=2 ** 63 - 1, restarts=2)
+    assert T.Config(seed=2 ** 63 - 1, restarts=1).restarts == 1
 
 
 def _game(opp_dist=12.0):
@@ -161,8 +186,13 @@ def test_the_shipped_table_is_what_il_train_dribble_makes_from_this_code(tmp_pat
     training sees fails here: retrain the layers bottom-up (README, "Training, bottom-up")."""
     shipped = nets.QTable.load(nets.WEIGHTS_DIR / 'dribble.npz', 'dribble')
     assert shipped.meta['config'] == T.config_json(T.Config()), 'the shipped table was trained with other flags'
+    # the kept run alone (run r of a training is the run of seed + r: test_restarts_...), which the shipped
+    # metrics say the validation chose
+    kept = json.loads((nets.WEIGHTS_DIR / 'dribble.metrics.json').read_text())['kept_run']
+    assert shipped.meta['run_seed'] == kept['seed']
     out = subprocess.run([sys.executable, '-m', 'il_cli.main', 'train', 'dribble', '--out', str(tmp_path),
-                          '--eval-episodes', '0'], capture_output=True, text=True, timeout=240)
+                          '--seed', str(kept['seed']), '--restarts', '1', '--eval-episodes', '0'],
+                         capture_output=True, text=True, timeout=240)
     assert out.returncode == 0, out.stderr[-2000:]
     made = nets.QTable.load(tmp_path / 'dribble.npz', 'dribble')
     changed = int((made.q != shipped.q).sum())

@@ -39,6 +39,16 @@ whatever the dribbler does (moving averages of the epoch minimum stay at about 1
 policy and about 2-3 m after learning, while the mean gain doubles). min_threshold is therefore a Config
 field, by default 2.5 m: the level the moving-average minimum reaches once the policy has learned.
 
+Restarts. How well a run's table dribbles depends on its seed, which the stopping rule does not see: four
+runs of the default config (seeds 0-3) stopped after 298, 289, 520 and 478 epochs, and on the same 1000
+situations their tables gained 16.3, 17.0, 17.1 and 18.3 m an episode (standard errors about 0.4). So a
+training makes `restarts` runs, run r seeded seed + r (`--seed S --restarts 1`, S = seed + r, makes run r's
+table again), plays each run's greedy table on the same `validation_episodes` situations of a stream of their
+own (neither a training's nor an evaluation's), and keeps the table that gains most there (the first of
+equals). The metrics and the curve are the kept run's; `restarts` in the metrics lists every run. (Among
+four opponents, always dribbling in the dribble-or-pass scenario, the same tables gained 9.9, 13.1, 12.1 and
+13.0 m a possession: the choice is made on the paper's 1 v 1 task, which ranks them otherwise.)
+
 `evaluate` plays the same situations (same placements, same simulator seed) with the learned policy, with
 "always straight at the goal" (action 0 degrees) and with a random direction per decision, and reports the
 distance gained per episode (min, mean, max) and the rate of episodes in which the ball was kept (goal area
@@ -54,6 +64,7 @@ from pathlib import Path
 
 import numpy as np
 
+from il_msgs_py.contract import MAX_SEED
 from il_sim.core.state import PLAY_MODE
 
 from .. import nets
@@ -66,6 +77,7 @@ from .common import (LOWER_DIR_HELP, Hyperparameters, config_json, evaluated_low
 D, O = 0, 1                     # player indices: the dribbler (left 1), the opponent (right 1)
 N_ACTIONS = len(skill.ACTIONS)
 STRAIGHT = skill.ACTIONS.index(0.0)
+VALIDATION_STREAM = 0x7A11D     # the validation situations: default_rng([seed, VALIDATION_STREAM])
 
 
 @dataclass
@@ -103,11 +115,18 @@ class Config(Hyperparameters):
     opp_min: float = hp(8.0, 'm: the opponent starts at least this far ahead', within='[0, inf)')
     opp_max: float = hp(20.0, 'm: the opponent starts at most this far ahead', within='[0, inf)')
     opp_spread: float = hp(40.0, 'degrees: the opponent starts within this of the goal direction', within='[0, 180]')
+    restarts: int = hp(4, 'runs, run r seeded seed + r; the one whose table gains most on the validation '
+                          'situations is kept', within='[1, inf)')
+    validation_episodes: int = hp(200, 'situations each run is validated on (a stream of their own)',
+                                  within='[1, inf)')
     eval_episodes: int = hp(200, 'situations of the evaluation run at the end of training', within='[0, inf)')
     lower_dir: str = hp('', "the opponent's intercept.npz: " + LOWER_DIR_HELP)
 
     def relations(self) -> list[str | None]:
-        return [ordered(self, 'x_min', 'x_max'), ordered(self, 'opp_min', 'opp_max'), lower_dir_problem(self)]
+        last = None if self.seed + self.restarts - 1 <= MAX_SEED else (
+            f'seed + restarts - 1 must be at most {MAX_SEED} (run r is seeded seed + r), got {self.seed} + '
+            f'{self.restarts} - 1')
+        return [ordered(self, 'x_min', 'x_max'), ordered(self, 'opp_min', 'opp_max'), lower_dir_problem(self), last]
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -289,20 +308,33 @@ def stopping_epoch(mins: list[float], maxs: list[float], cfg: Config) -> int | N
     return None
 
 
-def train(cfg: Config) -> dict:
-    writable_dir(cfg.out)
-    rng = seed_everything(cfg.seed)
-    t0 = time.time()
-    opponent, opponent_desc = learned_intercept(cfg.lower_dir)
+@dataclass
+class Run:
+    """One run of the training: its Q-table, its per-epoch curves and where the stopping rule fired."""
+
+    seed: int
+    learner: Learner
+    mins: list[float]
+    means: list[float]
+    maxs: list[float]
+    kept: list[float]
+    stop: int | None
+    cycles: int
+    validation: dict | None = None
+
+
+def train_run(cfg: Config, seed: int, opponent, label: str) -> Run:
+    """One run of Q-TD seeded `seed`, until the stopping rule or max_epochs."""
+    rng = seed_everything(seed)
     learner = Learner(cfg, rng)
-    game = Dribbling(cfg.batch, cfg.seed, cfg, opponent, learner.choose, learner.learn)
-    situations = np.random.default_rng(cfg.seed + 1)
+    game = Dribbling(cfg.batch, seed, cfg, opponent, learner.choose, learner.learn)
+    situations = np.random.default_rng(seed + 1)
     for b in range(cfg.batch):
         game.reset(b, sample_situation(situations, cfg))
     mins, means, maxs, kept = [], [], [], []
     gains, outcomes = [], []
     stop = None
-    bar = progress(cfg.max_epochs, 'dribble Q-TD epochs')
+    bar = progress(cfg.max_epochs, label)
     cycles = 0
     while len(mins) < cfg.max_epochs and stop is None:
         for b, gain, outcome in game.cycle():
@@ -323,18 +355,47 @@ def train(cfg: Config) -> dict:
                     break
         cycles += 1
     bar.close()
+    return Run(seed, learner, mins, means, maxs, kept, stop, cycles)
+
+
+def validation_situations(cfg: Config) -> list[tuple[float, ...]]:
+    rng = np.random.default_rng([cfg.seed, VALIDATION_STREAM])
+    return [sample_situation(rng, cfg) for _ in range(cfg.validation_episodes)]
+
+
+def train(cfg: Config) -> dict:
+    writable_dir(cfg.out)
+    t0 = time.time()
+    opponent, opponent_desc = learned_intercept(cfg.lower_dir)
+    validation = validation_situations(cfg)
+    runs = []
+    for r in range(cfg.restarts):
+        run = train_run(cfg, cfg.seed + r, opponent, f'dribble Q-TD epochs (run {r + 1} of {cfg.restarts})')
+        q = run.learner.q.astype(np.float32)        # as saved and played: ties fall as they will there
+        run.validation = _summary(*play(validation, lambda b, s, wm: int(np.argmax(q[s])), cfg.seed, cfg,
+                                        opponent))
+        print(f"dribble run {r + 1} of {cfg.restarts} (seed {run.seed}): {len(run.mins)} epochs, validation "
+              f"{run.validation['mean']:.2f} m an episode", flush=True)
+        runs.append(run)
+    best = max(range(len(runs)), key=lambda r: runs[r].validation['mean'])     # the first of equals
+    run = runs[best]
+    learner, mins, means, maxs, kept, stop = run.learner, run.mins, run.means, run.maxs, run.kept, run.stop
     train_s = time.time() - t0
     table = nets.QTable(q=learner.q.astype(np.float32), visits=learner.visits, meta=dict(
         skill.META, name='dribble', trainer='il_skills.training.dribble', config=config_json(cfg),
-        opponent=opponent_desc, command='il train dribble'))
+        opponent=opponent_desc, command='il train dribble', run_seed=run.seed))
     out = Path(cfg.out)
     table.save(out / 'dribble.npz')
-    plot(out / 'dribble.png', mins, means, maxs, stop, cfg)
+    plot(out / 'dribble.png', mins, means, maxs, stop, cfg, f'run {best + 1} of {cfg.restarts}, seed {run.seed}')
     metrics = {
         'skill': 'dribble', 'method': 'tabular Q-learning (Q-TD)', 'config': config_json(cfg),
         'opponent': opponent_desc,
+        'kept_run': {'run': best + 1, 'seed': run.seed},
+        'restarts': [{'run': r + 1, 'seed': x.seed, 'epochs': len(x.mins), 'epochs_to_stop': x.stop,
+                      'validation': x.validation} for r, x in enumerate(runs)],
+        'validation_episodes': cfg.validation_episodes,
         'epochs': len(mins), 'epochs_to_stop': stop, 'episodes': len(mins) * cfg.episodes_per_epoch,
-        'q_updates': learner.updates, 'simulated_cycles': cycles * cfg.batch,
+        'q_updates': learner.updates, 'simulated_cycles': run.cycles * cfg.batch,
         'qtable': {'states': skill.N_STATES, 'actions': N_ACTIONS,
                    'states_visited': int((learner.visits.sum(1) > 0).sum()),
                    'state_actions_visited': int((learner.visits > 0).sum())},
@@ -350,9 +411,9 @@ def train(cfg: Config) -> dict:
     return metrics
 
 
-def plot(path: Path, mins, means, maxs, stop: int | None, cfg: Config) -> None:
-    """The paper's Figure 2: distance gained per epoch (min, mean, max; thin: per epoch, thick: moving
-    averages over `window` epochs, the quantities of the stopping rule), the threshold and the stop."""
+def plot(path: Path, mins, means, maxs, stop: int | None, cfg: Config, run: str) -> None:
+    """The paper's Figure 2 for the kept run: distance gained per epoch (min, mean, max; thin: per epoch, thick:
+    moving averages over `window` epochs, the quantities of the stopping rule), the threshold and the stop."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -374,7 +435,7 @@ def plot(path: Path, mins, means, maxs, stop: int | None, cfg: Config) -> None:
         ax.axvline(stop, ls=':', color='k')
         ax.annotate(f'stopping rule: epoch {stop} (paper: ~400)', (stop, ax.get_ylim()[1]), fontsize=8,
                     ha='right', va='top')
-    ax.set_title("Dribble Q-TD: distance gained per epoch (cf. the paper's Figure 2)")
+    ax.set_title(f"Dribble Q-TD: distance gained per epoch, {run} (cf. the paper's Figure 2)", fontsize=10)
     ax.set_xlabel(f'epoch ({cfg.episodes_per_epoch} episodes)')
     ax.set_ylabel('distance gained towards the goal (m)')
     ax.grid(alpha=0.3)
