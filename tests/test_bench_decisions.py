@@ -7,7 +7,7 @@ from il_cli.bench_decisions import BASELINE, CHOICE, VISUAL, measure
 
 
 def test_every_players_cycle_is_timed_once_per_kind():
-    r = measure(players=4, cycles=150, seed=3)
+    r = measure(players=4, cycles=150, seed=1)      # a match whose 150 cycles have a pass (with the shipped weights)
     rows = {row['what']: row for row in r['rows']}
     assert r['rows'][0]['what'] == BASELINE and rows[BASELINE]['calls'] == 8 * 150    # every player, every cycle
     assert rows['individual decision, left (learned)']['calls'] == 600
@@ -25,7 +25,7 @@ def test_every_players_cycle_is_timed_once_per_kind():
     ratio = rows['individual decision, left (learned)']['median_us'] / rows[BASELINE]['median_us']
     assert abs(rows['individual decision, left (learned)']['median_vs_baseline'] - ratio) < 0.02 * ratio + 0.01
     # the same seed plays the same match: the same decisions, whatever the times
-    again = {row['what']: row['calls'] for row in measure(players=4, cycles=150, seed=3)['rows']}
+    again = {row['what']: row['calls'] for row in measure(players=4, cycles=150, seed=1)['rows']}
     assert again == {w: row['calls'] for w, row in rows.items()}
 
 

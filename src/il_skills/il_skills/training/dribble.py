@@ -123,10 +123,11 @@ class Config(Hyperparameters):
     lower_dir: str = hp('', "the opponent's intercept.npz: " + LOWER_DIR_HELP)
 
     def relations(self) -> list[str | None]:
-        last = None if self.seed + self.restarts - 1 <= MAX_SEED else (
+        run_seeds = None if self.seed + self.restarts - 1 <= MAX_SEED else (
             f'seed + restarts - 1 must be at most {MAX_SEED} (run r is seeded seed + r), got {self.seed} + '
             f'{self.restarts} - 1')
-        return [ordered(self, 'x_min', 'x_max'), ordered(self, 'opp_min', 'opp_max'), lower_dir_problem(self), last]
+        return [ordered(self, 'x_min', 'x_max'), ordered(self, 'opp_min', 'opp_max'), lower_dir_problem(self),
+                run_seeds]
 
 
 # ---------------------------------------------------------------------------------------------------------
