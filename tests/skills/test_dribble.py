@@ -1,6 +1,6 @@
 """The dribble skill (Q-TD): its discretisation, the stopping rule, a tiny training run that must beat a
-random dribble direction, act() from a world model in a small arena, weights errors, inference time, and
-that the shipped table is what its training command makes now."""
+random dribble direction, restarts that keep the best-validated run, act() from a world model in a small
+arena, weights errors, inference time, and that the shipped table is what its training command makes now."""
 import json
 import math
 import shutil
