@@ -321,6 +321,7 @@ class Run:
     kept: list[float]
     stop: int | None
     cycles: int
+    table: nets.QTable | None = None        # the Q-table as saved, and its validation: set by train()
     validation: dict | None = None
 
 
@@ -372,9 +373,12 @@ def train(cfg: Config) -> dict:
     runs = []
     for r in range(cfg.restarts):
         run = train_run(cfg, cfg.seed + r, opponent, f'dribble Q-TD epochs (run {r + 1} of {cfg.restarts})')
-        q = run.learner.q.astype(np.float32)        # as saved and played: ties fall as they will there
-        run.validation = _summary(*play(validation, lambda b, s, wm: int(np.argmax(q[s])), cfg.seed, cfg,
-                                        opponent))
+        # validated as it would be saved and played (float32: ties fall as they will there)
+        table = run.table = nets.QTable(q=run.learner.q.astype(np.float32), visits=run.learner.visits, meta=dict(
+            skill.META, name='dribble', trainer='il_skills.training.dribble', config=config_json(cfg),
+            opponent=opponent_desc, command='il train dribble', run_seed=run.seed))
+        run.validation = _summary(*play(validation, lambda b, s, wm, table=table: table.best(s), cfg.seed,
+                                        cfg, opponent))
         print(f"dribble run {r + 1} of {cfg.restarts} (seed {run.seed}): {len(run.mins)} epochs, validation "
               f"{run.validation['mean']:.2f} m an episode", flush=True)
         runs.append(run)
@@ -382,11 +386,8 @@ def train(cfg: Config) -> dict:
     run = runs[best]
     learner, mins, means, maxs, kept, stop = run.learner, run.mins, run.means, run.maxs, run.kept, run.stop
     train_s = time.time() - t0
-    table = nets.QTable(q=learner.q.astype(np.float32), visits=learner.visits, meta=dict(
-        skill.META, name='dribble', trainer='il_skills.training.dribble', config=config_json(cfg),
-        opponent=opponent_desc, command='il train dribble', run_seed=run.seed))
     out = Path(cfg.out)
-    table.save(out / 'dribble.npz')
+    run.table.save(out / 'dribble.npz')
     plot(out / 'dribble.png', mins, means, maxs, stop, cfg, f'run {best + 1} of {cfg.restarts}, seed {run.seed}')
     metrics = {
         'skill': 'dribble', 'method': 'tabular Q-learning (Q-TD)', 'config': config_json(cfg),
