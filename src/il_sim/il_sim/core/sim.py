@@ -132,7 +132,7 @@ class Simulator:
         actions, malformed = physics.refuse_malformed(actions)
         accel, ball_accel, refused, kicked = physics.apply_commands(
             w, actions, p, noise, rng, referee.kick_allowed(w), referee.move_allowed(w))
-        refused = np.where(malformed > 0, malformed, refused)
+        np.copyto(refused, malformed, where=malformed > 0)
         caught = physics.catch(w, actions, p, caught_allowed, refused)
         free = referee.ball_free(w, kicked) & (caught < 0)
         physics.move_objects(w, accel, ball_accel, p, noise, rng, free)
