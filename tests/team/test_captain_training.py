@@ -173,14 +173,43 @@ def test_three_level_backoff():
     L = T.Learner(3, alpha=0.01, gamma=0.0, prior_visits=2.0, band_prior_visits=3.0)
     for _ in range(3):
         L.update(1, 1, 6.0, None)                 # band 1, half_half: 6 (3 visits)
+    L.update(1, 2, 2.0, None)                     # band 1, offensive: 2 (1 visit)
     L.update(2, 1, 0.0, None)                     # band 2, half_half: 0 (1 visit)
-    assert L.qg[0, 1] == pytest.approx(4.5)       # overall: the mean of the four
-    assert L.band_values(1)[1] == pytest.approx((3 * 6.0 + 3 * 4.5) / 6)
-    assert L.band_values(2)[1] == pytest.approx((1 * 0.0 + 3 * 4.5) / 4)
-    assert L.band_values(5)[1] == pytest.approx(4.5)            # an unseen band: the overall value
-    assert L.values(1)[1] == pytest.approx((3 * 6.0 + 2 * L.band_values(1)[1]) / 5)
-    assert L.values(6 * 7 + 5)[1] == pytest.approx(4.5)          # unseen state of an unseen band
-    assert L.values(6 * 7 + 5)[0] == 0.0                          # an untried formation: 0
+    np.testing.assert_allclose(L.qg[0], [0.0, 4.5, 2.0])         # overall: the means; defensive untried
+    # band 1 lies 1.125 above the overall values (visit-weighted: (3 x 1.5 + 1 x 0) / 4); its differences
+    # shrink towards the overall ones moved to that level
+    level = (3 * (6.0 - 4.5) + 1 * (2.0 - 2.0)) / 4
+    band1 = [level, (3 * 6.0 + 3 * (4.5 + level)) / 6, (1 * 2.0 + 3 * (2.0 + level)) / 4]
+    np.testing.assert_allclose(L.band_values(1), band1)
+    np.testing.assert_allclose(L.band_values(2), [-4.5, 0.0, 2.0 - 4.5])     # one formation tried: its level
+    np.testing.assert_allclose(L.band_values(5), L.qg[0])        # an unseen band: the overall values
+    state_level = (3 * (6.0 - band1[1]) + 1 * (2.0 - band1[2])) / 4
+    assert L.values(1)[1] == pytest.approx((3 * 6.0 + 2 * (band1[1] + state_level)) / 5)
+    np.testing.assert_allclose(L.values(6 * 7 + 1), band1)       # an unseen state of band 1: the band's
+    assert L.values(6 * 7 + 5)[0] == 0.0                          # unseen state and band, untried formation
+
+
+def test_backoff_does_not_favour_the_formation_tried_less_where_the_ball_is_lost():
+    """Band 5 (the ball at the opponents' goal line, where it is mostly lost) lies some 27 m below the overall
+    values. Offensive is the better formation there (-25 against -27 m) and overall (+2 against 0). Shrunk
+    towards the overall values' level, half_half, tried 5 times against offensive's 30, was pulled up most
+    and looked best (-1.3 against -4.2)."""
+    L = T.Learner(3, alpha=0.01, gamma=0.0, prior_visits=1e5, band_prior_visits=100.0)
+    L.qg[0], L.visits_g[0] = [-3.0, 0.0, 2.0], [800, 1000, 1800]
+    L.qc[5], L.visits_c[5] = [-40.0, -27.0, -25.0], [2, 5, 30]
+    band5 = L.band_values(5)
+    assert int(np.argmax(band5)) == COLUMNS.index('offensive'), band5
+    assert band5[2] == pytest.approx(-25.0, abs=1.0) and band5[1] == pytest.approx(-27.0, abs=1.0)
+    assert int(np.argmax(L.values(6 * 11 + 5))) == COLUMNS.index('offensive')     # and the states of band 5
+
+
+def test_alpha_0_averages_every_target():
+    L = T.Learner(3, alpha=0.0, gamma=0.0, prior_visits=0.0)
+    targets = np.random.default_rng(0).normal(5.0, 25.0, 2000)
+    for r in targets:
+        L.update(3, 2, float(r), None)
+    assert L.q[3, 2] == pytest.approx(targets.mean()) and L.qg[0, 2] == pytest.approx(targets.mean())
+    assert T.Config(alpha=0.0).alpha == 0.0           # a valid setting, not a ConfigError
 
 
 # -- real matches ------------------------------------------------------------------------------------------

@@ -88,9 +88,9 @@ class Config(Hyperparameters):
                     'opponent per round', within='[1, inf)')
     decision_period: int = hp(100, "cycles between the captain's decisions = the reward window", within='[1, inf)')
     captain: int = hp(2, "the captain's uniform number, on both sides (must be <= players)", within='[1, 11]')
-    alpha: float = hp(0.01, 'least Q-TD step size; a state-action averages its first 1/alpha targets (one '
-                      "window's reward spreads ~25 m: a constant step of 0.1 leaves a standard error of ~6 m, "
-                      'more than the formations differ by)', within='(0, 1]')
+    alpha: float = hp(0.0, 'least Q-TD step size (0: every estimate is the mean of all its targets). One '
+                      "window's reward spreads ~25 m: a least step of 0.01 keeps only the last ~200 targets, a "
+                      'standard error of ~1.8 m, about what the formations differ by', within='[0, 1]')
     gamma: float = hp(0.5, 'discount per decision (per 100 cycles): a formation is judged mostly by the next '
                        'few windows; a long horizon adds the noise of many windows', within='[0, 1]')
     prior_visits: float = hp(100_000.0, "weight, in visits, of the ball band's Q-values in a state's (the back-off "
@@ -282,13 +282,15 @@ class Learner:
     bootstrapped from and shipped shrink each level towards the next coarser one, weighted by how often it
     was tried:
 
-        Qb(b, a) = (nc(b, a) Qc(b, a) + kb Qg(a)) / (nc(b, a) + kb),             kb = band_prior_visits
-        Q'(s, a) = (n(s, a) Q(s, a)  + k  Qb(band(s), a)) / (n(s, a) + k),       k  = prior_visits
+        Qb(b, a) = (nc(b, a) Qc(b, a) + kb (Qg(a) + Lb)) / (nc(b, a) + kb),     kb = band_prior_visits
+        Q'(s, a) = (n(s, a) Q(s, a)  + k  (Qb(band(s), a) + Ls)) / (n(s, a) + k),  k  = prior_visits
 
-    so a state (a band) tried often follows its own estimate, a rarely seen one what was learned of its
-    ball band (of the formation overall): a formation is switched to only where the evidence for it
-    outweighs that of the best formation overall (k = kb = 0: the plain tables, each unseen state-action
-    taking the coarser value)."""
+    where Lb (Ls) is the band's (state's) level against the coarser values, the visit-weighted mean of
+    Qc(b, .) - Qg(.) (of Q(s, .) - Qb(band(s), .)): what is shrunk is how the formations differ, not how good
+    the game situation is. So a state (a band) tried often follows its own estimate, a rarely seen one what was
+    learned of its ball band (of the formation overall): a formation is switched to only where the evidence
+    for it outweighs that of the best formation overall (k = kb = 0: the plain tables, each untried
+    state-action taking the coarser value moved to the row's level)."""
 
     def __init__(self, n_actions: int, alpha: float, gamma: float, prior_visits: float,
                  band_prior_visits: float = 0.0):
@@ -302,9 +304,15 @@ class Learner:
 
     @staticmethod
     def _shrink(q, n, k, prior):
+        """Shrink a row's differences between formations (not its level) towards the prior's: the prior is
+        first moved to the row's own level, the visit-weighted mean of q - prior. Without that move, a formation
+        tried less would be pulled, with the row's level, towards the prior's level: up in the bands where
+        the ball is lost (their values lie far below the overall ones), down where it is won."""
         n = n.astype(np.float64)
+        tried = n.sum()
+        level = float(np.dot(n, q - prior) / tried) if tried > 0 else 0.0
         w = np.divide(n, n + k, out=np.zeros_like(n), where=(n + k) > 0)
-        return w * q + (1.0 - w) * prior
+        return w * q + (1.0 - w) * (prior + level)
 
     def band_values(self, band: int) -> np.ndarray:
         """Qb: the ball band's values shrunk towards the formations' overall values."""
