@@ -286,6 +286,26 @@ def test_a_node_that_never_comes_up_is_named_and_no_match_is_played(tmp_path):
     assert not log.exists() or log.read_text() == ''
 
 
+def test_a_node_up_but_not_in_the_ros_graph_is_restarted_once(tmp_path):
+    """A node whose process logged its start-up but which the ROS graph does not list (DDS discovery missed it;
+    here a third-party layer that logs a line and sleeps, the first time it is started) is restarted at half
+    --startup-timeout, and the match is played with the new one."""
+    flaky = tmp_path / 'flaky.sh'
+    flaky.write_text(f'if [ -e {tmp_path}/started ]; then exec {sys.executable} {HERE / "external_individual.py"} "$@"; fi\n'
+                     f'touch {tmp_path}/started; echo "started, but makes no ROS node"; exec sleep 600\n')
+    proc = il('--players', '1', '--half-time', '30', '--startup-timeout', '40', '--json',
+              '--log', str(tmp_path / 'match.jsonl'), '--right-individual', f'cmd:sh {flaky} {{side}} {{unum}}',
+              env_domain=fresh_domain())
+    out, _ = proc.communicate(timeout=180)
+    result = played(proc.returncode, out)
+    assert result['cycles'] == 60
+    assert re.search(r'/right/p1/individual logged its start-up \d+ s ago but is not in the ROS graph: '
+                     r'restarting it', out), out
+    assert out.count('restarting it') == 1 and 'all 7 nodes up' in out
+    log = (tmp_path / 'match.run' / 'logs' / 'right.p1.individual.log').read_text()
+    assert log.startswith('started, but makes no ROS node')          # the first process's line is kept
+
+
 def test_a_node_that_dies_while_the_nodes_start_ends_il_match_at_once(tmp_path):
     """A node that exits before every node is up (a layer that cannot start) is named with its last lines
     and il match ends with one line, exit code 2, instead of waiting for it until --startup-timeout (here

@@ -46,6 +46,7 @@ LAYERS = ('skills', 'individual', 'captain')
 # each other to pass, which otherwise makes the first cycles' commands late
 START_DELAY_S = 2.0
 MAX_RESTARTS = 3        # per node: one that keeps dying (a broken weights file) is not restarted for ever
+UNSEEN_QUIET_S = 10.0   # a node that logged its start-up this long ago and is not in the ROS graph: restarted
 IMPLEMENTATIONS = {
     'skills': ('learned', 'chase'),
     'individual': ('learned', 'scripted', 'random', 'none'),
@@ -458,6 +459,27 @@ def run(args) -> int:
             else:
                 print('the match goes on without it', flush=True)
 
+    def restart_unseen(names) -> dict[str, NodeProcess]:
+        """Restart each node of `names` whose process runs and whose log has had a line (every il node logs its
+        first at the end of its start-up) and then none for UNSEEN_QUIET_S, yet which the ROS graph does not
+        list: DDS discovery missed its participant. il match asks from half --startup-timeout on, and restarts
+        a node once. Seen once (thirty-first session): a skill node that logged at 6 s was never listed in the
+        120 s that il match waited, while the other 46 nodes were up within about 40 s. A node that never
+        logged is left to --startup-timeout: it is still starting, or it makes no node."""
+        restarted_now = {}
+        for name in sorted(names):
+            process = group.latest(name)
+            try:
+                quiet = time.time() - process.log_path.stat().st_mtime
+                logged = process.log_path.stat().st_size > 0
+            except OSError:
+                continue
+            if process.popen.poll() is None and logged and quiet >= UNSEEN_QUIET_S:
+                print(f'{name} logged its start-up {quiet:.0f} s ago but is not in the ROS graph: restarting it',
+                      flush=True)
+                restarted_now[name] = group.restart(process)
+        return restarted_now
+
     def on_world(world):
         if world.cycle != state['last_cycle']:
             # the simulator publishes every cycle; a reader that fell more than its 100 behind lost some
@@ -501,12 +523,18 @@ def run(args) -> int:
                   f'logs in {group.log_dir}', flush=True)
             expected = {name for name, _ in planned}
             deadline = time.monotonic() + args.startup_timeout
+            unseen_from = deadline - args.startup_timeout / 2
+            unseen_restarted = set()
             last_report = 0.0
             while True:
                 up = {(ns.rstrip('/') + '/' + n) for n, ns in node.get_node_names_and_namespaces()}
                 if expected <= up:
                     break
                 report_dead(starting=True)
+                if time.monotonic() > unseen_from:
+                    for name, process in restart_unseen(expected - up - unseen_restarted).items():
+                        unseen_restarted.add(name)
+                        sim_process = process if name == sim_process.name else sim_process
                 if sim_process.popen.poll() is not None:
                     raise CliError(f'the simulator exited with code {sim_process.popen.returncode} before all nodes '
                                    f'were up (not up: {sorted(expected - up)}); last lines:\n'

@@ -95,6 +95,23 @@ class ProcessGroup:
         self.nodes.append(node)
         return node
 
+    def restart(self, node: NodeProcess, grace_s: float = 2.0) -> NodeProcess:
+        """Stop a live node's process group (SIGINT, then SIGKILL after grace_s) and start it again, its log going
+        on after the old one's; the old process's exit is not reported as a death (newly_dead)."""
+        node.reported = True
+        for sig, wait in ((signal.SIGINT, grace_s), (signal.SIGKILL, 2.0)):
+            if not _signal_group(node, sig):
+                break
+            end = time.monotonic() + wait
+            while time.monotonic() < end and _group_alive(node):
+                time.sleep(0.05)
+        node.popen.wait()
+        return self.start(node.name, node.argv, append=True)
+
+    def latest(self, name: str) -> NodeProcess | None:
+        """The last process started as node `name` (a restarted node's former processes come before it)."""
+        return next((n for n in reversed(self.nodes) if n.name == name), None)
+
     def newly_dead(self) -> list[NodeProcess]:
         """Processes that exited since the last call."""
         dead = []
