@@ -9,7 +9,8 @@ one-step Q-TD on each decision:
 
     Q(s, a) += step * (r + gamma * max_a' Q(s', a') - Q(s, a)),   step = max(alpha, 1 / n(s, a))
 
-(the first visits of a state-action average their targets; the last window of a match is terminal: target r).
+(with the default alpha 0 every estimate is the mean of its targets; the last window of a match is terminal:
+target r).
 A run meets most of the 1944 states once or never, and one window's reward is noisy (spread ~25 m) next to
 what the formations differ by, so the values acted on, bootstrapped from and shipped back off to a Q-TD table
 over the ball's band alone, and that one to a Q-TD table of each formation overall, each level weighted by how
