@@ -291,7 +291,8 @@ def test_a_node_up_but_not_in_the_ros_graph_is_restarted_once(tmp_path):
     here a third-party layer that logs a line and sleeps, the first time it is started) is restarted at half
     --startup-timeout, and the match is played with the new one."""
     flaky = tmp_path / 'flaky.sh'
-    flaky.write_text(f'if [ -e {tmp_path}/started ]; then exec {sys.executable} {HERE / "external_individual.py"} "$@"; fi\n'
+    node = f'{sys.executable} {HERE / "external_individual.py"}'
+    flaky.write_text(f'if [ -e {tmp_path}/started ]; then exec {node} "$@"; fi\n'
                      f'touch {tmp_path}/started; echo "started, but makes no ROS node"; exec sleep 600\n')
     proc = il('--players', '1', '--half-time', '30', '--startup-timeout', '40', '--json',
               '--log', str(tmp_path / 'match.jsonl'), '--right-individual', f'cmd:sh {flaky} {{side}} {{unum}}',

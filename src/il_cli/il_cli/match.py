@@ -30,7 +30,7 @@ from il_individual import formations
 from il_msgs_py import auth, contract
 
 from .main import CliError, DomainTaken, output_folder, render_flag, seed_flag
-from .processes import ProcessGroup, python_node
+from .processes import NodeProcess, ProcessGroup, python_node
 
 # Built-in teams: an implementation per layer.
 TEAMS = {
@@ -46,7 +46,7 @@ LAYERS = ('skills', 'individual', 'captain')
 # each other to pass, which otherwise makes the first cycles' commands late
 START_DELAY_S = 2.0
 MAX_RESTARTS = 3        # per node: one that keeps dying (a broken weights file) is not restarted for ever
-UNSEEN_QUIET_S = 10.0   # a node that logged its start-up this long ago and is not in the ROS graph: restarted
+UNSEEN_QUIET_S = 10.0   # a node whose log is this long quiet after its start-up line, not in the ROS graph: restarted
 IMPLEMENTATIONS = {
     'skills': ('learned', 'chase'),
     'individual': ('learned', 'scripted', 'random', 'none'),
