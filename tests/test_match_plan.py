@@ -1,7 +1,11 @@
 """Who captains each side of an `il match`: a learned captain plays from the view of the player its Q-table was
 trained as (as `il eval team` plays it), every other captain as player 6."""
+import secrets
+import subprocess
+
 from il_cli.main import build_parser
-from il_cli.match import Side, captain_unum, plan
+from il_cli.match import Side, captain_unum, new_match_id, plan
+from il_cli.processes import python_node
 from il_skills import nets
 from il_team.node import WEIGHTS_DIR
 
@@ -29,3 +33,19 @@ def test_each_sides_captain_node_and_captain_placeholder_get_its_own_unum(tmp_pa
     assert 'captain:=2' in nodes['/left/captain'] and 'captain:=6' in nodes['/right/captain']
     assert nodes['/left/p3/individual'] == ['my_node', 'left', '3', '2']       # the shipped table's player
     assert nodes['/right/p3/individual'] == ['my_node', 'right', '3', '6']     # the scripted captain's
+
+
+def test_a_match_id_reaches_the_simulator_as_a_string_whatever_its_random_digits(monkeypatch):
+    """The simulator is started with -p match_id:=ID. Hex digits that are all digits (CI drew '7342838833909268')
+    read as an integer there, and the simulator refused to start; the id il match makes now starts with a
+    letter. A bad half_time makes the simulator stop at its own check, after the parameters' types."""
+    def sim_says(match_id):
+        argv = python_node('il_sim.node', 'sim', '', {'players_left': 1, 'players_right': 0, 'half_time': 0,
+                                                      'match_id': match_id})
+        out = subprocess.run(argv, capture_output=True, text=True, timeout=60)
+        assert out.returncode == 2, out.stderr
+        return out.stderr
+    monkeypatch.setattr(secrets, 'token_hex', lambda n: '7342838833909268')
+    assert "match_id' to '7342838833909268' of type 'INTEGER'" in sim_says(secrets.token_hex(8))
+    said = sim_says(new_match_id())
+    assert 'half_time must be at least 1' in said and 'match_id' not in said, said

@@ -21,11 +21,6 @@ def link_bytes(hosts, host: str) -> int:
     return sum(int(x) for x in out.stdout.split())
 
 
-def result(proc) -> dict:
-    out, _ = proc.communicate(timeout=300)
-    return played(proc.returncode, out)
-
-
 def test_a_match_across_hosts_equals_the_single_host_match(tmp_path, hosts):
     il = [sys.executable, '-m', 'il_cli.main', 'match', *MATCH]
     single = subprocess.Popen([*il, '--log', str(tmp_path / 'single.jsonl')], text=True, stdout=subprocess.PIPE,
@@ -35,7 +30,9 @@ def test_a_match_across_hosts_equals_the_single_host_match(tmp_path, hosts):
                               '--left-host', ' '.join(hosts.exec('left')),
                               '--right-host', ' '.join(hosts.exec('right'))],
                              text=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=hosts.env(fresh_domain()))
-    results = {'single host': result(single), 'three hosts': result(multi)}
+    procs = {'single host': single, 'three hosts': multi}
+    outs = {name: proc.communicate(timeout=300)[0] for name, proc in procs.items()}    # both ended before a verdict
+    results = {name: played(proc.returncode, outs[name]) for name, proc in procs.items()}
     crossed = {host: link_bytes(hosts, host) for host in ('left', 'right')}
     print(f'\n{json.dumps(results)}\nbytes over the links: {crossed}')
     assert results['single host']['cycles'] == 300 and sum(results['single host']['score']) > 0

@@ -202,6 +202,13 @@ def _external(command: str, option: str, **fill) -> list[str]:
     return argv
 
 
+def new_match_id() -> str:
+    """A fresh id for the simulator's string parameter `match_id`. A letter first: 16 hex digits are digits alone
+    once in some 1800 matches (or digits and one e), which `-p match_id:=...` hands the simulator as a number,
+    and the simulator refuses it (a CI run lost a test match to '7342838833909268')."""
+    return 'm' + secrets.token_hex(8)
+
+
 def plan(args, keys_dir: Path, match_id: str) -> list[tuple[str, list[str]]]:
     """(fully qualified node name, argv) of every process of the match. Each player's command key is
     keys_dir/<side>-p<n>.key: the simulator refuses commands not signed with it. The simulator stamps
@@ -356,7 +363,7 @@ def run(args) -> int:
     if own.exists() and not own.is_dir():
         raise CliError(f'--log: {own}, the folder of the keys and node logs beside the log, is a file')
     keys_dir = own / 'keys'
-    match_id = secrets.token_hex(8)
+    match_id = new_match_id()
     planned = plan(args, keys_dir, match_id)       # every layer's flag checked before a file is made
     if args.render:
         output_folder(args.render.parent, '--render')      # drawn at the end: checked before the match
