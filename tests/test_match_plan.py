@@ -1,5 +1,6 @@
-"""Who captains each side of an `il match`: a learned captain plays from the view of the player its Q-table was
-trained as (as `il eval team` plays it), every other captain as player 6."""
+"""What `il match` plans to start. Who captains each side: a learned captain plays from the view of the player its
+Q-table was trained as (as `il eval team` plays it), every other captain as player 6. The match id it gives
+the simulator."""
 import secrets
 import subprocess
 
