@@ -477,11 +477,11 @@ def run(args) -> int:
         for name in sorted(names):
             process = group.latest(name)
             try:
-                quiet = time.time() - process.log_path.stat().st_mtime
-                logged = process.log_path.stat().st_size > 0
+                log = process.log_path.stat()
             except OSError:
                 continue
-            if process.popen.poll() is None and logged and quiet >= UNSEEN_QUIET_S:
+            quiet = time.time() - log.st_mtime
+            if process.popen.poll() is None and log.st_size > 0 and quiet >= UNSEEN_QUIET_S:
                 print(f'{name} logged its start-up {quiet:.0f} s ago but is not in the ROS graph: restarting it',
                       flush=True)
                 restarted_now[name] = group.restart(process)

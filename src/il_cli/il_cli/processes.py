@@ -96,15 +96,10 @@ class ProcessGroup:
         return node
 
     def restart(self, node: NodeProcess, grace_s: float = 2.0) -> NodeProcess:
-        """Stop a live node's process group (SIGINT, then SIGKILL after grace_s) and start it again, its log going
-        on after the old one's; the old process's exit is not reported as a death (newly_dead)."""
+        """Stop a live node's process group as stop_all does (SIGINT, SIGTERM, SIGKILL) and start it again, its
+        log going on after the old one's; the old process's exit is not reported as a death (newly_dead)."""
         node.reported = True
-        for sig, wait in ((signal.SIGINT, grace_s), (signal.SIGKILL, 2.0)):
-            if not _signal_group(node, sig):
-                break
-            end = time.monotonic() + wait
-            while time.monotonic() < end and _group_alive(node):
-                time.sleep(0.05)
+        _stop([node], grace_s)
         node.popen.wait()
         return self.start(node.name, node.argv, append=True)
 
@@ -134,17 +129,23 @@ class ProcessGroup:
     def stop_all(self, grace_s: float = 3.0) -> None:
         """SIGINT (the nodes exit cleanly on it), then SIGTERM, then SIGKILL, each to the process group of every
         node with a process left in it."""
-        for sig, wait in ((signal.SIGINT, grace_s), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
-            alive = self.alive()
-            if not alive:
-                return
-            for node in alive:
-                _signal_group(node, sig)
-            end = time.monotonic() + wait
-            while time.monotonic() < end and self.alive():
-                time.sleep(0.05)
+        _stop(self.nodes, grace_s)
         for node in self.nodes:
-            node.popen.wait()
+            node.popen.wait()       # reaps each one started: _stop's SIGKILL left none running
+
+
+def _stop(nodes: list[NodeProcess], grace_s: float) -> None:
+    """SIGINT, then SIGTERM, then SIGKILL to the process group of each of `nodes` with a process left in it,
+    waiting grace_s after the first and 2 s after the others, until none has."""
+    for sig, wait in ((signal.SIGINT, grace_s), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
+        alive = [n for n in nodes if _group_alive(n)]
+        if not alive:
+            return
+        for node in alive:
+            _signal_group(node, sig)
+        end = time.monotonic() + wait
+        while time.monotonic() < end and any(_group_alive(n) for n in alive):
+            time.sleep(0.05)
 
 
 def _group_alive(node: NodeProcess) -> bool:
