@@ -60,10 +60,14 @@ def played(returncode: int, out: str) -> dict:
 
 
 def fresh_domain() -> int:
-    n = next(_taken)
-    if n >= len(_DOMAINS):
-        raise RuntimeError(f'ran out of test domains ({len(_DOMAINS)})')
-    return _DOMAINS[(_START + n) % len(_DOMAINS)]
+    """The next domain of the list that no process of this host is on (a test run or `il tournament` beside
+    this one takes domains of the same list)."""
+    for n in _taken:
+        if n >= len(_DOMAINS):
+            raise RuntimeError(f'ran out of test domains ({len(_DOMAINS)})')
+        domain = _DOMAINS[(_START + n) % len(_DOMAINS)]
+        if not contract.domain_in_use(domain):
+            return domain
 
 
 class RosGraph:

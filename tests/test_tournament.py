@@ -12,6 +12,7 @@ import pytest
 from conftest import fresh_domain
 from proctree import alive, descendants
 
+from il_cli import tournament
 from il_msgs_py import contract
 
 pytestmark = [pytest.mark.node, pytest.mark.slow, pytest.mark.timeout(180)]
@@ -37,7 +38,7 @@ def test_two_matches_at_once_in_domains_of_their_own(tmp_path):
         assert (tmp_path / 'random-vs-chase' / f'seed{seed}.jsonl').stat().st_size > 0
 
 
-def test_a_match_that_finds_its_domain_held_by_another_match_is_played_on_the_next(tmp_path):
+def test_a_domain_that_a_match_of_this_host_is_on_is_not_taken(tmp_path):
     held, free, own = fresh_domain(), fresh_domain(), fresh_domain()
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     other = subprocess.Popen([sys.executable, '-m', 'il_cli.main', 'match', '--players', '1', '--half-time',
@@ -45,8 +46,9 @@ def test_a_match_that_finds_its_domain_held_by_another_match_is_played_on_the_ne
                              text=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True)
     try:
         for line in other.stdout:
-            if 'cycles/s' in line:                  # in play: its /game is there for a newcomer to find
+            if 'cycles/s' in line:                  # in play
                 break
+        assert contract.domain_in_use(held) and not contract.domain_in_use(free)
         out = subprocess.run([sys.executable, '-m', 'il_cli.main', 'tournament', '--pairings', 'random:chase',
                               '--matches', '2', '--players', '1', '--half-time', '30', '--jobs', '1', '--json',
                               '--domains', f'{held},{free}', '--out', str(tmp_path / 't')],
@@ -56,10 +58,30 @@ def test_a_match_that_finds_its_domain_held_by_another_match_is_played_on_the_ne
         os.killpg(other.pid, signal.SIGINT)
         other.communicate(timeout=60)
     assert out.returncode == 0, out.stderr
-    assert out.stderr.count(f'ROS_DOMAIN_ID={held} is held by another match') == 1, out.stderr
-    assert re.findall(r'on ROS_DOMAIN_ID=(\d+)', out.stderr) == [str(held), str(free), str(free)], out.stderr
+    assert out.stderr.count(f'ROS_DOMAIN_ID={held} has DDS participants on this host: not taken') == 1, out.stderr
+    assert re.findall(r'on ROS_DOMAIN_ID=(\d+)', out.stderr) == [str(free), str(free)], out.stderr
     row = json.loads(out.stdout.strip().splitlines()[-1])['random:chase']
     assert (row['played'], row['failed'], row['not_reproducible']) == (2, 0, 0)
+    assert not contract.domain_in_use(held)         # il match stopped every node it started there
+
+
+def test_a_match_that_finds_its_domain_held_all_the_same_is_played_on_the_next(tmp_path):
+    # another match may start on a domain between the probe and il match's start: il match then exits with
+    # EXIT_DOMAIN_TAKEN, having played nothing. Stand-ins for il match: exit so on `held`, else print a result.
+    held, free = fresh_domain(), fresh_domain()
+    match = (f'import os, sys; d = os.environ["ROS_DOMAIN_ID"]; '
+             f'sys.exit({contract.EXIT_DOMAIN_TAKEN}) if d == "{held}" else print(\'{{"score": [2, 1]}}\')')
+    jobs = [{'left': 'learned', 'right': 'random', 'seed': seed, 'argv': [sys.executable, '-c', match],
+             'log': tmp_path / f'seed{seed}.jsonl', 'out': tmp_path / f'seed{seed}.out', 'left_weights': None,
+             'right_weights': None} for seed in (0, 1)]
+    progress = tmp_path / 'progress.txt'
+    results = []
+    with open(progress, 'w') as lines:
+        tournament.play(jobs, [], results, 1, [str(held), str(free)], lines)
+    said = progress.read_text()
+    assert said.count(f'ROS_DOMAIN_ID={held} is held by another match') == 1, said
+    assert re.findall(r'on ROS_DOMAIN_ID=(\d+)', said) == [str(held), str(free), str(free)], said
+    assert [(r['seed'], r['score']) for r in results] == [(0, [2, 1]), (1, [2, 1])]
 
 
 @pytest.mark.parametrize('stop', [

@@ -4,6 +4,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import fresh_domain
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
 
 from il_msgs_py import contract as c
@@ -61,3 +62,14 @@ def test_simulator_side_modules_import_no_ros():
     code = ('import il_msgs_py, il_msgs_py.messages, il_msgs_py.field, il_msgs_py.contract, sys; '
             "assert not any(m.startswith(('rclpy', 'std_msgs')) for m in sys.modules)")
     subprocess.run([sys.executable, '-c', code], env=env, check=True)
+
+
+@pytest.mark.parametrize('participant', [0, 7, 119])
+def test_a_domain_is_in_use_while_a_port_of_its_unicast_block_is_bound(participant):
+    import socket
+    domain = fresh_domain()                             # no process of this host is on it
+    assert not c.domain_in_use(domain)
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as holder:
+        holder.bind(('127.0.0.1', 7400 + 250 * domain + 10 + 2 * participant))
+        assert c.domain_in_use(domain)
+    assert not c.domain_in_use(domain)

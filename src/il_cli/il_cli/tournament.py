@@ -1,7 +1,7 @@
 """`il tournament`: many matches between team configurations, several at once, with a results table.
 
 Each match is an `il match` of its own (its own processes and its own ROS_DOMAIN_ID, one that no other match
-running at the same time has, nor the tournament's own, nor one found held by another match, from --domains:
+running at the same time has, nor the tournament's own, nor one that another process of this host holds, from --domains:
 by default contract.SAFE_DOMAINS), with seeds seed, seed + 1, ...
 """
 from __future__ import annotations
@@ -34,7 +34,7 @@ def add_parser(sub) -> None:
                    help='matches at once (default: half the cores)')
     p.add_argument('--domains', type=domains_flag, default=contract.SAFE_DOMAINS, metavar='LIST',
                    help='ROS_DOMAIN_IDs the matches may take, e.g. 20-40,215 (default 1-100,215-231); one that '
-                        'another match holds is left for the next')
+                        'another match or process of this host holds is left for the next')
     p.add_argument('--out', type=Path, default=Path('runs/tournament'),
                    help='match logs go here (default runs/tournament)')
     for side in contract.SIDES:
@@ -202,22 +202,31 @@ def play(pending: list, running: list, results: list, at_once: int, domains: lis
     """Start the pending matches, at most `at_once` at a time, each in a domain of its own from `domains`, until
     all have finished; `running` and `results` are kept up to date (the caller stops what is running on
     Ctrl-C). A match that finds its domain held by another match (il match's exit code EXIT_DOMAIN_TAKEN: it
-    played nothing) is started again on another, and that domain is not taken again."""
+    played nothing) is started again on another, and that domain is not taken again. Nor is one that a process
+    of this host is found on before a match would start there (contract.domain_in_use: a test run, a `ros2`
+    command, another tournament)."""
     total, start = len(pending), time.monotonic()
-    held = set()                # domains another match was found on
+    held = set()                # domains another match or process was found on
 
     def free() -> str | None:
-        taken = held | {j['domain'] for j in running}
-        return next((d for d in domains if d not in taken), None)
+        for d in domains:
+            if d in held or any(j['domain'] == d for j in running):
+                continue
+            if not contract.domain_in_use(int(d)):
+                return d
+            held.add(d)
+            print(f'ROS_DOMAIN_ID={d} has DDS participants on this host: not taken', file=progress, flush=True)
+        return None
 
     while pending or running:
         if pending and not running and free() is None:
-            raise CliError(f'every domain of --domains is held by another match ({", ".join(sorted(held, key=int))}): '
+            raise CliError('every domain of --domains is held by another match or process '
+                           f'({", ".join(sorted(held, key=int))}): '
                            f'{len(pending)} match(es) not played')
-        while pending and len(running) < at_once and free() is not None:
+        while pending and len(running) < at_once and (domain := free()) is not None:
             job = pending.pop(0)
             job['log'].parent.mkdir(parents=True, exist_ok=True)
-            job['domain'] = free()
+            job['domain'] = domain
             # its output to a file, not a pipe read at the end: a long match's progress lines would fill a pipe
             with open(job['out'], 'w') as out:
                 job['proc'] = subprocess.Popen(job['argv'], env=dict(os.environ, ROS_DOMAIN_ID=job['domain']),

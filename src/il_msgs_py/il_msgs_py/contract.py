@@ -2,6 +2,7 @@
 
 No ROS imports here (the simulator core uses this); il_msgs_py.qos turns QOS into rclpy profiles.
 """
+import socket
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -33,6 +34,22 @@ FASTDDS_PROFILE = Path(__file__).with_name('fastdds_profile.xml')
 # fastdds_profile.xml), so 1..100 and 215..231, as the ROS 2 docs' "About Domain ID" advise (0 is everyone's
 # default; 232 overflows port 65535 at 64 participants). Tests and `il tournament` take their domains from it.
 SAFE_DOMAINS = (*range(1, 101), *range(215, 232))
+
+
+def domain_in_use(domain: int) -> bool:
+    """Whether a DDS participant of this host (this network namespace) is on `domain`: one holds a port of the
+    domain's unicast block (RTPS's well-known ports: participant id i binds 7400 + 250 x domain + 10 + 2i for
+    its discovery, ids 0..119 fill the block). A bind probe: it sends nothing and sees no participant of
+    another host. Tests and `il tournament` pick only domains that no process here holds, so that a test run
+    beside a tournament, or two tournaments, do not share one."""
+    base = 7400 + 250 * int(domain) + 10
+    for port in range(base, base + 240, 2):
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+            try:
+                probe.bind(('0.0.0.0', port))
+            except OSError:
+                return True
+    return False
 
 # Waits, s of wall time. In sync mode each wait is long enough that only a node dead or hung makes it run out (a
 # match reproduces its seed only while none does), and a layer waits longer than the layer above it, which
