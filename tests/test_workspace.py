@@ -187,3 +187,30 @@ def test_colcon_build_installs_packages(tmp_path):
             if not (exe.is_file() and os.access(exe, os.X_OK)):
                 problems.append(f'{pkg}: console script {script!r} not installed as executable {exe}')
     assert not problems, '\n'.join(problems)
+
+
+def test_run_takes_a_domain_no_process_here_is_on_unless_one_is_given():
+    # every domain of 1..100 but one held (by this test, or by whoever is on it already): ./run must pick that one
+    import socket
+
+    from il_msgs_py import contract
+    free = [d for d in range(1, 101) if not contract.domain_in_use(d)]
+    assert free, 'every domain of 1..100 is in use on this host'
+    target = free[len(free) // 2]
+    holders = []
+    try:
+        for d in free:
+            if d != target:
+                holders.append(socket.socket(socket.AF_INET, socket.SOCK_DGRAM))
+                holders[-1].bind(('127.0.0.1', 7400 + 250 * d + 10))
+        env = {k: v for k, v in os.environ.items() if k != 'ROS_DOMAIN_ID'}
+        picked = subprocess.run([str(REPO / 'run'), 'il', '--help'], env=env, capture_output=True, text=True,
+                                timeout=120)
+        given = subprocess.run([str(REPO / 'run'), 'il', '--help'], env=dict(env, ROS_DOMAIN_ID=str(free[0])),
+                               capture_output=True, text=True, timeout=120)
+    finally:
+        for h in holders:
+            h.close()
+    assert picked.returncode == 0 and f'ROS_DOMAIN_ID={target} (the first free one from' in picked.stderr, \
+        picked.stderr
+    assert given.returncode == 0 and f'ROS_DOMAIN_ID={free[0]} (inherited)' in given.stderr, given.stderr

@@ -73,3 +73,19 @@ def test_a_domain_is_in_use_while_a_port_of_its_unicast_block_is_bound(participa
         holder.bind(('127.0.0.1', 7400 + 250 * domain + 10 + 2 * participant))
         assert c.domain_in_use(domain)
     assert not c.domain_in_use(domain)
+
+
+def test_the_free_domain_is_the_first_from_the_start_that_no_process_is_on_wrapping_round():
+    import socket
+    free = [d for d in range(1, 101) if not c.domain_in_use(d)]
+    start = next(d for d in free if d + 1 in free and d + 2 in free)
+    held = {start, start + 1, 100} & set(free)
+    holders = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in held]
+    try:
+        for h, d in zip(holders, sorted(held)):
+            h.bind(('127.0.0.1', 7400 + 250 * d + 10))
+        assert c.free_domain(start) == start + 2
+        assert c.free_domain(100) == next(d for d in free if d not in held)      # from 100 on to 1, 2, ...
+    finally:
+        for h in holders:
+            h.close()

@@ -73,8 +73,8 @@ def ros_environment(discovery_range: str | None) -> None:
         os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = discovery_range
     else:
         os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    # 1..100 from the PID: concurrent runs on one machine rarely share a domain (0 is everyone's default)
-    os.environ.setdefault('ROS_DOMAIN_ID', str(os.getpid() % 100 + 1))
+    if 'ROS_DOMAIN_ID' not in os.environ:
+        os.environ['ROS_DOMAIN_ID'] = str(contract.free_domain(os.getpid() % 100 + 1))
     os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
     os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(contract.FASTDDS_PROFILE))
 

@@ -51,6 +51,14 @@ def domain_in_use(domain: int) -> bool:
                 return True
     return False
 
+
+def free_domain(start: int) -> int:
+    """The first of 1..100, from `start` on (wrapping round), that no process of this host is on (`start` when
+    every one is): the domain `./run` and `il` take when ROS_DOMAIN_ID is not set, from one picked by PID, so
+    that two commands at once do not share one (0 is everyone's default: avoided)."""
+    order = (*range(start, 101), *range(1, start))
+    return next((d for d in order if not domain_in_use(d)), start)
+
 # Waits, s of wall time. In sync mode each wait is long enough that only a node dead or hung makes it run out (a
 # match reproduces its seed only while none does), and a layer waits longer than the layer above it, which
 # waits too: the simulator for the players' commands SYNC_COMMAND_TIMEOUT_S, a skill node for its skill request
