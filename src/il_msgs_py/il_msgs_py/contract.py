@@ -59,6 +59,7 @@ def free_domain(start: int) -> int:
     order = (*range(start, 101), *range(1, start))
     return next((d for d in order if not domain_in_use(d)), start)
 
+
 # Waits, s of wall time. In sync mode each wait is long enough that only a node dead or hung makes it run out (a
 # match reproduces its seed only while none does), and a layer waits longer than the layer above it, which
 # waits too: the simulator for the players' commands SYNC_COMMAND_TIMEOUT_S, a skill node for its skill request
