@@ -84,6 +84,23 @@ def test_a_match_that_finds_its_domain_held_all_the_same_is_played_on_the_next(t
     assert [(r['seed'], r['score']) for r in results] == [(0, [2, 1]), (1, [2, 1])]
 
 
+def test_no_match_is_started_when_every_domain_is_held(tmp_path):
+    import socket
+
+    from il_cli.main import CliError
+    domain = fresh_domain()
+    job = {'left': 'learned', 'right': 'random', 'seed': 0, 'argv': [sys.executable, '-c', 'raise SystemExit(9)'],
+           'log': tmp_path / 'seed0.jsonl', 'out': tmp_path / 'seed0.out', 'left_weights': None,
+           'right_weights': None}
+    progress = tmp_path / 'progress.txt'
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as holder, open(progress, 'w') as lines:
+        holder.bind(('127.0.0.1', 7400 + 250 * domain + 10))
+        with pytest.raises(CliError, match=f'every domain of --domains is held by another match or process '
+                                           f'\\({domain}\\): 1 match\\(es\\) not played'):
+            tournament.play([job], [], [], 1, [str(domain)], lines)
+    assert 'started' not in progress.read_text() and not job['out'].exists()
+
+
 @pytest.mark.parametrize('stop', [
     lambda pid: os.killpg(pid, signal.SIGINT),          # what the terminal does on Ctrl-C
     lambda pid: os.kill(pid, signal.SIGTERM),           # what a service manager or a job scheduler does

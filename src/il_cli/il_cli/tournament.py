@@ -219,10 +219,6 @@ def play(pending: list, running: list, results: list, at_once: int, domains: lis
         return None
 
     while pending or running:
-        if pending and not running and free() is None:
-            raise CliError('every domain of --domains is held by another match or process '
-                           f'({", ".join(sorted(held, key=int))}): '
-                           f'{len(pending)} match(es) not played')
         while pending and len(running) < at_once and (domain := free()) is not None:
             job = pending.pop(0)
             job['log'].parent.mkdir(parents=True, exist_ok=True)
@@ -234,6 +230,10 @@ def play(pending: list, running: list, results: list, at_once: int, domains: lis
             running.append(job)
             print(f"started {job['left']} v {job['right']} seed {job['seed']} on ROS_DOMAIN_ID={job['domain']}",
                   file=progress, flush=True)
+        if pending and not running:         # the loop above started none: no domain was free
+            raise CliError('every domain of --domains is held by another match or process '
+                           f'({", ".join(sorted(held, key=int))}): '
+                           f'{len(pending)} match(es) not played')
         for job in list(running):
             if job['proc'].poll() is None:
                 continue
