@@ -173,9 +173,13 @@ def captain_unum(side: Side, players: int) -> int:
 def _check(args) -> None:
     if not 1 <= args.players <= contract.MAX_PLAYERS:
         raise CliError(f'--players must be 1..{contract.MAX_PLAYERS}, got {args.players}')
-    if args.cycles < 0 or not 1 <= args.half_time <= contract.MAX_HALF_TIME:
-        raise CliError(f'--cycles must be >= 0 and --half-time 1..{contract.MAX_HALF_TIME}, got {args.cycles} and '
-                       f'{args.half_time}')
+    problems = []
+    if args.cycles < 0:
+        problems.append(f'--cycles must be >= 0, got {args.cycles}')
+    if not 1 <= args.half_time <= contract.MAX_HALF_TIME:
+        problems.append(f'--half-time must be 1..{contract.MAX_HALF_TIME}, got {args.half_time}')
+    if problems:
+        raise CliError('; '.join(problems))
     if not 0 < args.command_timeout <= 60:
         raise CliError(f'--command-timeout must be in (0, 60] s, got {args.command_timeout}')
     if not 0 < args.startup_timeout < math.inf:

@@ -155,10 +155,15 @@ def run(args) -> int:
     if not 1 <= args.jobs <= len(domains):
         raise CliError(f'--jobs must be 1..{len(domains)} (a domain of --domains for each match at once, less the '
                        f'tournament\'s own), got {args.jobs}')
-    if args.matches < 1 or not 1 <= args.players <= contract.MAX_PLAYERS or \
-            not 1 <= args.half_time <= contract.MAX_HALF_TIME:
-        raise CliError(f'--matches must be at least 1, --players 1..{contract.MAX_PLAYERS} and --half-time '
-                       f'1..{contract.MAX_HALF_TIME}, got {args.matches}, {args.players}, {args.half_time}')
+    problems = []
+    if args.matches < 1:
+        problems.append(f'--matches must be at least 1, got {args.matches}')
+    if not 1 <= args.players <= contract.MAX_PLAYERS:
+        problems.append(f'--players must be 1..{contract.MAX_PLAYERS}, got {args.players}')
+    if not 1 <= args.half_time <= contract.MAX_HALF_TIME:
+        problems.append(f'--half-time must be 1..{contract.MAX_HALF_TIME}, got {args.half_time}')
+    if problems:
+        raise CliError('; '.join(problems))
     if args.seed + args.matches - 1 > contract.MAX_SEED:
         raise CliError(f'--seed {args.seed} with --matches {args.matches}: the last match\'s seed would be above '
                        'the largest, 2^63 - 1')
