@@ -40,7 +40,7 @@ def test_the_readmes_commands_started_one_by_one_play_il_matchs_match(ros_graph,
     log = tmp_path / 'il_match.jsonl'
     env = dict(os.environ, ROS_DOMAIN_ID=str(fresh_domain()), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     reference = subprocess.Popen([sys.executable, '-m', 'il_cli.main', 'match', '--players', '1', '--cycles',
-                                  str(CYCLES), '--log', str(log), '--json'], env=env, text=True,
+                                  str(CYCLES), '--log', str(log), '--json', '--no-pictures'], env=env, text=True,
                                  stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     try:
         worlds = {}

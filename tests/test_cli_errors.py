@@ -86,6 +86,7 @@ def il(*args, timeout=60, cwd=None):
     (['match', '--render', '/proc/il-no-such-dir/pic'], '--render: cannot write into /proc/il-no-such-dir'),
     (['match', '--render', '/'], "argument --render: '/' names no file: OUT of OUT.png and OUT.gif, e.g. runs/pic"),
     (['match', '--render', '.'], "argument --render: '.' names no file"),
+    (['match', '--render', 'pic', '--no-pictures'], 'argument --no-pictures: not allowed with argument --render'),
     (['match', '--log', 'x.run'], '--log: x.run is named as the folder of its keys and node logs (x.run): name it '
                                   'otherwise, e.g. x.jsonl'),
     (['match', '--log', '/proc'], '--log: /proc is a folder: name the log file, e.g. /proc/match.jsonl'),

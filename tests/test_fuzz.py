@@ -17,7 +17,7 @@ def test_fuzzing_every_subscribed_topic_during_a_match(tmp_path):
     env = dict(os.environ, ROS_DOMAIN_ID=str(fresh_domain()), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     log = tmp_path / 'match.jsonl'
     match = subprocess.Popen([sys.executable, '-m', 'il_cli.main', 'match', '--players', '1', '--half-time', '1000',
-                              '--seed', '2', '--log', str(log), '--json'], env=env, text=True,
+                              '--seed', '2', '--log', str(log), '--json', '--no-pictures'], env=env, text=True,
                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     lines = []
     while True:

@@ -24,10 +24,12 @@ HERE = Path(__file__).resolve().parent
 STARTED: list[subprocess.Popen] = []
 
 
-def il(*args, env_domain, **kw):
-    """`il match ARGS` on a domain of this test's own (each test here has different ones)."""
+def il(*args, env_domain, pictures=False, **kw):
+    """`il match ARGS` on a domain of this test's own (each test here has different ones), drawing no picture
+    unless asked to (drawing takes seconds a match)."""
     env = dict(os.environ, ROS_DOMAIN_ID=str(env_domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    proc = subprocess.Popen([sys.executable, '-m', 'il_cli.main', 'match', *args], env=env, text=True,
+    argv = [sys.executable, '-m', 'il_cli.main', 'match', *args, *(() if pictures else ('--no-pictures',))]
+    proc = subprocess.Popen(argv, env=env, text=True,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True, **kw)
     STARTED.append(proc)
     return proc
@@ -72,7 +74,7 @@ def test_a_short_3v3_match_with_an_external_layer_keeps_the_rules(tmp_path):
     log = tmp_path / 'match.jsonl'
     external = f'cmd:{sys.executable} {HERE / "external_individual.py"} {{side}} {{unum}}'
     proc = il('--players', '3', '--half-time', '150', '--seed', '3', '--log', str(log), '--json',
-              '--right-individual', external, env_domain=fresh_domain())
+              '--right-individual', external, env_domain=fresh_domain(), pictures=True)
     out, _ = proc.communicate(timeout=280)
     result = played(proc.returncode, out)
     assert result['cycles'] == 300 and result['log'] == str(log)
@@ -103,6 +105,9 @@ def test_a_short_3v3_match_with_an_external_layer_keeps_the_rules(tmp_path):
     for node_log in (tmp_path / 'match.run' / 'logs').glob('*.log'):
         text = node_log.read_text()
         assert 'no percept for over' not in text and 'no team strategy' not in text, (node_log.name, text[-2000:])
+    # the field at six cycles is drawn beside the log, the replay only when asked for (--render)
+    assert f'wrote {tmp_path / "match.png"}' in out and (tmp_path / 'match.png').read_bytes()[:4] == b'\x89PNG'
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['match.jsonl', 'match.png', 'match.run']
 
 
 def test_the_same_seed_gives_the_same_match_though_nodes_stall(tmp_path):
@@ -189,7 +194,7 @@ def test_cycles_the_log_lost_are_counted_and_said(tmp_path):
 
 
 def test_ctrl_c_stops_every_process_it_started_and_says_the_match_was_interrupted():
-    proc = il('--players', '2', '--half-time', '3000', '--json', env_domain=fresh_domain())
+    proc = il('--players', '2', '--half-time', '3000', '--json', env_domain=fresh_domain(), pictures=True)
     read_until(proc, 'all ')
     started = descendants(proc.pid)
     assert len(alive(started)) >= 8                 # sim, 4 skills, 4 individual, 2 captains (+ their threads)
@@ -201,6 +206,7 @@ def test_ctrl_c_stops_every_process_it_started_and_says_the_match_was_interrupte
     # not to be taken for a result: its own exit code and score line, and the JSON says so
     assert proc.returncode == 130, out
     assert 'interrupted: score ' in out and 'final score' not in out, out
+    assert 'wrote ' not in out, out                 # and it answers at once: no picture drawn
     result = json.loads(out.strip().splitlines()[-1])
     assert result['interrupted'] is True and 0 < result['cycles'] < 6000, out
 

@@ -86,7 +86,8 @@ def test_a_third_party_layer_publishing_on_the_wrong_topic_is_named_at_the_end(r
     wrong = f'cmd:{sys.executable} {HERE / "external_individual.py"} {{side}} {{unum}} skil'
     env = dict(os.environ, ROS_DOMAIN_ID=str(ros_domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     proc = subprocess.Popen([sys.executable, '-m', 'il_cli.main', 'match', '--players', '2', '--cycles', '60',
-                             '--log', str(tmp_path / 'm.jsonl'), '--json', '--right-individual', wrong],
+                             '--log', str(tmp_path / 'm.jsonl'), '--json', '--no-pictures',
+                             '--right-individual', wrong],
                             env=env, text=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             start_new_session=True)
     try:

@@ -22,7 +22,7 @@ def link_bytes(hosts, host: str) -> int:
 
 
 def test_a_match_across_hosts_equals_the_single_host_match(tmp_path, hosts):
-    il = [sys.executable, '-m', 'il_cli.main', 'match', *MATCH]
+    il = [sys.executable, '-m', 'il_cli.main', 'match', *MATCH, '--no-pictures']
     single = subprocess.Popen([*il, '--log', str(tmp_path / 'single.jsonl')], text=True, stdout=subprocess.PIPE,
                               stderr=subprocess.STDOUT, env=dict(os.environ, ROS_DOMAIN_ID=str(fresh_domain()),
                                                                   ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST'))

@@ -156,5 +156,18 @@ def test_il_match_says_in_one_line_that_a_log_without_a_cycle_has_nothing_to_dra
     empty = tmp_path / 'match.jsonl'
     empty.write_text('')
     render_pictures(empty, tmp_path / 'pic')
-    assert capsys.readouterr().out == f'--render: {empty} holds no cycle to draw: no pictures written\n'
+    assert capsys.readouterr().out == f'no pictures: {empty} holds no cycle to draw\n'
     assert list(tmp_path.iterdir()) == [empty]
+
+
+def test_il_match_draws_the_field_beside_its_log_under_the_logs_name_and_never_over_the_log(log, tmp_path, capsys):
+    # what il match draws by default: OUT.png alone (no replay), OUT the log's name less its suffix
+    from il_cli.match import picture_beside, render_pictures
+    assert picture_beside(log) == tmp_path / 'match'
+    assert picture_beside(tmp_path / 'seed3.v2.jsonl') == tmp_path / 'seed3.v2'
+    assert picture_beside(tmp_path / 'plain') == tmp_path / 'plain'
+    assert picture_beside(tmp_path / 'match.png') == tmp_path / 'match.png'      # -> match.png.png
+    render_pictures(log, picture_beside(log), gif=False)
+    png = tmp_path / 'match.png'
+    assert capsys.readouterr().out == f'wrote {png}\n'
+    assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' and sorted(tmp_path.iterdir()) == [log, png]

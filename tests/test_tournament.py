@@ -42,7 +42,8 @@ def test_a_domain_that_a_match_of_this_host_is_on_is_not_taken(tmp_path):
     held, free, own = fresh_domain(), fresh_domain(), fresh_domain()
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     other = subprocess.Popen([sys.executable, '-m', 'il_cli.main', 'match', '--players', '1', '--half-time',
-                              '100000', '--log', str(tmp_path / 'other.jsonl')], env=dict(env, ROS_DOMAIN_ID=str(held)),
+                              '100000', '--log', str(tmp_path / 'other.jsonl'), '--no-pictures'],
+                             env=dict(env, ROS_DOMAIN_ID=str(held)),
                              text=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True)
     try:
         for line in other.stdout:

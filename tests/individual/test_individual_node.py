@@ -43,7 +43,7 @@ def test_learned_individual_keeps_the_ball_longer_than_random(tmp_path):
         procs[policy] = log, subprocess.Popen(
             [sys.executable, '-m', 'il_cli.main', 'match', '--players', '3', '--half-time', '150', '--seed', '1',
              '--left', 'learned', '--left-individual', policy, '--left-captain', 'fixed:half_half',
-             '--right', 'scripted', '--right-captain', 'fixed:half_half', '--log', str(log)],
+             '--right', 'scripted', '--right-captain', 'fixed:half_half', '--log', str(log), '--no-pictures'],
             env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     shares = {}
     for policy, (log, proc) in procs.items():

@@ -32,7 +32,7 @@ def test_matches_over_lossy_links_finish_and_the_learned_team_still_plays(tmp_pa
             procs[seed] = (log, subprocess.Popen(
                 [*hosts.exec('sim'), sys.executable, '-m', 'il_cli.main', 'match', '--players', str(PLAYERS),
                  '--half-time', str(HALF), '--seed', str(seed), '--left', 'learned', '--right', 'random',
-                 '--command-timeout', '0.1', '--log', str(log), '--json',
+                 '--command-timeout', '0.1', '--log', str(log), '--json', '--no-pictures',
                  '--left-host', ' '.join(hosts.exec('left')), '--right-host', ' '.join(hosts.exec('right'))],
                 text=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=hosts.env(fresh_domain())))
         w = d = l = gf = ga = 0

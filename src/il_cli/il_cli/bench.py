@@ -166,7 +166,7 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
     from pathlib import Path
     out_dir = Path(tempfile.mkdtemp(prefix='il-bench-'))
     argv = [sys.executable, '-m', 'il_cli.main', 'match', '--players', str(players), '--cycles', str(cycles),
-            '--mode', mode, '--seed', str(seed), '--log', str(out_dir / 'match.jsonl')]
+            '--mode', mode, '--seed', str(seed), '--log', str(out_dir / 'match.jsonl'), '--no-pictures']
     # in a session of its own, as il tournament's matches: Ctrl-C or SIGTERM reaches il bench alone, which
     # passes one SIGINT on and waits while il match stops every node it started
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,

@@ -86,8 +86,13 @@ def add_parser(sub) -> None:
     p.add_argument('--restart-dead', action='store_true',
                    help=f'restart a player node that dies (the simulator excepted; at most {MAX_RESTARTS} times '
                         'each) and report the cycles lost')
-    p.add_argument('--render', type=render_flag, default=None, metavar='OUT',
-                   help='after the match, write OUT.png (the field at six cycles) and OUT.gif (the replay)')
+    pictures = p.add_mutually_exclusive_group()
+    pictures.add_argument('--render', type=render_flag, default=None, metavar='OUT',
+                          help='after the match, write OUT.png (the field at six cycles) and OUT.gif (the replay) '
+                               'instead of the picture beside the log')
+    pictures.add_argument('--no-pictures', action='store_true',
+                          help='write no picture: by default a match played to the end is drawn beside its log '
+                               '(match.jsonl: match.png, the field at six cycles)')
     p.add_argument('--json', action='store_true', help='print one JSON line with the result at the end')
     p.add_argument('--startup-timeout', type=float, default=120.0,
                    help='seconds to wait for every node to come up (default 120)')
@@ -332,16 +337,23 @@ def waits_ran_out(group: ProcessGroup, sim_timeouts: int) -> dict[str, dict[str,
     return out
 
 
-def render_pictures(log_path: Path, out: Path) -> None:
-    """--render, once the match is over: OUT.png and OUT.gif from its log, or one line saying why there are none
-    (a log without a cycle: the match was stopped before its first), the result still printed after it."""
+def render_pictures(log_path: Path, out: Path, gif: bool = True) -> None:
+    """Once the match is over: OUT.png (and OUT.gif) from its log, or one line saying why there are none (a log
+    without a cycle: the match was stopped before its first), the result still printed after it."""
     from .render import read_log, render
     records = read_log(log_path)[0]
     if not records:
-        print(f'--render: {log_path} holds no cycle to draw: no pictures written', flush=True)
+        print(f'no pictures: {log_path} holds no cycle to draw', flush=True)
         return
-    for path in render(records, out):
+    for path in render(records, out, gif=gif):
         print(f'wrote {path}', flush=True)
+
+
+def picture_beside(log_path: Path) -> Path:
+    """OUT of the picture drawn by default: the log's name less its suffix (match.jsonl: match.png), never the
+    log's own name (a log named match.png: match.png.png)."""
+    out = log_path.with_suffix('')
+    return log_path if out.with_name(out.name + '.png') == log_path else out
 
 
 def run(args) -> int:
@@ -650,6 +662,8 @@ def run(args) -> int:
               flush=True)
         if args.render:
             render_pictures(log.path, args.render)
+        elif not args.no_pictures and not was_interrupted:     # a Ctrl-C is answered at once
+            render_pictures(log.path, picture_beside(log.path), gif=False)
         if args.json:
             print(json.dumps({'score': [g.score_left, g.score_right], 'cycles': g.cycle, 'log': str(log.path),
                               'interrupted': was_interrupted, 'log_missing_cycles': missing,

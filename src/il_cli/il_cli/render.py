@@ -137,10 +137,10 @@ def draw(ax, record: dict, view: str | None = 'left/1', formations: dict | None 
 
 
 def render(records: list[dict], out: Path, cycles: list[int] | None = None, view: str = 'left/1',
-           gif_every: int = 10) -> list[Path]:
-    """OUT.png: the field at the chosen cycles (default: six spread over the match); OUT.gif: the whole
-    match, one frame every gif_every cycles; OUT is `out` with its name as it is (a suffix of it kept: pic.v2 gives
-    pic.v2.png). Returns the paths written."""
+           gif_every: int = 10, gif: bool = True) -> list[Path]:
+    """OUT.png: the field at the chosen cycles (default: six spread over the match); OUT.gif (unless not gif):
+    the whole match, one frame every gif_every cycles; OUT is `out` with its name as it is (a suffix of it kept:
+    pic.v2 gives pic.v2.png). Returns the paths written."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -166,6 +166,8 @@ def render(records: list[dict], out: Path, cycles: list[int] | None = None, view
     png = out.with_name(out.name + '.png')
     fig.savefig(png)
     plt.close(fig)
+    if not gif:
+        return [png]
     frames = records[::max(1, gif_every)]
     fig, ax = plt.subplots(figsize=(6, 4), dpi=80)
     anim = FuncAnimation(fig, lambda i: draw(ax, frames[i], view, forms), frames=len(frames))

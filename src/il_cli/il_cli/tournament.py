@@ -142,7 +142,7 @@ def matches(args) -> list[dict]:
             log = args.out / f'{left}-vs-{right}' / f'seed{seed}.jsonl'
             argv = [sys.executable, '-m', 'il_cli.main', 'match', '--json', '--left', left, '--right', right,
                     '--seed', str(seed), '--players', str(args.players), '--half-time', str(args.half_time),
-                    '--log', str(log), *extra]
+                    '--log', str(log), '--no-pictures', *extra]
             jobs.append({'left': left, 'right': right, 'seed': seed, 'argv': argv, 'log': log,
                          'out': log.with_suffix('.out'),
                          **{f'{side}_weights': None if folder is None else str(folder)
