@@ -63,8 +63,9 @@ def il(*args, timeout=60, cwd=None):
     (['match', '--seed', str(2 ** 64)], 'argument --seed: must be at most 2^63 - 1'),
     (['match', '--half-time', str(10 ** 20)], "il match: error: --half-time must be 1..100000000, got "
                                                '100000000000000000000\n'),
-    (['match', '--cycles', '-1', '--half-time', '0'],
-     '--cycles must be >= 0, got -1; --half-time must be 1..100000000, got 0'),
+    (['match', '--players', '0', '--cycles', '-1', '--half-time', '0', '--command-timeout', '61'],
+     '--players must be 1..11, got 0; --cycles must be >= 0, got -1; --half-time must be 1..100000000, got 0; '
+     '--command-timeout must be in (0, 60] s, got 61.0'),
     (['tournament', '--half-time', '0'], "il tournament: error: --half-time must be 1..100000000, got 0\n"),
     (['tournament', '--matches', '0', '--players', '12'],
      '--matches must be at least 1, got 0; --players must be 1..11, got 12'),

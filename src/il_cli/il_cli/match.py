@@ -176,19 +176,20 @@ def captain_unum(side: Side, players: int) -> int:
 
 
 def _check(args) -> None:
-    if not 1 <= args.players <= contract.MAX_PLAYERS:
-        raise CliError(f'--players must be 1..{contract.MAX_PLAYERS}, got {args.players}')
+    """Every number out of its range, in one line."""
     problems = []
+    if not 1 <= args.players <= contract.MAX_PLAYERS:
+        problems.append(f'--players must be 1..{contract.MAX_PLAYERS}, got {args.players}')
     if args.cycles < 0:
         problems.append(f'--cycles must be >= 0, got {args.cycles}')
     if not 1 <= args.half_time <= contract.MAX_HALF_TIME:
         problems.append(f'--half-time must be 1..{contract.MAX_HALF_TIME}, got {args.half_time}')
+    if not 0 < args.command_timeout <= 60:
+        problems.append(f'--command-timeout must be in (0, 60] s, got {args.command_timeout}')
+    if not 0 < args.startup_timeout < math.inf:
+        problems.append(f'--startup-timeout must be a number of seconds > 0, got {args.startup_timeout}')
     if problems:
         raise CliError('; '.join(problems))
-    if not 0 < args.command_timeout <= 60:
-        raise CliError(f'--command-timeout must be in (0, 60] s, got {args.command_timeout}')
-    if not 0 < args.startup_timeout < math.inf:
-        raise CliError(f'--startup-timeout must be a number of seconds > 0, got {args.startup_timeout}')
 
 
 def _split(option: str, text: str) -> list[str]:

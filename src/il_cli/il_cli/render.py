@@ -162,6 +162,8 @@ def render(records: list[dict], out: Path, cycles: list[int] | None = None, view
         draw(ax, rec, view, forms)
     for ax in list(axes.flat)[len(picks):]:
         ax.axis('off')
+    fig.suptitle(f"left (yellow) attacks the goal on the right, right (blue) the one on the left; shaded: the left "
+                 f"team's home areas; white wedge: {view}'s view cone", fontsize=9)
     fig.tight_layout()
     png = out.with_name(out.name + '.png')
     fig.savefig(png)
