@@ -4,6 +4,7 @@ written."""
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -158,6 +159,13 @@ def test_il_match_says_in_one_line_that_a_log_without_a_cycle_has_nothing_to_dra
     render_pictures(empty, tmp_path / 'pic')
     assert capsys.readouterr().out == f'no pictures: {empty} holds no cycle to draw\n'
     assert list(tmp_path.iterdir()) == [empty]
+
+
+def test_il_match_says_in_one_line_that_a_picture_it_cannot_write_is_not_drawn(log, tmp_path, capsys):
+    # the folder checked before the match may fail it after (a full disk): one line, and the result after it
+    from il_cli.match import render_pictures
+    render_pictures(log, Path('/proc/il-no-such-dir/pic'))
+    assert capsys.readouterr().out.startswith('no pictures: cannot write /proc/il-no-such-dir/pic: ')
 
 
 def test_il_match_draws_the_field_beside_its_log_under_the_logs_name_and_never_over_the_log(log, tmp_path, capsys):

@@ -340,13 +340,19 @@ def waits_ran_out(group: ProcessGroup, sim_timeouts: int) -> dict[str, dict[str,
 
 def render_pictures(log_path: Path, out: Path, gif: bool = True) -> None:
     """Once the match is over: OUT.png (and OUT.gif) from its log, or one line saying why there are none (a log
-    without a cycle: the match was stopped before its first), the result still printed after it."""
+    without a cycle: the match was stopped before its first; a picture that cannot be written, on a disk full
+    since the match began), the result still printed after it."""
     from .render import read_log, render
     records = read_log(log_path)[0]
     if not records:
         print(f'no pictures: {log_path} holds no cycle to draw', flush=True)
         return
-    for path in render(records, out, gif=gif):
+    try:
+        written = render(records, out, gif=gif)
+    except OSError as e:
+        print(f'no pictures: cannot write {out}: {e.strerror or e}', flush=True)
+        return
+    for path in written:
         print(f'wrote {path}', flush=True)
 
 
