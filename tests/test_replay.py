@@ -4,7 +4,6 @@ written."""
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
@@ -162,10 +161,19 @@ def test_il_match_says_in_one_line_that_a_log_without_a_cycle_has_nothing_to_dra
 
 
 def test_il_match_says_in_one_line_that_a_picture_it_cannot_write_is_not_drawn(log, tmp_path, capsys):
-    # the folder checked before the match may fail it after (a full disk): one line, and the result after it
+    # the folder checked before the match may fail it after (a full disk, a folder in the way of the file): one
+    # line, and the result after it
     from il_cli.match import render_pictures
-    render_pictures(log, Path('/proc/il-no-such-dir/pic'))
-    assert capsys.readouterr().out.startswith('no pictures: cannot write /proc/il-no-such-dir/pic: ')
+    (tmp_path / 'pic.png').mkdir()
+    render_pictures(log, tmp_path / 'pic')
+    assert capsys.readouterr().out == f'no pictures: cannot write {tmp_path / "pic.png"}: Is a directory\n'
+
+
+def test_a_picture_il_replay_cannot_write_is_one_line_and_exit_code_2(log, tmp_path):
+    (tmp_path / 'pic.png').mkdir()
+    out = il(log, '--render', tmp_path / 'pic')
+    assert out.returncode == 2 and 'Traceback' not in out.stderr, out.stderr
+    assert out.stderr == f'il replay: error: --render: cannot write {tmp_path / "pic.png"}: Is a directory\n'
 
 
 def test_il_match_draws_the_field_beside_its_log_under_the_logs_name_and_never_over_the_log(log, tmp_path, capsys):

@@ -350,7 +350,7 @@ def render_pictures(log_path: Path, out: Path, gif: bool = True) -> None:
     try:
         written = render(records, out, gif=gif)
     except OSError as e:
-        print(f'no pictures: cannot write {out}: {e.strerror or e}', flush=True)
+        print(f'no pictures: cannot write {e.filename or out}: {e.strerror or e}', flush=True)
         return
     for path in written:
         print(f'wrote {path}', flush=True)

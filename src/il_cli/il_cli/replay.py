@@ -45,7 +45,11 @@ def run(args) -> int:
                 print(f'  {side} skills chosen (player-cycles): {top}')
         print(f"  ground truth sha256 (every cycle's state, score and play mode): {s['ground_truth_sha256']}")
     if args.render:
-        for path in render(records, args.render, args.cycles, args.view):
+        try:
+            written = render(records, args.render, args.cycles, args.view)
+        except OSError as e:     # past the folder's check: a folder in the way of a file, a disk full meanwhile
+            raise CliError(f'--render: cannot write {e.filename or args.render}: {e.strerror or e}') from None
+        for path in written:
             print(f'wrote {path}')
     return 0
 
