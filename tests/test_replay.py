@@ -155,7 +155,7 @@ def test_il_match_says_in_one_line_that_a_log_without_a_cycle_has_nothing_to_dra
     from il_cli.match import render_pictures
     empty = tmp_path / 'match.jsonl'
     empty.write_text('')
-    render_pictures(empty, tmp_path / 'pic')
+    render_pictures(empty, tmp_path / 'pic', -1)
     assert capsys.readouterr().out == f'no pictures: {empty} holds no cycle to draw\n'
     assert list(tmp_path.iterdir()) == [empty]
 
@@ -165,7 +165,7 @@ def test_il_match_says_in_one_line_that_a_picture_it_cannot_write_is_not_drawn(l
     # line, and the result after it
     from il_cli.match import render_pictures
     (tmp_path / 'pic.png').mkdir()
-    render_pictures(log, tmp_path / 'pic')
+    render_pictures(log, tmp_path / 'pic', 40)
     assert capsys.readouterr().out == f'no pictures: cannot write {tmp_path / "pic.png"}: Is a directory\n'
 
 
@@ -183,7 +183,17 @@ def test_il_match_draws_the_field_beside_its_log_under_the_logs_name_and_never_o
     assert picture_beside(tmp_path / 'seed3.v2.jsonl') == tmp_path / 'seed3.v2'
     assert picture_beside(tmp_path / 'plain') == tmp_path / 'plain'
     assert picture_beside(tmp_path / 'match.png') == tmp_path / 'match.png'      # -> match.png.png
-    render_pictures(log, picture_beside(log), gif=False)
+    render_pictures(log, picture_beside(log), 40, gif=False)
     png = tmp_path / 'match.png'
     assert capsys.readouterr().out == f'wrote {png}\n'
     assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' and sorted(tmp_path.iterdir()) == [log, png]
+
+
+def test_the_six_cycles_drawn_are_read_alone_from_a_log_whatever_its_damage(log, tmp_path):
+    # what il match's picture holds of a log: the records of six cycles spread over it, every line still checked
+    from il_cli.render import read_log, snapshot_cycles
+    assert snapshot_cycles(0, 40) == [0, 8, 16, 24, 32, 40] and snapshot_cycles(0, 3) == [0, 1, 2, 3]
+    damaged = tmp_path / 'damaged.jsonl'
+    damaged.write_text(log.read_text().replace('{"cycle": 5,', '{"cycle": 5', 1))
+    kept, skipped = read_log(damaged, set(snapshot_cycles(0, 40)))
+    assert [r['cycle'] for r in kept] == [0, 8, 16, 24, 32, 40] and skipped == 1

@@ -52,10 +52,11 @@ def _is_record(record) -> bool:
             and _layer_records(record.get('decisions'), 'skill'))
 
 
-def read_log(path: Path) -> tuple[list[dict], int]:
+def read_log(path: Path, cycles: set[int] | None = None) -> tuple[list[dict], int]:
     """The records of a match log, and how many lines were not a cycle's record (a last line cut short by a
     crash, a line damaged on disk, even one still JSON: _is_record): those are skipped, and every cycle on
-    either side of them kept."""
+    either side of them kept. Given cycles, only their records are kept, so that a long match's log is never
+    held whole to draw a few."""
     records, skipped = [], 0
     with open(path, encoding='utf-8', errors='replace') as f:
         for line in f:
@@ -63,11 +64,16 @@ def read_log(path: Path) -> tuple[list[dict], int]:
                 record = json.loads(line)
             except json.JSONDecodeError:
                 record = None
-            if _is_record(record):
-                records.append(record)
-            else:
+            if not _is_record(record):
                 skipped += 1
+            elif cycles is None or record['cycle'] in cycles:
+                records.append(record)
     return records, skipped
+
+
+def snapshot_cycles(first: int, last: int) -> list[int]:
+    """The six cycles OUT.png shows unless told others: spread evenly from first to last."""
+    return sorted({first + k * (last - first) // 5 for k in range(6)})
 
 
 # what il match saw of the layers, as it arrived (ROS delivery order): not the simulator's state of the cycle
@@ -152,8 +158,7 @@ def render(records: list[dict], out: Path, cycles: list[int] | None = None, view
     out.parent.mkdir(parents=True, exist_ok=True)
     by_cycle = {r['cycle']: r for r in records}
     if not cycles:
-        last = records[-1]['cycle']
-        cycles = sorted({records[0]['cycle'] + k * (last - records[0]['cycle']) // 5 for k in range(6)})
+        cycles = snapshot_cycles(records[0]['cycle'], records[-1]['cycle'])
     picks = [by_cycle[c] for c in cycles if c in by_cycle]
     cols = min(3, len(picks))
     rows = math.ceil(len(picks) / cols)
