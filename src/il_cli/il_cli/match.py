@@ -344,13 +344,12 @@ def render_pictures(log_path: Path, out: Path, last_cycle: int, gif: bool = True
     since the match began), the result still printed after it. OUT.png alone needs only the records of its six
     cycles of 0..last_cycle: the log is then read without being held whole."""
     from .render import read_log, render, snapshot_cycles
-    cycles = snapshot_cycles(0, max(last_cycle, 0))
-    records = read_log(log_path, None if gif else set(cycles))[0]
+    records = read_log(log_path, None if gif else set(snapshot_cycles(0, max(last_cycle, 0))))[0]
     if not records:
         print(f'no pictures: {log_path} holds no cycle to draw', flush=True)
         return
     try:
-        written = render(records, out, cycles=cycles, gif=gif)
+        written = render(records, out, gif=gif)
     except OSError as e:
         print(f'no pictures: cannot write {e.filename or out}: {e.strerror or e}', flush=True)
         return
