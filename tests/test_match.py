@@ -325,8 +325,24 @@ def test_a_node_that_dies_while_the_nodes_start_ends_il_match_at_once(tmp_path):
         assert proc.returncode == 2, out
         assert out.count('node /right/p1/individual exited with code 3; last lines:\ncannot start') == restarts + 1
         assert out.count('restarted /right/p1/individual') == restarts, out
-        assert out.rstrip().endswith('il match: error: /right/p1/individual exited before every node was up '
+        assert out.rstrip().endswith('il match: error: /right/p1/individual exited before the match began '
                                      '(exit code 3): no match was played'), out
+
+
+def test_a_node_that_dies_once_every_node_is_up_and_before_cycle_0_ends_il_match_at_once(tmp_path):
+    """A node can be in the ROS graph before it has loaded its layer (a skill node with a corrupt dribble table,
+    once in CI): one that dies after il match has seen every node up but before the first cycle also ends il
+    match, no match played, not a match without it."""
+    dying = f'cmd:{sys.executable} {HERE / "individual_that_dies_at_kick_off.py"} {{side}} {{unum}}'
+    log = tmp_path / 'm.jsonl'
+    proc = il('--players', '1', '--half-time', '50', '--right-individual', dying, '--log', str(log),
+              env_domain=fresh_domain())
+    out, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 2 and 'all 7 nodes up' in out, out
+    assert 'node /right/p1/individual exited with code 3; last lines:\ngiving up at kick-off' in out, out
+    assert out.rstrip().endswith('il match: error: /right/p1/individual exited before the match began '
+                                 '(exit code 3): no match was played'), out
+    assert 'the match goes on without it' not in out and log.read_text() == ''
 
 
 def test_a_log_that_cannot_be_written_stops_the_match_with_one_line_and_keeps_the_cycles_before(tmp_path):

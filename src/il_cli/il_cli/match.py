@@ -464,8 +464,10 @@ def run(args) -> int:
                 r['up'] = state['game'].cycle
 
     def report_dead(starting: bool = False):
-        """Say which nodes died and restart them if asked; while the nodes start (`starting`), one that died
-        and is not restarted ends il match: the match would wait for it until --startup-timeout."""
+        """Say which nodes died and restart them if asked; before the match's first cycle (`starting`), one that
+        died and is not restarted ends il match: while the nodes start the match would wait for it until
+        --startup-timeout, and a node can be in the ROS graph before it loads its layer (its weights), which
+        may fail once il match has seen every node up."""
         for dead in group.newly_dead():
             if dead is sim_process:
                 continue
@@ -473,7 +475,7 @@ def run(args) -> int:
                   + ''.join(dead.tail(5)), flush=True)
             restarts[dead.name] = restarts.get(dead.name, 0) + 1
             if starting and not (args.restart_dead and restarts[dead.name] <= MAX_RESTARTS):
-                raise CliError(f'{dead.name} exited before every node was up (exit code '
+                raise CliError(f'{dead.name} exited before the match began (exit code '
                                f'{dead.popen.returncode}): no match was played')
             if args.restart_dead and restarts[dead.name] > MAX_RESTARTS:
                 print(f'{dead.name} died {restarts[dead.name]} times: not restarting it again; '
@@ -603,7 +605,7 @@ def run(args) -> int:
                     over = True
                     group.interrupt(keep=sim_process)
                 if not over:
-                    report_dead()
+                    report_dead(starting=state['last_cycle'] < 0)
                     note_restarted_up()
                 # in play, a simulator that joined the domain; before, one the graph lists may be a killed one
                 # that is still listed (its lease), which this match's simulator waits out
