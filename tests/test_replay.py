@@ -155,7 +155,7 @@ def test_il_match_says_in_one_line_that_a_log_without_a_cycle_has_nothing_to_dra
     from il_cli.match import render_pictures
     empty = tmp_path / 'match.jsonl'
     empty.write_text('')
-    render_pictures(empty, tmp_path / 'pic', -1)
+    render_pictures(empty, tmp_path / 'pic')
     assert capsys.readouterr().out == f'no pictures: {empty} holds no cycle to draw\n'
     assert list(tmp_path.iterdir()) == [empty]
 
@@ -165,7 +165,7 @@ def test_il_match_says_in_one_line_that_a_picture_it_cannot_write_is_not_drawn(l
     # line, and the result after it
     from il_cli.match import render_pictures
     (tmp_path / 'pic.png').mkdir()
-    render_pictures(log, tmp_path / 'pic', 40)
+    render_pictures(log, tmp_path / 'pic')
     assert capsys.readouterr().out == f'no pictures: cannot write {tmp_path / "pic.png"}: Is a directory\n'
 
 
@@ -183,7 +183,7 @@ def test_il_match_draws_the_field_beside_its_log_under_the_logs_name_and_never_o
     assert picture_beside(tmp_path / 'seed3.v2.jsonl') == tmp_path / 'seed3.v2'
     assert picture_beside(tmp_path / 'plain') == tmp_path / 'plain'
     assert picture_beside(tmp_path / 'match.png') == tmp_path / 'match.png'      # -> match.png.png
-    render_pictures(log, picture_beside(log), 40, gif=False)
+    render_pictures(log, picture_beside(log), png_of_cycles_to=40)
     png = tmp_path / 'match.png'
     assert capsys.readouterr().out == f'wrote {png}\n'
     assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' and sorted(tmp_path.iterdir()) == [log, png]

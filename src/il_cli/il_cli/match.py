@@ -338,18 +338,20 @@ def waits_ran_out(group: ProcessGroup, sim_timeouts: int) -> dict[str, dict[str,
     return out
 
 
-def render_pictures(log_path: Path, out: Path, last_cycle: int, gif: bool = True) -> None:
-    """Once the match is over: OUT.png (and OUT.gif) from its log, or one line saying why there are none (a log
+def render_pictures(log_path: Path, out: Path, png_of_cycles_to: int | None = None) -> None:
+    """Once the match is over: OUT.png and OUT.gif from its log, or one line saying why there are none (a log
     without a cycle: the match was stopped before its first; a picture that cannot be written, on a disk full
-    since the match began), the result still printed after it. OUT.png alone needs only the records of its six
-    cycles of 0..last_cycle: the log is then read without being held whole."""
+    since the match began), the result still printed after it. With png_of_cycles_to (the last cycle), OUT.png
+    alone, which needs only the records of its six cycles of 0..that one: the log is then read without being
+    held whole."""
     from .render import read_log, render, snapshot_cycles
-    records = read_log(log_path, None if gif else set(snapshot_cycles(0, max(last_cycle, 0))))[0]
+    png_only = png_of_cycles_to is not None
+    records = read_log(log_path, set(snapshot_cycles(0, max(png_of_cycles_to, 0))) if png_only else None)[0]
     if not records:
         print(f'no pictures: {log_path} holds no cycle to draw', flush=True)
         return
     try:
-        written = render(records, out, gif=gif)
+        written = render(records, out, gif=not png_only)
     except OSError as e:
         print(f'no pictures: cannot write {e.filename or out}: {e.strerror or e}', flush=True)
         return
@@ -671,9 +673,9 @@ def run(args) -> int:
         print(f'{head} {g.score_left}:{g.score_right} after {g.cycle} cycles ({g.play_mode}); log {log.path}',
               flush=True)
         if args.render:
-            render_pictures(log.path, args.render, state['last_cycle'])
+            render_pictures(log.path, args.render)
         elif not args.no_pictures and not was_interrupted:     # a Ctrl-C is answered at once
-            render_pictures(log.path, picture_beside(log.path), state['last_cycle'], gif=False)
+            render_pictures(log.path, picture_beside(log.path), png_of_cycles_to=state['last_cycle'])
         if args.json:
             print(json.dumps({'score': [g.score_left, g.score_right], 'cycles': g.cycle, 'log': str(log.path),
                               'interrupted': was_interrupted, 'log_missing_cycles': missing,
