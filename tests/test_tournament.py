@@ -95,7 +95,7 @@ def test_no_match_is_started_when_every_domain_is_held(tmp_path):
            'right_weights': None}
     progress = tmp_path / 'progress.txt'
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as holder, open(progress, 'w') as lines:
-        holder.bind(('127.0.0.1', 7400 + 250 * domain + 10))
+        holder.bind(('127.0.0.1', contract.discovery_port(domain, 0)))
         with pytest.raises(CliError, match=f'every domain of --domains is held by another match or process '
                                            f'\\({domain}\\): 1 match\\(es\\) not played'):
             tournament.play([job], [], [], 1, [str(domain)], lines)

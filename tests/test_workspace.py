@@ -202,7 +202,7 @@ def test_run_takes_a_domain_no_process_here_is_on_unless_one_is_given():
         for d in free:
             if d != target:
                 holders.append(socket.socket(socket.AF_INET, socket.SOCK_DGRAM))
-                holders[-1].bind(('127.0.0.1', 7400 + 250 * d + 10))
+                holders[-1].bind(('127.0.0.1', contract.discovery_port(d, 0)))
         env = {k: v for k, v in os.environ.items() if k != 'ROS_DOMAIN_ID'}
         picked = subprocess.run([str(REPO / 'run'), 'il', '--help'], env=env, capture_output=True, text=True,
                                 timeout=120)

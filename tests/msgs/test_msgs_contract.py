@@ -70,7 +70,9 @@ def test_a_domain_is_in_use_while_a_port_of_its_unicast_block_is_bound(participa
     domain = fresh_domain()                             # no process of this host is on it
     assert not c.domain_in_use(domain)
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as holder:
-        holder.bind(('127.0.0.1', 7400 + 250 * domain + 10 + 2 * participant))
+        port = 7400 + 250 * domain + 10 + 2 * participant   # RTPS's well-known unicast discovery port
+        assert c.discovery_port(domain, participant) == port
+        holder.bind(('127.0.0.1', port))
         assert c.domain_in_use(domain)
     assert not c.domain_in_use(domain)
 
@@ -83,7 +85,7 @@ def test_the_free_domain_is_the_first_from_the_start_that_no_process_is_on_wrapp
     holders = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in held]
     try:
         for h, d in zip(holders, sorted(held)):
-            h.bind(('127.0.0.1', 7400 + 250 * d + 10))
+            h.bind(('127.0.0.1', c.discovery_port(d, 0)))
         assert c.free_domain(start) == start + 2
         assert c.free_domain(100) == next(d for d in free if d not in held)      # from 100 on to 1, 2, ...
     finally:

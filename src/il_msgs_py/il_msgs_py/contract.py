@@ -36,17 +36,21 @@ FASTDDS_PROFILE = Path(__file__).with_name('fastdds_profile.xml')
 SAFE_DOMAINS = (*range(1, 101), *range(215, 232))
 
 
+def discovery_port(domain: int, participant: int) -> int:
+    """The unicast discovery port that participant id `participant` of `domain` binds (RTPS's well-known
+    ports: 7400 + 250 x domain + 10 + 2 x id; ids 0..119 fill the domain's block)."""
+    return 7400 + 250 * int(domain) + 10 + 2 * int(participant)
+
+
 def domain_in_use(domain: int) -> bool:
     """Whether a DDS participant of this host (this network namespace) is on `domain`: one holds a port of the
-    domain's unicast block (RTPS's well-known ports: participant id i binds 7400 + 250 x domain + 10 + 2i for
-    its discovery, ids 0..119 fill the block). A bind probe: it sends nothing and sees no participant of
-    another host. Tests and `il tournament` pick only domains that no process here holds, so that a test run
-    beside a tournament, or two tournaments, do not share one."""
-    base = 7400 + 250 * int(domain) + 10
-    for port in range(base, base + 240, 2):
+    domain's unicast block (discovery_port). A bind probe: it sends nothing and sees no participant of another
+    host. Tests and `il tournament` pick only domains that no process here holds, so that a test run beside a
+    tournament, or two tournaments, do not share one."""
+    for participant in range(120):
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
             try:
-                probe.bind(('0.0.0.0', port))
+                probe.bind(('0.0.0.0', discovery_port(domain, participant)))
             except OSError:
                 return True
     return False
