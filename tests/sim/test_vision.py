@@ -4,6 +4,7 @@ import math
 import numpy as np
 import pytest
 
+from il_msgs_py.contract import PLAY_MODES
 from il_msgs_py.messages import Percept
 from il_sim.core import vision
 from il_sim.core.params import NoiseConfig, ServerParams
@@ -233,7 +234,7 @@ def test_identity_in_messages():
     body = vision.body_sense(w, P)
     sides = set()
     for b in range(B):
-        me = vision.percept_messages(w, v, body, b, 'play_on', players=[0])[0]
+        me = vision.percept_messages(w, v, body, {b: [0]})[(b, 0)]
         far, mid = me.see.players
         assert far.unum is None and far.distchg is None and far.body_dir is None
         sides.add(far.side)
@@ -365,7 +366,29 @@ def test_same_seed_same_percepts():
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
     assert (a.players_unum_known != c.players_unum_known).any()
     body = vision.body_sense(w, P)
-    assert vision.percept_messages(w, a, body, 3, 'play_on') == vision.percept_messages(w, b, body, 3, 'play_on')
+    assert vision.percept_messages(w, a, body, {3: None}) == vision.percept_messages(w, b, body, {3: None})
+
+
+@pytest.mark.parametrize('noise', [NOISE, EXACT])
+def test_percepts_made_for_several_worlds_at_once_are_each_worlds_own(noise):
+    """A trainer asks for the percepts of some players in many worlds in one call: each is the percept made
+    for its world and player alone, in the order asked, whatever the others asked with it."""
+    w = match_world()
+    w.cycle[:] = np.arange(8) + 40
+    w.play_mode[5] = PLAY_MODES.index('kick_in_l')
+    due = np.random.default_rng(1).random((8, 22)) < 0.6
+    v, body = see(w, noise, due=due), vision.body_sense(w, P)
+    from il_msgs_py.messages import Heard
+    heard = {(5, 3): (Heard(sender='left', unum=2, dir=-30.0, message='offensive'),)}
+    asked = {6: [4, 0, 21], 1: None, 5: [3], 2: []}
+    made = vision.percept_messages(w, v, body, asked, heard)
+    assert list(made) == [(6, 4), (6, 0), (6, 21)] + [(1, p) for p in range(22)] + [(5, 3)]
+    for (b, p), m in made.items():
+        assert m == vision.percept_messages(w, v, body, {b: [p]}, heard)[(b, p)]
+        assert (m.cycle, m.play_mode, m.unum) == (40 + b, PLAY_MODES[w.play_mode[b]], p % 11 + 1)
+        assert (m.see is not None) == due[b, p]
+    assert made[(5, 3)].hear == heard[(5, 3)] and made[(6, 4)].hear == ()
+    assert sum(m.see is not None for m in made.values()) > 10
 
 
 def test_vision_off_is_exact():
@@ -410,7 +433,9 @@ def test_body_sense():
 
 
 def percept(w, v, b=0, heard=None):
-    return vision.percept_messages(w, v, vision.body_sense(w, P), b, 'play_on', heard or {})
+    """Every player's percept of world b, in index order; heard: player index -> messages."""
+    heard = {(b, p): h for p, h in (heard or {}).items()}
+    return list(vision.percept_messages(w, v, vision.body_sense(w, P), {b: None}, heard).values())
 
 
 def test_percept_messages_round_trip_and_see_only_when_due():

@@ -181,8 +181,7 @@ class Simulator:
         w = self.world
         visual = vision.compute_visual(w, self.params, self.noise, self.vision_rng, self.due, worlds=[b])
         body = vision.body_sense(w, self.params, worlds=[b])
-        heard = {p: tuple(h) for (bb, p), h in self._heard.items() if bb == b}
-        return vision.percept_messages(w, visual, body, b, PLAY_MODES[w.play_mode[b]], heard)
+        return list(vision.percept_messages(w, visual, body, {b: None}, self._heard).values())
 
     def game_state(self, b: int = 0) -> GameState:
         w = self.world

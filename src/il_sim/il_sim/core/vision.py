@@ -41,10 +41,12 @@ from __future__ import annotations
 
 import functools
 import threading
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from il_msgs_py.contract import PLAY_MODES
 from il_msgs_py.messages import BodySense, Heard, Percept, SeenBall, SeenMarker, SeenPlayer, Visual
 
 from .params import NoiseConfig, ServerParams
@@ -734,21 +736,24 @@ def _floats(a: np.ndarray, digits: int | None) -> list:
     return a.tolist()
 
 
-def percept_messages(state: WorldBatch, visual: VisualBatch, body: BodySenseBatch, b: int,
-                     play_mode_name: str, heard: dict[int, tuple[Heard, ...]] | None = None,
-                     players=None) -> list[Percept]:
-    """The il_msgs_py Percept of each player of world b (all players in index order, or those listed):
-    see is None for players whose visual is not due; hear from `heard` (player index -> messages)."""
+def percept_messages(state: WorldBatch, visual: VisualBatch, body: BodySenseBatch,
+                     players: dict[int, list[int] | None],
+                     heard: dict[tuple[int, int], Sequence[Heard]] | None = None) -> dict[tuple[int, int], Percept]:
+    """The il_msgs_py Percept of each listed player of each listed world: players maps a world to its player
+    indices (None: all, in index order); returns {(world, player): percept} in that order. see is None for
+    players whose visual is not due; hear from `heard` ((world, player) -> messages). The numbers of every
+    world are converted in one call per kind: rounding is elementwise, so a percept is the same whichever
+    others are made with it, and a trainer's batch of worlds costs a few numpy calls, not a few per world."""
     heard = heard or {}
     P = state.n_players
-    players = range(P) if players is None else [int(p) for p in players]
-    vr, br = visual.row(b), body.row(b)
+    players = {int(b): range(P) if ps is None else [int(p) for p in ps] for b, ps in players.items()}
+    worlds = list(players)
     dg = visual.digits or {}
     dd, ad, cd, xd = dg.get('dist'), dg.get('dir'), dg.get('dist_chg'), dg.get('dir_chg')
     side_names, unums = state.side.tolist(), state.unum.tolist()
-    cycle = int(state.cycle[b])
 
-    # body, for every player of the world at once
+    # body, for every player of the worlds at once: [world][player]
+    br = [body.row(b) for b in worlds]
     bd = body.digits
     stamina = _floats(body.stamina[br], 0)
     effort, recovery = _floats(body.effort[br], 6), _floats(body.recovery[br], 6)
@@ -757,70 +762,76 @@ def percept_messages(state: WorldBatch, visual: VisualBatch, body: BodySenseBatc
     head = _floats(body.head_angle[br], 0)
     views, counts = body.view_width[br].tolist(), body.counts[br].tolist()
 
+    # the observers whose visual is due: (world, player) pairs and their visual rows
+    vr = [visual.row(b) for b in worlds]
     due = visual.due[vr].tolist()
-    wanted = [p for p in players if due[p]]
-    sees = {}
-    if wanted:
-        sees = _visuals(visual, vr, wanted, side_names, unums, dd, ad, cd, xd)
+    due_pairs = [(w, p) for w, b in enumerate(worlds) for p in players[b] if due[w][p]]
+    observers = [(worlds[w], p) for w, p in due_pairs]
+    rows = [vr[w] for w, _ in due_pairs]
+    sees = _visuals(visual, rows, observers, side_names, unums, dd, ad, cd, xd) if observers else {}
 
-    result = []
-    for p in players:
-        bs = BodySense(stamina=stamina[p], effort=effort[p], recovery=recovery[p], capacity=capacity[p],
-                       speed=speed[p], speed_dir=sdir[p], head_angle=head[p], view_width=VIEW_WIDTHS[views[p]],
-                       counts=dict(zip(COUNT_NAMES, counts[p])))
-        result.append(Percept(cycle=cycle, side=SIDE_NAMES[side_names[p]], unum=unums[p], play_mode=play_mode_name,
-                              body=bs, see=sees.get(p), hear=tuple(heard.get(p, ()))))
+    result = {}
+    for w, b in enumerate(worlds):
+        cycle, play_mode = int(state.cycle[b]), PLAY_MODES[state.play_mode[b]]
+        for p in players[b]:
+            bs = BodySense(stamina=stamina[w][p], effort=effort[w][p], recovery=recovery[w][p],
+                           capacity=capacity[w][p], speed=speed[w][p], speed_dir=sdir[w][p], head_angle=head[w][p],
+                           view_width=VIEW_WIDTHS[views[w][p]], counts=dict(zip(COUNT_NAMES, counts[w][p])))
+            result[(b, p)] = Percept(cycle=cycle, side=SIDE_NAMES[side_names[p]], unum=unums[p], play_mode=play_mode,
+                                     body=bs, see=sees.get((b, p)), hear=tuple(heard.get((b, p), ())))
     return result
 
 
-def _visuals(v: VisualBatch, r: int, obs: list[int], side_names, unums, dd, ad, cd, xd) -> dict[int, Visual]:
-    """Visual messages of observers obs of visual row r."""
-    o = np.asarray(obs, np.intp)
+def _visuals(v: VisualBatch, rows: list[int], observers: list[tuple[int, int]], side_names, unums,
+             dd, ad, cd, xd) -> dict[tuple[int, int], Visual]:
+    """Visual messages of the observers ((world, player) pairs), the i-th on visual row rows[i]."""
+    r = np.asarray(rows, np.intp)
+    o = np.asarray([p for _, p in observers], np.intp)
 
     def pick(mask):
-        """Observer and object indices of the set entries of mask[r, obs] (observer-major)."""
+        """Observer numbers (into observers) and object indices of the set entries of mask (observer-major),
+        and the index tuple of their values."""
         i, j = np.nonzero(mask[r, o])
-        return o[i], j
+        return i.tolist(), j.tolist(), (r[i], o[i], j)
 
     # flags
-    fo, fj = pick(v.flags_seen)
-    f_dist, f_dir = _floats(v.flags_dist[r, fo, fj], dd), _floats(v.flags_dir[r, fo, fj], ad)
-    flags = {p: [] for p in obs}
+    fi, fj, sel = pick(v.flags_seen)
+    f_dist, f_dir = _floats(v.flags_dist[sel], dd), _floats(v.flags_dir[sel], ad)
+    flags = [[] for _ in observers]
     names = FLAG_NAMES
-    for p, j, d, a in zip(fo.tolist(), fj.tolist(), f_dist, f_dir):
-        flags[p].append(SeenMarker(name=names[j], dist=d, dir=a))
+    for i, j, d, a in zip(fi, fj, f_dist, f_dir):
+        flags[i].append(SeenMarker(name=names[j], dist=d, dir=a))
     # lines
-    lo, lj = pick(v.lines_seen)
-    l_dist, l_dir = _floats(v.lines_dist[r, lo, lj], dd), _floats(v.lines_dir[r, lo, lj], ad)
-    lines = {p: [] for p in obs}
-    for p, j, d, a in zip(lo.tolist(), lj.tolist(), l_dist, l_dir):
-        lines[p].append(SeenMarker(name=LINE_NAMES[j], dist=d, dir=a))
+    li, lj, sel = pick(v.lines_seen)
+    l_dist, l_dir = _floats(v.lines_dist[sel], dd), _floats(v.lines_dir[sel], ad)
+    lines = [[] for _ in observers]
+    for i, j, d, a in zip(li, lj, l_dist, l_dir):
+        lines[i].append(SeenMarker(name=LINE_NAMES[j], dist=d, dir=a))
     # players
-    po, pj = pick(v.players_seen)
-    sel = (r, po, pj)
+    pi, pj, sel = pick(v.players_seen)
     cols = [_floats(v.players_dist[sel], dd), _floats(v.players_dir[sel], ad),
             _floats(v.players_dist_chg[sel], cd), _floats(v.players_dir_chg[sel], xd),
             _floats(v.players_body_dir[sel], ad), _floats(v.players_head_dir[sel], ad),
             v.players_in_cone[sel].tolist(), v.players_team_known[sel].tolist(),
             v.players_unum_known[sel].tolist()]
-    seen = {p: [] for p in obs}
-    for p, j, d, a, dc, ac, bd, hd, cone, team, unum in zip(po.tolist(), pj.tolist(), *cols):
+    seen = [[] for _ in observers]
+    for i, j, d, a, dc, ac, bd, hd, cone, team, unum in zip(pi, pj, *cols):
         if unum:
             sp = SeenPlayer(dist=d, dir=a, side=SIDE_NAMES[side_names[j]], unum=unums[j], distchg=dc, dirchg=ac,
                             body_dir=bd, head_dir=hd, in_cone=cone)
         else:
             sp = SeenPlayer(dist=d, dir=a, side=SIDE_NAMES[side_names[j]] if team else None, unum=None,
                             distchg=None, dirchg=None, body_dir=None, head_dir=None, in_cone=cone)
-        seen[p].append(sp)
+        seen[i].append(sp)
     # ball
     bsel = (r, o)
     bcols = [v.ball_seen[bsel].tolist(), v.ball_in_cone[bsel].tolist(), v.ball_has_chg[bsel].tolist(),
              _floats(v.ball_dist[bsel], dd), _floats(v.ball_dir[bsel], ad),
              _floats(v.ball_dist_chg[bsel], cd), _floats(v.ball_dir_chg[bsel], xd)]
     result = {}
-    for p, bseen, cone, chg, d, a, dc, ac in zip(obs, *bcols):
+    for i, (key, bseen, cone, chg, d, a, dc, ac) in enumerate(zip(observers, *bcols)):
         ball = None
         if bseen:
             ball = SeenBall(dist=d, dir=a, distchg=dc if chg else None, dirchg=ac if chg else None, in_cone=cone)
-        result[p] = Visual(ball=ball, players=tuple(seen[p]), flags=tuple(flags[p]), lines=tuple(lines[p]))
+        result[key] = Visual(ball=ball, players=tuple(seen[i]), flags=tuple(flags[i]), lines=tuple(lines[i]))
     return result

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 from typing import Callable
 
-from il_msgs_py.contract import PLAY_MODES
 from il_msgs_py.messages import Command
 from il_sim.core import vision
 from il_sim.core.commands import set_command
@@ -62,9 +61,7 @@ class Arena:
         self._visual = vision.compute_visual(sim.world, self.params, sim.noise, sim.vision_rng, sim.due,
                                              out=self._visual)
         body = vision.body_sense(sim.world, self.params)
-        return {(b, p): percept for b, ps in players.items()
-                for p, percept in zip(ps, vision.percept_messages(
-                    sim.world, self._visual, body, b, PLAY_MODES[sim.world.play_mode[b]], players=ps))}
+        return vision.percept_messages(sim.world, self._visual, body, players)
 
     def observe(self, players: list[int] | dict[int, list[int]], worlds=None) -> None:
         """Update the world models of the given player indices (as for `percepts`) from this cycle's percepts."""
