@@ -13,8 +13,9 @@ Aggressive (both kinds), in order:
    opponent is within CLEAR_PRESSURE metres while we are in our own half.
 
 Auxiliary, in order (analytic: none of these has a reward as clear as the aggressive choice's):
-1. intercept, when the ball is loose and this player is the teammate that reaches it first (its own
-   cycles_to_reach against each known teammate's distance at full speed);
+1. intercept, when the ball is loose and this player is the teammate that reaches it first (the cycles its
+   own interception point takes, motion.interception_point, against each known teammate's distance to the
+   ball at full speed, one cycle's grace);
 2. anticipate a pass, when a teammate has the ball within ANTICIPATE_RANGE of us and we are offensive or
    the ball is in the opponents' half;
 3. mark, when an opponent has the ball and we are defensive: the known opponent nearest our home area;

@@ -146,7 +146,6 @@ class Anticipating:
         self.arena.sim.set_play_mode('play_on')
         self.steps = [0] * batch
         self.mirrored = [False] * batch     # per world: the last state read is the mirror image's
-        self.drift = np.zeros(batch, bool)
 
     def reset(self, b: int, sit: dict) -> None:
         sim, w, p = self.arena.sim, self.arena.sim.world, self.params
