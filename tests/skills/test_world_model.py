@@ -7,6 +7,7 @@ frame of the right team, temporal decay and the remembered last opponent, dead r
 sightings without numbers, our own kick, collisions, a ball sensed behind and one gone from near the player,
 speed, and the import rule.
 """
+import copy
 import math
 import subprocess
 import sys
@@ -414,6 +415,46 @@ def test_ball_and_player_gone_from_near_the_player_are_lost_at_the_next_visual()
         visuals += percept.see is not None
     assert percept.see.ball is None
     assert wm.ball.conf == 0.0 and not any(math.hypot(t.x + 21.5, t.y - 1.0) < 3.0 for t in wm.players)
+
+
+def test_a_copied_model_goes_its_own_way_sharing_only_what_never_changes():
+    """Trainers fork a world, models and all (copy.deepcopy): the copy starts where the model stands, takes
+    its own percepts without touching the original, and shares only the parameters and landmark tables."""
+    sim = Simulator(batch=1, n_left=N_LEFT, n_right=N_RIGHT, seed=3)
+    sim.set_play_mode('play_on')
+    for (side, unum), (x, y, b) in PLACES.items():
+        sim.place_player(side, unum, x, y, b)
+    sim.place_ball(-10.0, 5.0, 1.2, -0.4)
+    rng = np.random.default_rng(3)
+    P = N_LEFT + N_RIGHT
+    models, last = [WorldModel('left' if p < N_LEFT else 'right', p % N_LEFT + 1) for p in range(P)], [None] * P
+
+    def cycle():
+        percepts = sim.percept_messages(0)
+        last[:] = [scripted(sim, p, t, rng) for p in range(P)]
+        sim.step(actions_of(last))
+        return percepts
+
+    for t in range(30):
+        for wm, percept, cmd in zip(models, cycle(), last):
+            wm.update(percept, cmd)
+    wm = models[2]
+    assert wm.players and wm._last_opp is not None
+    twin = copy.deepcopy(wm)
+    assert twin.params is wm.params and twin._flags is wm._flags and twin._tracks is not wm._tracks
+    assert (twin.me, twin.ball, twin.players) == (wm.me, wm.ball, wm.players)
+    assert any(twin._last_opp is tr for tr in twin._tracks) == any(wm._last_opp is tr for tr in wm._tracks)
+    frozen = (wm.me, wm.ball, wm.players, wm.last_opponent)
+    fed = []
+    for t in range(30, 50):
+        fed.append((cycle()[2], last[2]))
+        twin.update(*fed[-1])
+    wm._cache = {}          # recomputed from the original's own state
+    assert (wm.me, wm.ball, wm.players, wm.last_opponent) == frozen != (twin.me, twin.ball, twin.players,
+                                                                          twin.last_opponent)
+    for percept, cmd in fed:    # the same percepts bring the original where the copy went
+        wm.update(percept, cmd)
+    assert (wm.me, wm.ball, wm.players, wm.last_opponent) == (twin.me, twin.ball, twin.players, twin.last_opponent)
 
 
 def test_imports_only_numpy_stdlib_and_il_msgs_py():

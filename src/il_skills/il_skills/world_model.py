@@ -35,6 +35,7 @@ Only numpy, the standard library and il_msgs_py: it runs inside player nodes and
 """
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass
 
@@ -190,6 +191,18 @@ class WorldModel:
         self._tracks: list[_Track] = []
         self._last_opp: _Track | None = None
         self._cache: dict[str, object] = {}
+
+    # what __init__ derives from the parameters and nothing changes afterwards: copies share it
+    _SHARED = frozenset(('params', '_flags', '_lines'))
+
+    def __deepcopy__(self, memo) -> WorldModel:
+        """A copy whose state goes its own way (a trainer forks a world, models and all). The parameters and
+        the flag and line tables are shared, not copied: copying them was two thirds of a fork's cost."""
+        twin = object.__new__(type(self))
+        memo[id(self)] = twin
+        for k, v in self.__dict__.items():
+            twin.__dict__[k] = v if k in self._SHARED else copy.deepcopy(v, memo)
+        return twin
 
     # -- frames ---------------------------------------------------------------------------------------------
     def to_team(self, x: float, y: float) -> tuple[float, float]:
