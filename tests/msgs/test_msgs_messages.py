@@ -247,3 +247,36 @@ def test_mutated_messages(msg, data):
         container[key] = data.draw(json_values)
         _decode_or_contract_error(type(msg), d)
     _decode_or_contract_error(type(msg), json.dumps({'v': 1, 'type': type(msg).__name__, **d}))
+
+
+
+def _outcome(read, d):
+    try:
+        return read(d, 'see.players[0]')
+    except m.ContractError as e:
+        return ('refused', e.field, e.reason)
+
+
+TRICKY = [None, True, False, 0, 1, 11, 12, -1, 0.0, -0.0, 1.5, -1.5, m.NUMBER_MAX, -m.NUMBER_MAX, 1e10, -1e10,
+          math.inf, -math.inf, math.nan, 'left', 'right', 'us', '', 'f c', 'l l', 'F', [], {}, [1.0], {'x': 1}]
+
+
+@pytest.mark.parametrize('part', [
+    m.SeenPlayer(12.5, -30.0, 'right', 7, 0.1, -2.0, 45.0, 50.0, True),
+    m.SeenPlayer(40.0, 10.0, None, None, None, None, None, None, False),
+    m.SeenMarker('f c', 8.2, 0.0), m.SeenMarker('l b', 30.0, -88.0)])
+def test_the_quick_reading_of_seen_players_and_markers_takes_and_refuses_what_the_long_way_does(part):
+    """SeenPlayer and SeenMarker (most of a percept) take a simulator's dict in one test and leave anything
+    else to `read`, which checks each field: both give the same object (the same types), or the same error,
+    for every field set to every kind of value, left out, or joined by a key of no field."""
+    cls = type(part)
+    base = part.to_dict()
+    cases = [base, {**base, 'extra': 1.0}, {**base, 'Dist': base['dist']}]
+    cases += [{k: v for k, v in base.items() if k != key} for key in base]
+    cases += [{**base, key: value} for key in base for value in TRICKY]
+    for d in cases:
+        quick, long_way = _outcome(cls.from_dict, d), _outcome(cls.read, d)
+        assert quick == long_way, d
+        if not isinstance(quick, tuple):
+            assert [type(getattr(quick, k)) for k in base] == [type(getattr(long_way, k)) for k in base], d
+    assert cls.from_dict(base) == part

@@ -98,6 +98,12 @@ def _num(v, p, lo=-math.inf) -> float:
     return f
 
 
+def _plain(v, lo: float = -NUMBER_MAX) -> bool:
+    """v is a float that _num(v, p, lo) returns as it is: what a simulator sends. An int, a NaN, an infinity or
+    a number out of range is not, and is left to _num (which takes an int as a float, and refuses the rest)."""
+    return type(v) is float and lo <= v <= NUMBER_MAX
+
+
 def _int(v, p, lo=0, hi=INT_MAX) -> int:
     if isinstance(v, bool) or not isinstance(v, int):
         raise ContractError(p, f'expected an integer, got {_show(v)}')
@@ -361,11 +367,27 @@ class SeenPlayer(_Message):
 
     @classmethod
     def from_dict(cls, d, path: str = ''):
+        # the bulk of a percept (up to 21 a visual): what a simulator sends is taken in one test (see _plain);
+        # anything else goes the long way, which takes or refuses it the same and words the error
+        if type(d) is dict and d.keys() == _SEEN_PLAYER_KEYS:
+            side, unum, chg = d['side'], d['unum'], (d['distchg'], d['dirchg'], d['body_dir'], d['head_dir'])
+            if (_plain(d['dist'], 0.0) and _plain(d['dir']) and (side is None or type(side) is str and side in SIDES)
+                    and (unum is None or type(unum) is int and 1 <= unum <= MAX_PLAYERS)
+                    and all(v is None or _plain(v) for v in chg) and type(d['in_cone']) is bool):
+                return cls(d['dist'], d['dir'], side, unum, *chg, d['in_cone'])
+        return cls.read(d, path)
+
+    @classmethod
+    def read(cls, d, path: str = ''):
+        """from_dict the long way: every field checked on its own, an error naming it."""
         r = _Fields(d, path, cls)
         return cls(dist=r('dist', _num, lo=0.0), dir=r('dir', _num),
                    side=r('side', _str, opt=True, choices=SIDES), unum=r('unum', _unum, opt=True),
                    **{k: r(k, _num, opt=True) for k in ('distchg', 'dirchg', 'body_dir', 'head_dir')},
                    in_cone=r('in_cone', _bool))
+
+
+_SEEN_PLAYER_KEYS = frozenset(f.name for f in fields(SeenPlayer))
 
 
 @dataclass(frozen=True)
@@ -376,6 +398,16 @@ class SeenMarker(_Message):
 
     @classmethod
     def from_dict(cls, d, path: str = '', names=FLAG_NAMES | LINE_NAMES):
+        # as SeenPlayer.from_dict: three keys present, and the dict has no others
+        if type(d) is dict and len(d) == 3:
+            name, dist, direction = d.get('name'), d.get('dist'), d.get('dir')
+            if type(name) is str and name in names and _plain(dist, 0.0) and _plain(direction):
+                return cls(name, dist, direction)
+        return cls.read(d, path, names)
+
+    @classmethod
+    def read(cls, d, path: str = '', names=FLAG_NAMES | LINE_NAMES):
+        """from_dict the long way: every field checked on its own, an error naming it."""
         r = _Fields(d, path, cls)
         return cls(name=r('name', _str, choices=names), dist=r('dist', _num, lo=0.0), dir=r('dir', _num))
 
