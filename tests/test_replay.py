@@ -197,3 +197,16 @@ def test_the_six_cycles_drawn_are_read_alone_from_a_log_whatever_its_damage(log,
     damaged.write_text(log.read_text().replace('{"cycle": 5,', '{"cycle": 5', 1))
     kept, skipped = read_log(damaged, set(snapshot_cycles(0, 40)))
     assert [r['cycle'] for r in kept] == [0, 8, 16, 24, 32, 40] and skipped == 1
+
+
+def test_il_matchs_picture_of_a_log_that_lost_its_last_cycle_draws_the_five_snapshots_it_holds(log, tmp_path,
+                                                                                                 capsys):
+    # the six cycles are chosen once, from the match's last cycle, not again from what the damaged log kept
+    from il_cli.match import render_pictures
+    damaged = tmp_path / 'lost_last.jsonl'
+    damaged.write_text(''.join(line for line in log.read_text().splitlines(keepends=True)
+                               if not line.startswith('{"cycle": 40,')))
+    render_pictures(damaged, tmp_path / 'pic', png_of_cycles_to=40)
+    assert capsys.readouterr().out == f'wrote {tmp_path / "pic.png"}\n'
+    ihdr = (tmp_path / 'pic.png').read_bytes()[16:24]
+    assert (int.from_bytes(ihdr[:4], 'big'), int.from_bytes(ihdr[4:], 'big')) == (1500, 700)   # 3 x 2 panels

@@ -346,12 +346,13 @@ def render_pictures(log_path: Path, out: Path, png_of_cycles_to: int | None = No
     held whole."""
     from .render import read_log, render, snapshot_cycles
     png_only = png_of_cycles_to is not None
-    records = read_log(log_path, set(snapshot_cycles(0, max(png_of_cycles_to, 0))) if png_only else None)[0]
+    cycles = snapshot_cycles(0, max(png_of_cycles_to, 0)) if png_only else None
+    records = read_log(log_path, set(cycles) if png_only else None)[0]
     if not records:
         print(f'no pictures: {log_path} holds no cycle to draw', flush=True)
         return
     try:
-        written = render(records, out, gif=not png_only)
+        written = render(records, out, cycles, gif=not png_only)
     except OSError as e:
         print(f'no pictures: cannot write {e.filename or out}: {e.strerror or e}', flush=True)
         return
