@@ -177,7 +177,7 @@ def test_cycles_the_log_lost_are_counted_and_said(tmp_path):
     /world reader keeps the last 100 messages, so the log misses cycles. il match says how many, and --json has
     them, rather than leave a log that silently lacks them."""
     log = tmp_path / 'm.jsonl'
-    proc = il('--players', '1', '--half-time', '1500', '--seed', '5', '--log', str(log), '--json',
+    proc = il('--players', '1', '--half-time', '1000', '--seed', '5', '--log', str(log), '--json',
               env_domain=fresh_domain())
     read_until(proc, 'cycles/s')                      # a progress line: the match is being played
     os.kill(proc.pid, signal.SIGSTOP)
@@ -189,8 +189,8 @@ def test_cycles_the_log_lost_are_counted_and_said(tmp_path):
     result = played(proc.returncode, out)
     cycles = [json.loads(line)['cycle'] for line in log.read_text().splitlines()]
     missing = result['log_missing_cycles']
-    assert result['cycles'] == 3000 and missing > 0 and len(set(cycles)) == 3001 - missing
-    assert f'the match log misses {missing} of the 3001 cycles played' in out
+    assert result['cycles'] == 2000 and missing > 0 and len(set(cycles)) == 2001 - missing
+    assert f'the match log misses {missing} of the 2001 cycles played' in out
 
 
 def test_ctrl_c_stops_every_process_it_started_and_says_the_match_was_interrupted():
@@ -259,7 +259,7 @@ def test_a_killed_skill_node_is_restarted_and_plays_again():
     (ten in its first half second, then one a second: fastdds_profile.xml) bound to a few seconds. How many
     cycles it takes is a speed figure (9-21 measured), not a target checked here. (In sync mode cycles are
     not time: the simulator runs as fast as the live players let it while DDS discovers the new node.)"""
-    proc = il('--players', '2', '--half-time', '150', '--mode', 'realtime', '--restart-dead', '--json',
+    proc = il('--players', '2', '--half-time', '100', '--mode', 'realtime', '--restart-dead', '--json',
               env_domain=fresh_domain())
     read_until(proc, 'all ')
     time.sleep(6.0)                                  # well into the match

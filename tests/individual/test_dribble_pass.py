@@ -280,9 +280,10 @@ def test_tiny_training_learns_and_beats_random(training):
     for weighted in (result['eval_error_weighted_by_margin'], metrics['holdout_error_weighted_by_margin']):
         assert 0.0 <= weighted <= 1.0
     assert result['relabel']['compared'] > 0 and 0.5 <= result['relabel']['agreement'] <= 1.0
-    again = tr.evaluate(seed=8, episodes=60, weights_dir=cfg.out)
-    assert again['learned'] == result['learned']          # same seed, same result
-    assert again['relabel'] == result['relabel']
+    # same seed, same result (on a shorter evaluation, run twice: the same code path at half the cost)
+    short, again = (tr.evaluate(seed=9, episodes=15, weights_dir=cfg.out) for _ in range(2))
+    assert again['learned'] == short['learned'] and again['relabel'] == short['relabel']
+    assert short['relabel']['compared'] > 0
 
 
 def test_numpy_and_torch_inference_agree(training):

@@ -190,8 +190,10 @@ def test_the_shipped_table_is_what_il_train_dribble_makes_from_this_code(tmp_pat
     # metrics say the validation chose
     kept = json.loads((nets.WEIGHTS_DIR / 'dribble.metrics.json').read_text())['kept_run']
     assert shipped.meta['run_seed'] == kept['seed']
+    # one run validates nothing against another, and the validation plays a stream of its own: one episode
     out = subprocess.run([sys.executable, '-m', 'il_cli.main', 'train', 'dribble', '--out', str(tmp_path),
-                          '--seed', str(kept['seed']), '--restarts', '1', '--eval-episodes', '0'],
+                          '--seed', str(kept['seed']), '--restarts', '1', '--eval-episodes', '0',
+                          '--validation-episodes', '1'],
                          capture_output=True, text=True, timeout=240)
     assert out.returncode == 0, out.stderr[-2000:]
     made = nets.QTable.load(tmp_path / 'dribble.npz', 'dribble')

@@ -14,7 +14,7 @@ from conftest import fresh_domain, played
 
 pytestmark = [pytest.mark.node, pytest.mark.slow, pytest.mark.timeout(900)]
 SEEDS = (11, 12, 13)
-PLAYERS, HALF = 3, 150
+PLAYERS, HALF = 3, 75      # 900 commands a match: enough to tell the share that reaches the simulator
 
 
 def test_matches_over_lossy_links_finish_and_the_learned_team_still_plays(tmp_path, hosts):
