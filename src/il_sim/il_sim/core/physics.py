@@ -22,7 +22,6 @@ BODY_KINDS = ('none', 'dash', 'turn', 'kick', 'catch', 'move')
 REFUSED_REASONS = ('', 'not_kickable', 'kick_not_allowed', 'move_not_allowed', 'catch_not_allowed', 'not_finite',
                    'unknown_command')
 NOT_KICKABLE, KICK_NOT_ALLOWED, MOVE_NOT_ALLOWED, CATCH_NOT_ALLOWED, NOT_FINITE, UNKNOWN_COMMAND = range(1, 7)
-_TWO_ARGS = (DASH, KICK, MOVE)     # the body commands that use arg2
 
 DEG = np.float32(np.pi / 180.0)
 _PAIR_BLOCK_ELEMENTS = 65536     # worlds x P x P per block of the pair test (about 256 kB a temporary)
@@ -63,7 +62,9 @@ def refuse_malformed(act: Actions) -> tuple[Actions, np.ndarray]:
     refused). unknown_command: a kind outside BODY_KINDS or a change_view outside VIEW_WIDTHS (and not -1),
     which nothing could carry out or would index past the view tables. act itself is left as it was: a
     trainer may step the same arrays again."""
-    body_ok = np.isfinite(act.arg1) & (np.isfinite(act.arg2) | ~np.isin(act.kind, _TWO_ARGS))
+    # the body commands that use arg2; compared one by one, as np.isin costs ~0.1 ms a call on arrays this small
+    uses_arg2 = (act.kind == DASH) | (act.kind == KICK) | (act.kind == MOVE)
+    body_ok = np.isfinite(act.arg1) & (np.isfinite(act.arg2) | ~uses_arg2)
     not_finite = ((act.kind != NO_BODY) & ~body_ok) | np.isinf(act.turn_neck)
     unknown = (act.kind < 0) | (act.kind >= len(BODY_KINDS)) | (act.change_view < -1) \
         | (act.change_view >= len(VIEW_WIDTHS))

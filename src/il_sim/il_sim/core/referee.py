@@ -196,7 +196,8 @@ def referee(w: WorldBatch, params: ServerParams, kicked: np.ndarray, touched: np
     # timed transitions
     kick_off_side = np.where(w.half == 1, M['kick_off_l'], M['kick_off_r'])
     start = (w.play_mode == M['before_kick_off']) & (w.mode_cycles >= params.kick_off_wait)
-    after_goal = np.isin(w.play_mode, (M['goal_l'], M['goal_r'])) & (w.mode_cycles >= params.after_goal_wait)
+    after_goal = ((w.play_mode == M['goal_l']) | (w.play_mode == M['goal_r'])) \
+        & (w.mode_cycles >= params.after_goal_wait)
     conceded = np.where(w.play_mode == M['goal_l'], M['kick_off_r'], M['kick_off_l'])
     kick_off = start | after_goal
     if kick_off.any():
