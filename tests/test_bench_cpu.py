@@ -5,7 +5,7 @@ import subprocess
 import sys
 import time
 
-from il_cli.bench import _cpu_seconds
+from il_cli.bench import _cpu_seconds, _cpu_seconds_by_kind, cpu_ms_per_cycle_by_kind
 
 
 def test_cpu_seconds_counts_what_a_busy_process_used_and_nothing_for_one_that_is_gone():
@@ -22,6 +22,56 @@ def test_cpu_seconds_counts_what_a_busy_process_used_and_nothing_for_one_that_is
         busy.communicate('\n', timeout=30)
     assert 0.0 <= before < used and 0.5 <= used < 2.0
     assert _cpu_seconds([busy.pid]) == 0.0           # reaped: no /proc entry, nothing counted
+
+
+def test_cpu_by_kind_gives_each_process_to_the_kind_of_its_node_name_even_once_it_has_exited():
+    """A node process's CPU counts for its node name (`-r __node:=NAME`, as il match starts every node), il
+    match's for 'il match', anything else's for 'other'; each kind with how many processes it has. A node that
+    has exited but is not reaped yet (a match's players at its end) has no command line left: it keeps its kind."""
+    spin = ('import sys, time\nt = time.process_time()\n'
+            'while time.process_time() - t < float(sys.argv[1]): pass\ninput()')
+    procs = {name: subprocess.Popen([sys.executable, '-c', spin, seconds, *remap], stdin=subprocess.PIPE, text=True)
+             for name, seconds, remap in (('skills', '0.6', ('--ros-args', '-r', '__node:=skills')),
+                                          ('sim', '0', ('--ros-args', '-r', '__node:=sim')), ('other', '0', ()))}
+    pids = [p.pid for p in procs.values()] + [os.getpid()]
+    kinds = {os.getpid(): 'il match'}
+    try:
+        end = time.monotonic() + 60
+        while _cpu_seconds([procs['skills'].pid]) < 0.5 and time.monotonic() < end:
+            time.sleep(0.01)
+        by_kind = _cpu_seconds_by_kind(pids, kinds)
+        assert sorted(by_kind) == ['il match', 'other', 'sim', 'skills']
+        assert all(count == 1 for _, count in by_kind.values())
+        assert 0.5 <= by_kind['skills'][0] < 2.0 and by_kind['sim'][0] < 0.4 and by_kind['other'][0] < 0.4
+        skills = procs['skills']
+        skills.stdin.write('\n')
+        skills.stdin.close()
+        status = f'/proc/{skills.pid}/status'
+        while 'zombie' not in open(status).read() and time.monotonic() < end:
+            time.sleep(0.01)
+        assert open(f'/proc/{skills.pid}/cmdline').read() == ''          # exited: no command line to read
+        after = _cpu_seconds_by_kind(pids, kinds)
+        assert after['skills'][1] == 1 and after['skills'][0] >= by_kind['skills'][0]
+    finally:
+        for p in procs.values():
+            if p.stdin.closed:
+                p.wait(timeout=30)
+            else:
+                p.communicate('\n', timeout=30)
+
+
+def test_a_matchs_cpu_a_cycle_runs_from_its_first_progress_line_to_the_first_at_its_last_cycle():
+    # (cycle, {kind: (CPU seconds so far, processes)}, processes): the lines after the one at cycle 600 show
+    # the same cycle while the nodes are stopped, whose CPU is the teardown's, not the match's
+    samples = [(100, {'sim': (1.0, 1), 'skills': (2.0, 2)}, 3),
+               (350, {'sim': (2.0, 1), 'skills': (4.5, 2)}, 3),
+               (600, {'sim': (3.0, 1), 'skills': (7.0, 2), 'other': (0.5, 1)}, 4),
+               (600, {'sim': (9.0, 1), 'skills': (20.0, 2), 'other': (0.9, 1)}, 4)]
+    assert cpu_ms_per_cycle_by_kind(samples) == {'other': {'ms': 1.0, 'processes': 1},
+                                                 'sim': {'ms': 4.0, 'processes': 1},
+                                                 'skills': {'ms': 10.0, 'processes': 2}}
+    assert cpu_ms_per_cycle_by_kind(samples[:1]) is None and cpu_ms_per_cycle_by_kind([]) is None
+    assert cpu_ms_per_cycle_by_kind([samples[2], samples[3]]) is None        # no cycle played between them
 
 
 def test_bench_messaging_measures_the_cpu_of_a_delivery_against_the_10x_budget(ros_domain):

@@ -144,6 +144,36 @@ def _cpu_seconds(pids) -> float:
     return total / tick
 
 
+def _cpu_seconds_by_kind(pids, kinds: dict[int, str]) -> dict[str, tuple[float, int]]:
+    """_cpu_seconds of the processes of each kind, and how many there are. kinds: pid -> kind, of the processes
+    known already (il match's), added to here as a node process is first read: its kind is its node name (sim,
+    skills, individual, captain). Kept, because a process that has exited and is not yet reaped has no command
+    line left but still has its CPU times. Any other process counts as 'other'."""
+    out: dict[str, tuple[float, int]] = {}
+    for pid in pids:
+        if pid not in kinds and '__node' in (remaps := _remaps(pid)):
+            kinds[pid] = remaps['__node']
+        kind = kinds.get(pid, 'other')
+        seconds, count = out.get(kind, (0.0, 0))
+        out[kind] = (seconds + _cpu_seconds([pid]), count + 1)
+    return out
+
+
+def cpu_ms_per_cycle_by_kind(cpu_at) -> dict[str, dict] | None:
+    """The CPU a cycle takes, by kind of process ({kind: {'ms', 'processes'}}; their sum is the match's, what a
+    match on few cores is bound by), from samples (cycle, {kind: (CPU seconds, processes)}, ...) taken at the
+    match's progress lines: from the first to the first that shows the last cycle, so that start-up and the
+    teardown (which the lines after that one span, at the same cycle) are left out. None without two cycles."""
+    if not cpu_at:
+        return None
+    last = next(i for i, (c, *_) in enumerate(cpu_at) if c == cpu_at[-1][0])
+    (c0, k0, *_), (c1, k1, *_) = cpu_at[0], cpu_at[last]
+    if c1 <= c0:
+        return None
+    return {k: {'ms': round((s - k0.get(k, (0.0, 0))[0]) / (c1 - c0) * 1e3, 1), 'processes': n}
+            for k, (s, n) in sorted(k1.items())}
+
+
 def _remaps(pid: int) -> dict[str, str]:
     """The name remappings of a node process's command line ('__node', '__ns': their values); {} if none."""
     try:
@@ -172,16 +202,17 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
                             start_new_session=True)
     try:
-        # at each progress line of the match (every 2 s): (cycle, CPU seconds summed over il match and the node
-        # processes it started, how many of those there are)
-        cpu_at: list[tuple[int, float, int]] = []
+        # at each progress line of the match (every 2 s): (cycle, CPU seconds and processes by kind, for il match
+        # and the node processes it started, how many of those there are)
+        cpu_at: list[tuple[int, dict[str, tuple[float, int]], int]] = []
+        kinds = {proc.pid: 'il match'}
 
         def read_progress():
             for line in proc.stdout:
                 found = re.match(r'cycle\s+(\d+)', line)
                 if found:
                     nodes = _children(proc.pid)
-                    cpu_at.append((int(found.group(1)), _cpu_seconds(nodes | {proc.pid}), len(nodes)))
+                    cpu_at.append((int(found.group(1)), _cpu_seconds_by_kind(nodes | {proc.pid}, kinds), len(nodes)))
         reader = threading.Thread(target=read_progress, daemon=True)
         reader.start()
         peak: dict[int, tuple[str, float, float]] = {}       # pid -> kind, peak RSS, peak PSS
@@ -222,14 +253,10 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
            'latency_median_ms': float(m.group(4)) if m else None, 'latency_p99_ms': float(m.group(5)) if m else None,
            'late_fraction': round(int(late.group(2)) / max(int(late.group(1)), 1), 4) if late else None,
            'memory_sampled': memory}
-    # the CPU a cycle takes, summed over every process of the match (il match too), between its first and
-    # last progress lines (start-up and teardown left out): what a match on few cores is bound by
-    if len(cpu_at) >= 2 and cpu_at[-1][0] > cpu_at[0][0]:
-        (c0, s0, _), (c1, s1, _) = cpu_at[0], cpu_at[-1]
-        row['cpu_ms_per_cycle'] = round((s1 - s0) / (c1 - c0) * 1e3, 1)
-        row['cpu_bound_cycles_per_s'] = round(os.cpu_count() * 1e3 / row['cpu_ms_per_cycle'], 1)
-    else:
-        row['cpu_ms_per_cycle'] = row['cpu_bound_cycles_per_s'] = None
+    by_kind = cpu_ms_per_cycle_by_kind(cpu_at)
+    row['cpu_ms_per_cycle_by_kind'] = by_kind
+    row['cpu_ms_per_cycle'] = round(sum(v['ms'] for v in by_kind.values()), 1) if by_kind else None
+    row['cpu_bound_cycles_per_s'] = round(os.cpu_count() * 1e3 / row['cpu_ms_per_cycle'], 1) if by_kind else None
     if memory:
         by_kind: dict[str, list[tuple[float, float]]] = {}
         for kind, rss, pss in peak.values():
@@ -257,6 +284,10 @@ def run_match(args) -> int:
               f"p99 {row['latency_p99_ms']} ms  late {row['late_fraction']}  CPU {row['cpu_ms_per_cycle']} ms a cycle "
               f"(all processes; {os.cpu_count()} cores: at most {row['cpu_bound_cycles_per_s']} cycles/s)",
               file=out, flush=True)
+        if row['cpu_ms_per_cycle_by_kind']:
+            print('        CPU a cycle by kind: ' + ', '.join(
+                f"{kind} {v['ms']} ms ({v['processes']} x {v['ms'] / v['processes']:.2f})"
+                for kind, v in row['cpu_ms_per_cycle_by_kind'].items()), file=out, flush=True)
     n = max(args.sizes)
     row = measure_match(n, args.cycles, 'sync', memory=True, seed=args.seed)
     results.append(row)
