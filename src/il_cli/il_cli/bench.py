@@ -253,10 +253,9 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
            'latency_median_ms': float(m.group(4)) if m else None, 'latency_p99_ms': float(m.group(5)) if m else None,
            'late_fraction': round(int(late.group(2)) / max(int(late.group(1)), 1), 4) if late else None,
            'memory_sampled': memory}
-    by_kind = cpu_ms_per_cycle_by_kind(cpu_at)
-    row['cpu_ms_per_cycle_by_kind'] = by_kind
-    row['cpu_ms_per_cycle'] = round(sum(v['ms'] for v in by_kind.values()), 1) if by_kind else None
-    row['cpu_bound_cycles_per_s'] = round(os.cpu_count() * 1e3 / row['cpu_ms_per_cycle'], 1) if by_kind else None
+    cpu = row['cpu_ms_per_cycle_by_kind'] = cpu_ms_per_cycle_by_kind(cpu_at)
+    row['cpu_ms_per_cycle'] = round(sum(v['ms'] for v in cpu.values()), 1) if cpu else None
+    row['cpu_bound_cycles_per_s'] = round(os.cpu_count() * 1e3 / row['cpu_ms_per_cycle'], 1) if cpu else None
     if memory:
         by_kind: dict[str, list[tuple[float, float]]] = {}
         for kind, rss, pss in peak.values():
