@@ -1,5 +1,8 @@
-"""`il bench sim` and `il bench match` take --seed, as every command with randomness, and it reaches what runs."""
+"""`il bench sim` and `il bench match` take --seed, as every command with randomness, and it reaches what runs;
+`il bench match` reads each match's figures from its simulator's log, and removes the match's folder."""
+import os
 import subprocess
+import sys
 
 import pytest
 
@@ -36,3 +39,36 @@ def test_bench_sim_seeds_the_worlds_and_commands_it_times(monkeypatch):
     a, b, c = bench._setup(1, 2, 9), bench._setup(1, 2, 9), bench._setup(1, 2, 10)
     assert (a[0].world.pos == b[0].world.pos).all() and (a[1].arg1 == b[1].arg1).all()
     assert not (a[0].world.pos == c[0].world.pos).all()
+
+
+# il match, stood in for: writes the simulator's log line where il match would, prints two progress lines
+STAND_IN = """
+import sys
+from pathlib import Path
+log = Path(sys.argv[sys.argv.index('--log') + 1])
+logs = log.parent / (log.stem + '.run') / 'logs'
+logs.mkdir(parents=True)
+(logs / 'sim.log').write_text('sim: ran 5 cycles in 0.1 s: 50.0 cycles/s; percept-to-command latency median '
+                              '1.0 ms, p99 2.0 ms; 20 commands, 1 late')
+log.write_text('{}')
+print('cycle     1', flush=True)
+print('cycle     5', flush=True)
+"""
+
+
+def test_bench_match_reads_each_matchs_figures_and_leaves_no_folder_behind(monkeypatch):
+    from il_cli import bench
+    started = subprocess.Popen
+    logs = []
+
+    def popen(argv, **kw):
+        logs.append(argv[argv.index('--log') + 1])
+        return started([sys.executable, '-c', STAND_IN, *argv], **kw)
+    monkeypatch.setattr(subprocess, 'Popen', popen)
+    # a stand-in uses next to no CPU, and /proc counts it in ticks: none between the two progress lines
+    monkeypatch.setattr(bench, '_cpu_seconds', lambda pids: 0.0)
+    row = bench.measure_match(1, 5)
+    assert (row['cycles_per_s'], row['latency_median_ms'], row['late_fraction']) == (50.0, 1.0, 0.05)
+    assert logs and not os.path.exists(os.path.dirname(logs[0]))     # its log and run folder are gone
+    assert row['cpu_ms_per_cycle_by_kind'] == {'il match': {'ms': 0.0, 'processes': 1}}
+    assert row['cpu_ms_per_cycle'] == 0.0 and row['cpu_bound_cycles_per_s'] is None    # no bound to tell

@@ -23,14 +23,11 @@ def _skills_or_skip():
 
 
 @pytest.fixture(scope='module')
-def training():
-    """A tiny-budget training run on a fixed seed into a temporary folder."""
+def training(tmp_path_factory):
+    """A tiny-budget training run on a fixed seed into a temporary folder (pytest's: it keeps the last few)."""
     _skills_or_skip()
-    import tempfile
-    from pathlib import Path
-
     from il_individual.training import dribble_pass as tr
-    out = Path(tempfile.mkdtemp(prefix='dribble_pass_'))
+    out = tmp_path_factory.mktemp('dribble_pass')
     cfg = tr.Config(seed=3, out=out, configurations=120, batch=60, horizon=25, repeats=2, tie_z=1.0,
                     epochs=80, hidden=8, eval_episodes=0)
     metrics = tr.train(cfg)

@@ -189,12 +189,13 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
     The sampling takes CPU from the match (on this 2-core machine 11 v 11 ran 19.3-21.5 cycles/s sampled,
     21.6-24.5 unsampled), so the speed figures come from runs without it."""
     import re
+    import shutil
     import subprocess
     import tempfile
     import threading
     import time
     from pathlib import Path
-    out_dir = Path(tempfile.mkdtemp(prefix='il-bench-'))
+    out_dir = Path(tempfile.mkdtemp(prefix='il-bench-'))     # the match's log and run folder, removed once read
     argv = [sys.executable, '-m', 'il_cli.main', 'match', '--players', str(players), '--cycles', str(cycles),
             '--mode', mode, '--seed', str(seed), '--log', str(out_dir / 'match.jsonl'), '--no-pictures']
     # in a session of its own, as il tournament's matches: Ctrl-C or SIGTERM reaches il bench alone, which
@@ -238,11 +239,13 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
                 if mb is not None:
                     union = max(union or 0.0, mb)
         reader.join(timeout=5.0)
+        sim_log = (out_dir / 'match.run' / 'logs' / 'sim.log').read_text()
     except KeyboardInterrupt:
         proc.send_signal(signal.SIGINT)
         proc.wait()
         raise
-    sim_log = (out_dir / 'match.run' / 'logs' / 'sim.log').read_text()
+    finally:
+        shutil.rmtree(out_dir, ignore_errors=True)
     m = re.search(r'ran (\d+) cycles in ([\d.]+) s: ([\d.]+) cycles/s; percept-to-command latency median '
                   r'([\d.na]+) ms, p99 ([\d.na]+) ms', sim_log)
     late = re.search(r'(\d+) commands, (\d+) late', sim_log)
@@ -255,7 +258,9 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
            'memory_sampled': memory}
     cpu = row['cpu_ms_per_cycle_by_kind'] = cpu_ms_per_cycle_by_kind(cpu_at)
     row['cpu_ms_per_cycle'] = round(sum(v['ms'] for v in cpu.values()), 1) if cpu else None
-    row['cpu_bound_cycles_per_s'] = round(os.cpu_count() * 1e3 / row['cpu_ms_per_cycle'], 1) if cpu else None
+    # none where no CPU tick fell between the samples (/proc counts in ticks): no bound to tell
+    row['cpu_bound_cycles_per_s'] = (round(os.cpu_count() * 1e3 / row['cpu_ms_per_cycle'], 1)
+                                     if row['cpu_ms_per_cycle'] else None)
     if memory:
         by_kind: dict[str, list[tuple[float, float]]] = {}
         for kind, rss, pss in peak.values():
