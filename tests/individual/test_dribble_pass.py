@@ -16,16 +16,16 @@ from il_skills.skills import dribble
 SKILLS = ('intercept', 'pass', 'dribble', 'anticipate')
 
 
-def _skills_or_skip():
+def _shipped_skills():
+    """The layer below is shipped: a missing weights file fails here, by name, rather than deep in a test."""
     missing = [s for s in SKILLS if not nets.default_path(s).is_file()]
-    if missing:
-        pytest.skip(f'basic-skill weights not trained yet: {missing}')
+    assert not missing, f'basic-skill weights missing: {missing} (README, "Training, bottom-up")'
 
 
 @pytest.fixture(scope='module')
 def training(tmp_path_factory):
     """A tiny-budget training run on a fixed seed into a temporary folder (pytest's: it keeps the last few)."""
-    _skills_or_skip()
+    _shipped_skills()
     from il_individual.training import dribble_pass as tr
     out = tmp_path_factory.mktemp('dribble_pass')
     cfg = tr.Config(seed=3, out=out, configurations=120, batch=60, horizon=25, repeats=2, tie_z=1.0,
@@ -139,7 +139,7 @@ def test_closest_player_in_an_arc_decides_its_weight():
 
 def test_labels_from_copies_equal_replays_from_scratch():
     """Same seed, same decision: a play-out from a copy and one re-run from scratch score identically."""
-    _skills_or_skip()
+    _shipped_skills()
     from il_individual.training import dribble_pass as tr
     cfg = small()
     skills = tr.load_skills()
@@ -161,7 +161,7 @@ def test_labels_from_copies_equal_replays_from_scratch():
 
 
 def test_the_two_decisions_really_differ_and_rewards_follow_the_formula():
-    _skills_or_skip()
+    _shipped_skills()
     from il_individual.training import dribble_pass as tr
     cfg = small(batch=6, horizon=20)
     data = tr.label_batch(cfg, np.random.default_rng(5), cfg.batch, tr.load_skills())
@@ -191,7 +191,7 @@ def test_statistical_tie_rule_drops_only_configurations_within_their_standard_er
 
 def test_a_configuration_placed_again_is_placed_the_same_with_fresh_hidden_noise():
     """What the learner can see is the situation's; the others' faces and the view phases are drawn again."""
-    _skills_or_skip()
+    _shipped_skills()
     from il_individual.training import dribble_pass as tr
     cfg = small(batch=3)
     skills = tr.load_skills()
@@ -332,7 +332,7 @@ def test_a_net_made_for_other_features_is_refused_naming_the_file_and_the_entry(
 def test_a_skills_folder_holding_one_retrained_skill_plays_it_with_the_shipped_others(tmp_path):
     """--skills-dir with only dribble.npz: the scenario loads and records that file for the dribble skill and
     il_skills' shipped files for the rest; a corrupt file there is an error naming it, not a silent fallback."""
-    _skills_or_skip()
+    _shipped_skills()
     import shutil
 
     from il_individual.training import dribble_pass as tr

@@ -278,10 +278,7 @@ def test_bad_config():
 
 # -- the shipped Q-table and the command line --------------------------------------------------------------
 def test_shipped_table_fits_the_captain_node():
-    path = T.DEFAULT_OUT / 'captain.npz'
-    if not path.is_file():
-        pytest.skip('no shipped captain.npz yet (il train captain)')
-    table = nets.QTable.load(path, 'captain')
+    table = nets.QTable.load(T.DEFAULT_OUT / 'captain.npz', 'captain')
     assert table.q.shape == (captain.N_STATES, len(table.meta['formations']))
     assert set(table.meta['formations']) <= set(COLUMNS)
     learned = captain.LearnedCaptain(table, COLUMNS)
