@@ -26,13 +26,16 @@ def test_cpu_seconds_counts_what_a_busy_process_used_and_nothing_for_one_that_is
 
 def test_cpu_by_kind_gives_each_process_to_the_kind_of_its_node_name_even_once_it_has_exited():
     """A node process's CPU counts for its node name (`-r __node:=NAME`, as il match starts every node), il
-    match's for 'il match', anything else's for 'other'; each kind with how many processes it has. A node that
+    match's for 'il match', a host of several nodes' (il match --group) for 'host', anything else's for 'other';
+    each kind with how many processes it has. A node that
     has exited but is not reaped yet (a match's players at its end) has no command line left: it keeps its kind."""
     spin = ('import sys, time\nt = time.process_time()\n'
             'while time.process_time() - t < float(sys.argv[1]): pass\ninput()')
     procs = {name: subprocess.Popen([sys.executable, '-c', spin, seconds, *remap], stdin=subprocess.PIPE, text=True)
              for name, seconds, remap in (('skills', '0.6', ('--ros-args', '-r', '__node:=skills')),
-                                          ('sim', '0', ('--ros-args', '-r', '__node:=sim')), ('other', '0', ()))}
+                                          ('sim', '0', ('--ros-args', '-r', '__node:=sim')), ('other', '0', ()),
+                                          ('host', '0', ('il_msgs_py.host', 'a:B', '--ros-args', '-r', '__node:=sim',
+                                                         '--', 'a:C', '--ros-args', '-r', '__node:=skills', '--')))}
     pids = [p.pid for p in procs.values()] + [os.getpid()]
     kinds = {os.getpid(): 'il match'}
     try:
@@ -40,9 +43,10 @@ def test_cpu_by_kind_gives_each_process_to_the_kind_of_its_node_name_even_once_i
         while _cpu_seconds([procs['skills'].pid]) < 0.5 and time.monotonic() < end:
             time.sleep(0.01)
         by_kind = _cpu_seconds_by_kind(pids, kinds)
-        assert sorted(by_kind) == ['il match', 'other', 'sim', 'skills']
+        assert sorted(by_kind) == ['host', 'il match', 'other', 'sim', 'skills']
         assert all(count == 1 for _, count in by_kind.values())
         assert 0.5 <= by_kind['skills'][0] < 2.0 and by_kind['sim'][0] < 0.4 and by_kind['other'][0] < 0.4
+        assert by_kind['host'][0] < 0.4
         skills = procs['skills']
         skills.stdin.write('\n')
         skills.stdin.close()

@@ -27,6 +27,30 @@ def test_bench_match_plays_every_match_with_its_seed(monkeypatch):
     assert argv[argv.index('--seed') + 1] == '17'
 
 
+def test_bench_match_plays_each_size_with_each_group_and_compares_its_speed_with_a_process_a_nodes(monkeypatch, capsys):
+    from il_cli import bench
+    played = []
+
+    def measure(players, cycles, mode='sync', memory=False, seed=0, group='node'):
+        played.append((players, mode, group, memory))
+        return {'players_per_side': players, 'mode': mode, 'group': group, 'processes': 3,
+                'cycles_per_s': {'node': 10.0, 'side': 25.0}[group], 'realtime_ratio': 1.0,
+                'latency_median_ms': 1.0, 'latency_p99_ms': 2.0, 'late_fraction': 0.0, 'cpu_ms_per_cycle': 50.0,
+                'cpu_bound_cycles_per_s': 40.0, 'cpu_ms_per_cycle_by_kind': None, 'rss_mb_max': {},
+                'player_two_processes_rss_mb': 0, 'player_two_processes_union_mb': 0,
+                'player_two_processes_pss_mb': 0}
+    monkeypatch.setattr(bench, 'measure_match', measure)
+    assert main(['bench', 'match', '--sizes', '1,2', '--cycles', '5', '--groups', 'node,side']) == 0
+    # the memory run measures the graph: a process a node
+    assert played == [(1, 'sync', 'node', False), (1, 'sync', 'side', False), (2, 'sync', 'node', False),
+                      (2, 'sync', 'side', False), (2, 'sync', 'node', True)]
+    out = capsys.readouterr().out
+    assert out.count("(x2.5 --group node's)") == 2 and '--group side ' in out
+    with pytest.raises(SystemExit):
+        main(['bench', 'match', '--groups', 'node,team'])
+    assert "expected a comma-separated list of node, player, side" in capsys.readouterr().err
+
+
 def test_bench_sim_seeds_the_worlds_and_commands_it_times(monkeypatch):
     from il_sim import bench
     seeds = []

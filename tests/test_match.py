@@ -146,6 +146,33 @@ def test_the_same_seed_gives_the_same_match_though_nodes_stall(tmp_path):
     assert moved
 
 
+def test_a_match_is_the_same_whether_its_nodes_run_a_process_each_or_a_player_or_a_side_to_one(tmp_path):
+    """--group: the same nodes in fewer processes (il_msgs_py.host) play the same match, cycle for cycle, and
+    each still says what it took and waited for (read from its host's log by its logger's name). An external
+    node stays a process of its own. Played at the same time, so scheduled differently."""
+    external = f'cmd:{sys.executable} {HERE / "external_individual.py"} {{side}} {{unum}}'
+    logs = {g: tmp_path / f'{g}.jsonl' for g in ('node', 'player', 'side')}
+    procs = {g: il('--players', '3', '--half-time', '150', '--seed', '5', '--log', str(log), '--json', '--group', g,
+                   '--right-individual', external, env_domain=fresh_domain()) for g, log in logs.items()}
+    for group, processes in (('node', 15), ('player', 12), ('side', 6)):
+        out, _ = procs[group].communicate(timeout=280)
+        result = played(procs[group].returncode, out)
+        # the simulator; left: 3 players' two nodes and a captain; right: 3 skill nodes (each its player's only
+        # built-in node), a captain, 3 external nodes
+        assert f'started {processes} processes' in out and 'all 15 nodes up' in out, (group, out[-3000:])
+        assert result['cycles'] == 300 and result['inputs_without_messages'] == {}, (group, result)
+        assert result['waits_ran_out'] == {}, (group, result)
+    run_logs = tmp_path / 'side.run' / 'logs'
+    assert sorted(p.name for p in run_logs.glob('*.log')) == (
+        ['left.log', 'right.log'] + [f'right.p{u}.individual.log' for u in (1, 2, 3)] + ['sim.log'])
+    assert (run_logs / 'left.log').read_text().count(': accepted {') == 7           # one summary a node
+    truths = {g: ground_truth(log) for g, log in logs.items()}
+    assert len(truths['node']) == 301
+    for group in ('player', 'side'):
+        assert first_difference(truths['node'], truths[group]) is None, (group, first_difference(truths['node'],
+                                                                                              truths[group]))
+
+
 def test_a_side_plays_the_learned_layers_of_its_weights_folder(tmp_path):
     """--left-weights DIR: the left nodes read their layers from DIR, as a stack retrained into one folder
     (README, "Training, bottom-up") is played. A folder of the shipped files plays the shipped team's match

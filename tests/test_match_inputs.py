@@ -53,23 +53,44 @@ def test_the_last_summary_in_a_log_is_read_back_and_a_log_without_one_gives_none
                       "[INFO] [3.0] [left.p1.skills]: left 1: skills ['hold']\n"
                       "[INFO] [4.0] [left.p1.skills]: accepted {'percept': 300, 'skill': 298}; rejected 1 by "
                       "reason {'skill:cycle': 1}\n")
-    assert restarted.inputs_taken() == {'percept': 300, 'skill': 298}
-    assert _node(tmp_path, '/left/p2/skills', '[WARN] [1.0] [x]: killed before it could say\n').inputs_taken() is None
-    garbled = _node(tmp_path, '/left/p3/skills', "[INFO] [1.0] [x]: accepted {'percept': 3,; rejected\n")
-    assert garbled.inputs_taken() is None
-    assert NodeProcess(name='/x', argv=[], log_path=tmp_path / 'absent.log').inputs_taken() is None
+    assert restarted.inputs_taken('/left/p1/skills') == {'percept': 300, 'skill': 298}
+    killed = _node(tmp_path, '/left/p2/skills', '[WARN] [1.0] [left.p2.skills]: killed before it could say\n')
+    assert killed.inputs_taken('/left/p2/skills') is None
+    garbled = _node(tmp_path, '/left/p3/skills', "[INFO] [1.0] [left.p3.skills]: accepted {'percept': 3,; rejected\n")
+    assert garbled.inputs_taken('/left/p3/skills') is None
+    assert NodeProcess(name='/x', argv=[], log_path=tmp_path / 'absent.log').inputs_taken('/x') is None
+
+
+def test_a_host_of_several_nodes_gives_each_node_its_own_summary_from_their_one_log(tmp_path):
+    """il match --group: one log for a player's two nodes (il_msgs_py.host), each node's lines in its logger's name.
+    A node whose name another one's begins with (p1 and p11) takes only its own."""
+    log = tmp_path / 'left.log'
+    log.write_text("[INFO] [1.0] [left.p1.skills]: accepted {'percept': 10, 'skill': 9}; rejected 0 by reason {}\n"
+                   "[INFO] [1.0] [left.p11.skills]: accepted {'percept': 7, 'skill': 7}; rejected 0 by reason {}\n"
+                   "[INFO] [1.0] [left.p1.individual]: accepted {'percept': 10}; rejected 0 by reason {}\n"
+                   "[INFO] [1.0] [left.p1.individual]: waits for inputs that ran out: {'command': 2}\n")
+    host = NodeProcess(name='/left', argv=[], log_path=log,
+                       nodes=('/left/p1/skills', '/left/p1/individual', '/left/p11/skills'))
+    assert host.describe() == '/left (3 nodes)' and NodeProcess('/sim', [], log).describe() == 'node /sim'
+    assert host.inputs_taken('/left/p1/skills') == {'percept': 10, 'skill': 9}
+    assert host.inputs_taken('/left/p11/skills') == {'percept': 7, 'skill': 7}
+    assert host.inputs_taken('/left/p1/individual') == {'percept': 10}
+    assert host.waits_ran_out('/left/p1/individual') == {'command': 2}
+    assert host.waits_ran_out('/left/p1/skills') is None
 
 
 def test_inputs_without_messages_names_them_but_not_those_of_a_layer_run_as_none(tmp_path):
     class Group:
         nodes = [_node(tmp_path, '/left/p1/skills',
-                       "[INFO] [1] [a]: accepted {'percept': 9, 'skill': 0}; rejected 0\n"),
+                       "[INFO] [1] [left.p1.skills]: accepted {'percept': 9, 'skill': 0}; rejected 0\n"),
                  _node(tmp_path, '/left/p1/individual',
-                       "[INFO] [1] [b]: accepted {'percept': 9, 'strategy': 9, 'command': 9}; rejected 0\n"),
+                       "[INFO] [1] [left.p1.individual]: accepted {'percept': 9, 'strategy': 9, 'command': 9}; "
+                       "rejected 0\n"),
                  _node(tmp_path, '/right/p1/skills',
-                       "[INFO] [1] [c]: accepted {'percept': 9, 'skill': 0}; rejected 0\n"),
+                       "[INFO] [1] [right.p1.skills]: accepted {'percept': 9, 'skill': 0}; rejected 0\n"),
                  _node(tmp_path, '/right/p1/individual',
-                       "[INFO] [1] [d]: accepted {'percept': 0, 'strategy': 0, 'command': 9}; rejected 0\n"),
+                       "[INFO] [1] [right.p1.individual]: accepted {'percept': 0, 'strategy': 0, 'command': 9}; "
+                       "rejected 0\n"),
                  _node(tmp_path, '/right/p1/external', 'an external node logs what it likes\n')]
     teams = [Side('left', 'learned', 'learned', 'learned', []), Side('right', 'learned', 'none', 'none', [])]
     # right runs no individual layer and no captain: nobody publishes its requests and strategy

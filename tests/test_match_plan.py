@@ -30,7 +30,7 @@ def test_each_sides_captain_node_and_captain_placeholder_get_its_own_unum(tmp_pa
     external = 'cmd:my_node {side} {unum} {captain}'
     args = build_parser().parse_args(['match', '--players', '11', '--left-individual', external,
                                       '--right-individual', external])
-    nodes = dict(plan(args, tmp_path / 'keys', 'id'))
+    nodes = {p.name: p.argv for p in plan(args, tmp_path / 'keys', 'id')}
     assert 'captain:=2' in nodes['/left/captain'] and 'captain:=6' in nodes['/right/captain']
     assert nodes['/left/p3/individual'] == ['my_node', 'left', '3', '2']       # the shipped table's player
     assert nodes['/right/p3/individual'] == ['my_node', 'right', '3', '6']     # the scripted captain's
@@ -50,3 +50,27 @@ def test_a_match_id_reaches_the_simulator_as_a_string_whatever_its_random_digits
     assert "match_id' to '7342838833909268' of type 'INTEGER'" in sim_says(secrets.token_hex(8))
     said = sim_says(new_match_id())
     assert 'half_time must be at least 1' in said and 'match_id' not in said, said
+
+
+def test_group_puts_a_players_or_a_sides_built_in_nodes_in_one_host_process_and_leaves_external_ones_alone(tmp_path):
+    def processes(*flags):
+        args = build_parser().parse_args(['match', '--players', '2', '--left-host', 'ip netns exec a', *flags])
+        return {p.name: p for p in plan(args, tmp_path / 'keys', 'id')}
+    node = processes()
+    assert all(p.nodes == (name,) for name, p in node.items()) and len(node) == 11
+    assert node['/left/p1/skills'].argv[:5] == ['ip', 'netns', 'exec', 'a', node['/sim'].argv[0]]
+    player = processes('--group', 'player', '--right-individual', 'cmd:mine {unum}')
+    assert sorted(player) == ['/left/captain', '/left/p1', '/left/p2', '/right/captain', '/right/p1/individual',
+                              '/right/p1/skills', '/right/p2/individual', '/right/p2/skills', '/sim']
+    assert player['/left/p2'].nodes == ('/left/p2/skills', '/left/p2/individual')
+    assert player['/right/p1/individual'].argv == ['mine', '1']      # external: a process of its own, as it was
+    host = player['/left/p2'].argv
+    assert host[:4] == ['ip', 'netns', 'exec', 'a'] and host[5:7] == ['-m', 'il_msgs_py.host']
+    # each node's own arguments, as its own process would have them, between its MODULE:CLASS and `--`
+    skills = host.index('il_skills.node:SkillNode')
+    assert host[skills + 1:host.index('--', skills)] == node['/left/p2/skills'].argv[7:]
+    individual = host.index('il_individual.node:IndividualNode')
+    assert host[individual + 1:host.index('--', individual)] == node['/left/p2/individual'].argv[7:]
+    side = processes('--group', 'side')
+    assert sorted(side) == ['/left', '/right', '/sim'] and len(side['/left'].nodes) == 5
+    assert side['/left'].nodes[-1] == '/left/captain' and side['/right'].argv[:2] == [node['/sim'].argv[0], '-m']

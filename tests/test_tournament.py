@@ -181,3 +181,12 @@ def test_the_tables_interval_is_students_t_and_never_narrower_between_the_tabula
     lo, hi = row['goal_diff_interval']
     assert row['goal_diff_mean'] == round(mean, 3)
     assert (hi - lo) / 2 == pytest.approx(t * sd / matches ** 0.5, abs=1e-3)
+
+
+def test_every_match_of_a_tournament_is_played_with_its_group():
+    from il_cli.main import build_parser
+    from il_cli.tournament import matches
+    for flags, group in (((), 'node'), (('--group', 'side'), 'side')):
+        args = build_parser().parse_args(['tournament', '--matches', '2', '--players', '3', *flags])
+        argvs = [job['argv'] for job in matches(args)]
+        assert len(argvs) == 4 and all(argv[argv.index('--group') + 1] == group for argv in argvs)

@@ -17,5 +17,5 @@ setup(
     maintainer_email='il@example.org',
     description='The il message contract: topic names, QoS and typed codecs onto common_interfaces.',
     license='Apache-2.0',
-    entry_points={'console_scripts': []},
+    entry_points={'console_scripts': ['node_host = il_msgs_py.host:main']},
 )

@@ -30,7 +30,7 @@ def test_close_takes_a_spun_node_off_the_graph(ros_domain):
         ex.spin_once(timeout_sec=0.05)
         assert watch.count_subscribers(TOPIC) == 1
 
-        node_main.close(leaving, ex)
+        node_main.close([leaving], ex)
 
         deadline = time.monotonic() + 5.0
         while watch.count_subscribers(TOPIC) and time.monotonic() < deadline:
@@ -51,7 +51,7 @@ class NodeWhoseTeardownHangs:
     def destroy_node(self):
         time.sleep(60)
 node_main.init()
-node_main.shut_down(NodeWhoseTeardownHangs(), None)
+node_main.shut_down([NodeWhoseTeardownHangs()], None)
 print('shut_down returned')
 """
 

@@ -1,6 +1,7 @@
 """`il bench ...`: speed benchmarks, each printed as a ratio against a baseline measured in the same run."""
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import signal
@@ -9,6 +10,7 @@ import sys
 from il_msgs_py.contract import MAX_PLAYERS
 
 from .main import CliError, int_list_flag, seed_flag
+from .match import GROUPS
 
 
 def add_parser(sub) -> None:
@@ -27,6 +29,9 @@ def add_parser(sub) -> None:
     m.add_argument('--cycles', type=int, default=300, help='cycles per measured match')
     m.add_argument('--realtime', action='store_true', help='also run the largest size in realtime mode (late commands)')
     m.add_argument('--seed', type=seed_flag, default=0, help='random seed of every measured match (default 0)')
+    m.add_argument('--groups', type=group_list_flag, default=['node'], metavar='GROUP,...',
+                   help=f"il match --group of each measured match, {'|'.join(GROUPS)}, comma-separated: each size is "
+                        "played once each, and each is compared with node's speed (default node)")
     m.add_argument('--json', action='store_true', help='print one JSON line {"results": [...]}')
     m.set_defaults(run=run_match)
     g = which.add_parser('messaging', help="CPU a message delivery costs between two node processes, against the "
@@ -147,12 +152,13 @@ def _cpu_seconds(pids) -> float:
 def _cpu_seconds_by_kind(pids, kinds: dict[int, str]) -> dict[str, tuple[float, int]]:
     """_cpu_seconds of the processes of each kind, and how many there are. kinds: pid -> kind, of the processes
     known already (il match's), added to here as a node process is first read: its kind is its node name (sim,
-    skills, individual, captain). Kept, because a process that has exited and is not yet reaped has no command
-    line left but still has its CPU times. Any other process counts as 'other'."""
+    skills, individual, captain), or 'host' for a host of several (il match --group). Kept, because a process
+    that has exited and is not yet reaped has no command line left but still has its CPU times. Any other
+    process counts as 'other'."""
     out: dict[str, tuple[float, int]] = {}
     for pid in pids:
         if pid not in kinds and '__node' in (remaps := _remaps(pid)):
-            kinds[pid] = remaps['__node']
+            kinds[pid] = 'host' if remaps.get('host') else remaps['__node']
         kind = kinds.get(pid, 'other')
         seconds, count = out.get(kind, (0.0, 0))
         out[kind] = (seconds + _cpu_seconds([pid]), count + 1)
@@ -175,17 +181,29 @@ def cpu_ms_per_cycle_by_kind(cpu_at) -> dict[str, dict] | None:
 
 
 def _remaps(pid: int) -> dict[str, str]:
-    """The name remappings of a node process's command line ('__node', '__ns': their values); {} if none."""
+    """The name remappings of a node process's command line ('__node', '__ns': their values, the last ones of
+    a host of several nodes, which has 'host' too); {} if none."""
     try:
         argv = open(f'/proc/{pid}/cmdline', 'rb').read().decode(errors='replace').split('\0')
     except OSError:
         return {}
-    return dict(a.split(':=', 1) for a in argv if a.startswith(('__node:=', '__ns:=')))
+    remaps = dict(a.split(':=', 1) for a in argv if a.startswith(('__node:=', '__ns:=')))
+    return {**remaps, 'host': 'il_msgs_py.host'} if 'il_msgs_py.host' in argv and remaps else remaps
 
 
-def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = False, seed: int = 0) -> dict:
-    """One `il match` of `cycles` cycles: cycles/s and latency (from the simulator's log); with `memory`, also
-    the peak resident memory of each kind of node process, sampled from /proc twice a second while it runs.
+def group_list_flag(text: str) -> list[str]:
+    groups = text.split(',')
+    if not all(g in GROUPS for g in groups) or len(set(groups)) < len(groups):
+        raise argparse.ArgumentTypeError(f"expected a comma-separated list of {', '.join(GROUPS)}, each once, "
+                                         f"got {text!r}")
+    return groups
+
+
+def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = False, seed: int = 0,
+                  group: str = 'node') -> dict:
+    """One `il match --group GROUP` of `cycles` cycles: cycles/s and latency (from the simulator's log); with
+    `memory`, also the peak resident memory of each kind of node process, sampled from /proc twice a second
+    while it runs.
     The sampling takes CPU from the match (on this 2-core machine 11 v 11 ran 19.3-21.5 cycles/s sampled,
     21.6-24.5 unsampled), so the speed figures come from runs without it."""
     import re
@@ -197,7 +215,8 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
     from pathlib import Path
     out_dir = Path(tempfile.mkdtemp(prefix='il-bench-'))     # the match's log and run folder, removed once read
     argv = [sys.executable, '-m', 'il_cli.main', 'match', '--players', str(players), '--cycles', str(cycles),
-            '--mode', mode, '--seed', str(seed), '--log', str(out_dir / 'match.jsonl'), '--no-pictures']
+            '--mode', mode, '--seed', str(seed), '--group', group, '--log', str(out_dir / 'match.jsonl'),
+            '--no-pictures']
     # in a session of its own, as il tournament's matches: Ctrl-C or SIGTERM reaches il bench alone, which
     # passes one SIGINT on and waits while il match stops every node it started
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
@@ -250,7 +269,7 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
                   r'([\d.na]+) ms, p99 ([\d.na]+) ms', sim_log)
     late = re.search(r'(\d+) commands, (\d+) late', sim_log)
     rate = float(m.group(3)) if m else 0.0
-    row = {'players_per_side': players, 'mode': mode, 'seed': seed,
+    row = {'players_per_side': players, 'mode': mode, 'seed': seed, 'group': group,
            'processes': max((k for _, _, k in cpu_at), default=0),
            'cycles_per_s': rate, 'realtime_ratio': round(rate / REAL_TIME, 2),
            'latency_median_ms': float(m.group(4)) if m else None, 'latency_p99_ms': float(m.group(5)) if m else None,
@@ -280,14 +299,19 @@ def run_match(args) -> int:
                        f'{args.sizes}, {args.cycles}')
     results = []
     out = sys.stderr if args.json else sys.stdout
-    for n, mode in [(n, 'sync') for n in args.sizes] + ([(max(args.sizes), 'realtime')] if args.realtime else []):
-        row = measure_match(n, args.cycles, mode, seed=args.seed)
+    runs = [(n, 'sync', g) for n in args.sizes for g in args.groups]
+    for n, mode, group in runs + [(max(args.sizes), 'realtime', g) for g in args.groups if args.realtime]:
+        row = measure_match(n, args.cycles, mode, seed=args.seed, group=group)
+        base = next((r for r in results if (r['players_per_side'], r['mode'], r['group']) == (n, mode, 'node')), None)
+        row['speed_against_node'] = (round(row['cycles_per_s'] / base['cycles_per_s'], 2)
+                                     if base and base['cycles_per_s'] and group != 'node' else None)
         results.append(row)
-        print(f"{n:2d} v {n:<2d} {mode:8s} {row['processes']:2d} processes  {row['cycles_per_s']:7.1f} cycles/s = "
-              f"x{row['realtime_ratio']:<5} real time  latency median {row['latency_median_ms']} ms "
-              f"p99 {row['latency_p99_ms']} ms  late {row['late_fraction']}  CPU {row['cpu_ms_per_cycle']} ms a cycle "
-              f"(all processes; {os.cpu_count()} cores: at most {row['cpu_bound_cycles_per_s']} cycles/s)",
-              file=out, flush=True)
+        against = f" (x{row['speed_against_node']} --group node's)" if row['speed_against_node'] else ''
+        print(f"{n:2d} v {n:<2d} {mode:8s} --group {group:6s} {row['processes']:2d} processes  "
+              f"{row['cycles_per_s']:7.1f} cycles/s = x{row['realtime_ratio']:<5} real time{against}  latency median "
+              f"{row['latency_median_ms']} ms p99 {row['latency_p99_ms']} ms  late {row['late_fraction']}  "
+              f"CPU {row['cpu_ms_per_cycle']} ms a cycle (all processes; {os.cpu_count()} cores: at most "
+              f"{row['cpu_bound_cycles_per_s']} cycles/s)", file=out, flush=True)
         if row['cpu_ms_per_cycle_by_kind']:
             print('        CPU a cycle by kind: ' + ', '.join(
                 f"{kind} {v['ms']} ms ({v['processes']} x {v['ms'] / v['processes']:.2f})"

@@ -72,7 +72,7 @@ def worker(role: str, n: int, size: int, deadline_s: float = 90.0) -> None:
     cpu_end = seen['cpu_end'] if seen['cpu_end'] is not None else _cpu()
     print(json.dumps({'role': role, 'taken': seen['taken'], 'resent': resent, 'cpu_s': cpu_end - cpu_start,
                       'wall_s': max(seen['wall_end'] - wall_start, 0.0)}), flush=True)
-    node_main.shut_down(node, ex)
+    node_main.shut_down([node], ex)
 
 
 def measure(n: int, size: int, timeout: float = 120.0) -> dict:

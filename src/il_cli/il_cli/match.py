@@ -6,7 +6,8 @@ ROS parameters. It waits (by the ROS graph, not by sleeping) until every node is
 the match log, and at the end or on Ctrl-C stops every process it started, each by its process group (with
 what it started in turn). A node that dies is reported (exit code, last log lines) and the match goes on
 without it. Exit code 0 for a match played to the end; 130 when it was interrupted (Ctrl-C / SIGINT), whose
-score line then says so (`interrupted: score ...`, and `"interrupted": true` with --json).
+score line then says so (`interrupted: score ...`, and `"interrupted": true` with --json). With --group player
+or side the same nodes run in fewer processes, a player's or a side's built-in nodes in one (il_msgs_py.host).
 
 Each layer of each side is an implementation name or `cmd:<command line>`: an external node that speaks the
 contract (placeholders {side} {unum} {ns} {captain} {key_file} are filled in), so a user swaps one layer
@@ -30,7 +31,7 @@ from il_individual import formations
 from il_msgs_py import auth, contract
 
 from .main import CliError, DomainTaken, output_folder, render_flag, seed_flag
-from .processes import NodeProcess, ProcessGroup, python_node
+from .processes import NodeProcess, NodeSpec, ProcessGroup, host_argv, python_node
 
 # Built-in teams: an implementation per layer.
 TEAMS = {
@@ -47,6 +48,7 @@ LAYERS = ('skills', 'individual', 'captain')
 START_DELAY_S = 2.0
 MAX_RESTARTS = 3        # per node: one that keeps dying (a broken weights file) is not restarted for ever
 UNSEEN_QUIET_S = 10.0   # a node whose log is this long quiet after its start-up line, not in the ROS graph: restarted
+GROUPS = ('node', 'player', 'side')     # il match --group: which built-in nodes share a process
 IMPLEMENTATIONS = {
     'skills': ('learned', 'chase'),
     'individual': ('learned', 'scripted', 'random', 'none'),
@@ -83,6 +85,10 @@ def add_parser(sub) -> None:
                             "the file of every learned layer the team plays")
     p.add_argument('--log', type=Path, default=None,
                    help='match log (JSON lines); default runs/<time>-seed<seed>/match.jsonl')
+    p.add_argument('--group', choices=GROUPS, default='node',
+                   help="node: every node a process of its own; player: a player's two nodes in one process; "
+                        "side: every built-in node of a side in one (the same nodes, topics and match in fewer "
+                        "processes: faster on few cores; default node)")
     p.add_argument('--restart-dead', action='store_true',
                    help=f'restart a player node that dies (the simulator excepted; at most {MAX_RESTARTS} times '
                         'each) and report the cycles lost')
@@ -219,10 +225,29 @@ def new_match_id() -> str:
     return 'm' + secrets.token_hex(8)
 
 
-def plan(args, keys_dir: Path, match_id: str) -> list[tuple[str, list[str]]]:
-    """(fully qualified node name, argv) of every process of the match. Each player's command key is
-    keys_dir/<side>-p<n>.key: the simulator refuses commands not signed with it. The simulator stamps
-    match_id on its /game, /world and /sim/stats, so il match takes only its own match's."""
+@dataclass(frozen=True)
+class Process:
+    """A process of the match: one node, or (--group) a host of several (il_msgs_py.host)."""
+    name: str                   # the node's fully qualified name; a host's: /<side> or /<side>/p<n>
+    argv: list[str]
+    nodes: tuple[str, ...]      # the nodes it runs
+
+
+def group_of(node: str, group: str) -> str:
+    """The process that runs a built-in node under --group: its own (node), its player's (player: /left/p3;
+    a captain has one of its own) or its side's (side: /left)."""
+    parts = node.strip('/').split('/')
+    if group == 'side':
+        return '/' + parts[0]
+    if group == 'player' and len(parts) == 3:
+        return '/' + '/'.join(parts[:2])
+    return node
+
+
+def plan(args, keys_dir: Path, match_id: str) -> list[Process]:
+    """Every process of the match, by --group; an external node (cmd:...) is always a process of its own.
+    Each player's command key is keys_dir/<side>-p<n>.key: the simulator refuses commands not signed with it.
+    The simulator stamps match_id on its /game, /world and /sim/stats, so il match takes only its own match's."""
     n = args.players
 
     def waits(share: float) -> dict:
@@ -231,18 +256,21 @@ def plan(args, keys_dir: Path, match_id: str) -> list[tuple[str, list[str]]]:
         sync = {'input_timeout': args.command_timeout * share} if args.mode == 'sync' else {}
         return {'mode': args.mode, **sync}
 
+    def external(side: Side, name: str, command: str, option: str, fill: dict) -> Process:
+        return Process(name, side.host + _external(command, option, **fill), (name,))
+
     teams = sides(args)
     # the percept readers the simulator waits for before cycle 0: every built-in node reads its player's
     # (an external node may not)
     readers = sum(n * (int(not s.skills.startswith('cmd:')) + int(s.individual in ('learned', 'scripted', 'random')))
                   + int(s.captain != 'none' and not s.captain.startswith('cmd:')) for s in teams)
-    nodes = [('/sim', python_node('il_sim.node', 'sim', '', {
+    processes = [Process('/sim', python_node('il_sim.node', 'sim', '', {
         'players_left': n, 'players_right': n, 'mode': args.mode, 'seed': args.seed,
         'half_time': args.half_time, 'max_cycles': args.cycles, 'wait_for_players': 2 * n,
         'wait_for_readers': readers, 'wait_for_observers': 1, 'start_delay': START_DELAY_S,
-        'command_timeout': args.command_timeout, 'keys_dir': str(keys_dir), 'match_id': match_id}))]
+        'command_timeout': args.command_timeout, 'keys_dir': str(keys_dir), 'match_id': match_id}), ('/sim',))]
     for s in teams:
-        first = len(nodes)
+        nodes: list[NodeSpec | Process] = []        # built-in nodes, and the processes of external ones
         captain = captain_unum(s, n)
         weights = {'weights_dir': s.weights} if s.weights else {}     # the nodes' default: the shipped weights
         table = {'policy_path': str(Path(s.weights) / 'captain.npz')} if s.weights else {}
@@ -254,29 +282,39 @@ def plan(args, keys_dir: Path, match_id: str) -> list[tuple[str, list[str]]]:
             # wall time), and 47 reliable /clock readers cost a quarter of an 11 v 11 match's speed
             base = {'side': s.name, 'unum': unum}
             if s.skills.startswith('cmd:'):
-                nodes.append((f'{ns}/skills', _external(s.skills, f'--{s.name}-skills', **fill)))
+                nodes.append(external(s, f'{ns}/skills', s.skills, f'--{s.name}-skills', fill))
             elif s.skills == 'chase':
-                nodes.append((f'{ns}/chase', python_node('il_skills.chase', 'chase', ns,
-                                                         {**base, 'key_file': key_file})))
+                nodes.append(NodeSpec(f'{ns}/chase', 'il_skills.chase:ChasePlayer', 'chase', ns,
+                                      {**base, 'key_file': key_file}))
             else:
-                nodes.append((f'{ns}/skills', python_node('il_skills.node', 'skills', ns, {
-                    **base, 'key_file': key_file, **weights, **waits(contract.SYNC_REQUEST_SHARE)})))
+                nodes.append(NodeSpec(f'{ns}/skills', 'il_skills.node:SkillNode', 'skills', ns, {
+                    **base, 'key_file': key_file, **weights, **waits(contract.SYNC_REQUEST_SHARE)}))
             if s.individual.startswith('cmd:'):
-                nodes.append((f'{ns}/individual', _external(s.individual, f'--{s.name}-individual', **fill)))
+                nodes.append(external(s, f'{ns}/individual', s.individual, f'--{s.name}-individual', fill))
             elif s.individual != 'none':
-                nodes.append((f'{ns}/individual', python_node('il_individual.node', 'individual', ns, {
+                nodes.append(NodeSpec(f'{ns}/individual', 'il_individual.node:IndividualNode', 'individual', ns, {
                     **base, 'policy': s.individual, 'seed': args.seed, **weights,
-                    **waits(contract.SYNC_INPUT_SHARE)})))
+                    **waits(contract.SYNC_INPUT_SHARE)}))
         fill = dict(side=s.name, unum=captain, ns=f'/{s.name}', captain=captain, key_file='')
         if s.captain.startswith('cmd:'):
-            nodes.append((f'/{s.name}/captain', _external(s.captain, f'--{s.name}-captain', **fill)))
+            nodes.append(external(s, f'/{s.name}/captain', s.captain, f'--{s.name}-captain', fill))
         elif s.captain != 'none':
-            nodes.append((f'/{s.name}/captain', python_node('il_team.node', 'captain', f'/{s.name}', {
+            nodes.append(NodeSpec(f'/{s.name}/captain', 'il_team.node:CaptainNode', 'captain', f'/{s.name}', {
                 'side': s.name, 'captain': captain, 'policy': s.captain, 'seed': args.seed,
                 **(table if s.captain == 'learned' else {}),
-                **waits(contract.SYNC_INPUT_SHARE)})))
-        nodes[first:] = [(name, s.host + argv) for name, argv in nodes[first:]]
-    return nodes
+                **waits(contract.SYNC_INPUT_SHARE)}))
+        groups: dict[str, list[NodeSpec]] = {}      # host name -> its nodes, in the order they come
+        for node in nodes:
+            if isinstance(node, Process):
+                processes.append(node)
+            else:
+                groups.setdefault(group_of(node.name, args.group), []).append(node)
+        for name, specs in groups.items():
+            if len(specs) == 1:
+                processes.append(Process(specs[0].name, s.host + specs[0].argv(), (specs[0].name,)))
+            else:
+                processes.append(Process(name, s.host + host_argv(specs), tuple(spec.name for spec in specs)))
+    return processes
 
 
 class MatchLog:
@@ -317,12 +355,13 @@ def inputs_without_messages(group: ProcessGroup, teams: list[Side]) -> dict[str,
     unpublished = {s.name: {topic for topic, layer in (('skill', s.individual), ('strategy', s.captain))
                             if layer == 'none'} for s in teams}
     out = {}
-    for node in {n.log_path: n for n in group.nodes}.values():   # a restarted node: its last process
-        side = node.name.strip('/').split('/')[0]
-        taken = node.inputs_taken() or {}
-        missing = sorted(t for t, count in taken.items() if count == 0 and t not in unpublished.get(side, ()))
-        if missing:
-            out[node.name] = missing
+    for process in {p.log_path: p for p in group.nodes}.values():   # a restarted node: its last process
+        for name in process.nodes:
+            side = name.strip('/').split('/')[0]
+            taken = process.inputs_taken(name) or {}
+            missing = sorted(t for t, count in taken.items() if count == 0 and t not in unpublished.get(side, ()))
+            if missing:
+                out[name] = missing
     return out
 
 
@@ -331,10 +370,11 @@ def waits_ran_out(group: ProcessGroup, sim_timeouts: int) -> dict[str, dict[str,
     '/sim' -> 'command' -> the cycles the simulator stepped without every command; only the non-zero ones. In
     sync mode the match reproduces its seed only if this is empty."""
     out = {'/sim': {'command': sim_timeouts}} if sim_timeouts else {}
-    for node in {n.log_path: n for n in group.nodes}.values():   # a restarted node: its last process
-        ran_out = {name: count for name, count in (node.waits_ran_out() or {}).items() if count}
-        if ran_out:
-            out[node.name] = ran_out
+    for process in {p.log_path: p for p in group.nodes}.values():   # a restarted node: its last process
+        for name in process.nodes:
+            ran_out = {topic: count for topic, count in (process.waits_ran_out(name) or {}).items() if count}
+            if ran_out:
+                out[name] = ran_out
     return out
 
 
@@ -474,7 +514,7 @@ def run(args) -> int:
         for dead in group.newly_dead():
             if dead is sim_process:
                 continue
-            print(f'node {dead.name} exited with code {dead.popen.returncode}; last lines:\n'
+            print(f'{dead.describe()} exited with code {dead.popen.returncode}; last lines:\n'
                   + ''.join(dead.tail(5)), flush=True)
             restarts[dead.name] = restarts.get(dead.name, 0) + 1
             if starting and not (args.restart_dead and restarts[dead.name] <= MAX_RESTARTS):
@@ -485,35 +525,38 @@ def run(args) -> int:
                       f'the match goes on without it', flush=True)
             elif args.restart_dead:
                 log_size = dead.log_path.stat().st_size
-                process = group.start(dead.name, dead.argv, append=True)
+                process = group.start(dead.name, dead.argv, append=True, nodes=dead.nodes)
                 g = state['game']
-                parts = dead.name.strip('/').split('/')
-                if len(parts) == 3:           # /<side>/p<n>/<node>: a player's node
-                    restarted[f'{parts[0]}/{parts[1][1:]}'] = {'process': process, 'log_size': log_size,
-                                                               'died': g.cycle if g else 0, 'up': None}
+                for name in dead.nodes:
+                    parts = name.strip('/').split('/')
+                    if len(parts) == 3:           # /<side>/p<n>/<node>: a player's node
+                        restarted[f'{parts[0]}/{parts[1][1:]}'] = {'process': process, 'log_size': log_size,
+                                                                   'died': g.cycle if g else 0, 'up': None}
                 print(f'restarted {dead.name}', flush=True)
             else:
                 print('the match goes on without it', flush=True)
 
-    def restart_unseen(names) -> dict[str, NodeProcess]:
-        """Restart each node of `names` whose process runs and whose log has had a line (every il node logs its
-        first at the end of its start-up) and then none for UNSEEN_QUIET_S, yet which the ROS graph does not
-        list: DDS discovery missed its participant. il match asks from half --startup-timeout on, and restarts
-        a node once. Seen once (thirty-first session): a skill node that logged at 6 s was never listed in the
+    def restart_unseen(names) -> list[NodeProcess]:
+        """Restart the process of each node of `names` whose process runs and whose log has had a line (every il
+        node logs its first at the end of its start-up) and then none for UNSEEN_QUIET_S, yet which the ROS graph
+        does not list: DDS discovery missed its participant. il match asks from half --startup-timeout on, and
+        restarts a node once. Seen once (thirty-first session): a skill node that logged at 6 s was never listed in the
         120 s that il match waited, while the other 46 nodes were up within about 40 s. A node that never
-        logged is left to --startup-timeout: it is still starting, or it makes no node."""
-        restarted_now = {}
-        for name in sorted(names):
-            process = group.latest(name)
+        logged is left to --startup-timeout: it is still starting, or it makes no node. Returns the processes
+        started in their place."""
+        restarted_now = []
+        for process in {group.latest(name).name: group.latest(name) for name in sorted(names)}.values():
             try:
                 log = process.log_path.stat()
             except OSError:
                 continue
             quiet = time.time() - log.st_mtime
             if process.popen.poll() is None and log.st_size > 0 and quiet >= UNSEEN_QUIET_S:
-                print(f'{name} logged its start-up {quiet:.0f} s ago but is not in the ROS graph: restarting it',
-                      flush=True)
-                restarted_now[name] = group.restart(process)
+                unseen = sorted(set(process.nodes) & set(names))
+                what = 'it' if len(process.nodes) == 1 else 'its process ' + process.describe()
+                print(f'{", ".join(unseen)} logged its start-up {quiet:.0f} s ago but is not in the ROS graph: '
+                      f'restarting {what}', flush=True)
+                restarted_now.append(group.restart(process))
         return restarted_now
 
     def on_world(world):
@@ -549,15 +592,16 @@ def run(args) -> int:
     was_interrupted = False
     try:     # whatever ends the match, il match tears its own node down (node_main.shut_down)
         try:
-            for name, argv in planned:
+            for planned_process in planned:
                 try:
-                    p = group.start(name, argv)
+                    p = group.start(planned_process.name, planned_process.argv, nodes=planned_process.nodes)
                 except OSError as e:          # a missing program in cmd:... or --<side>-host
-                    raise CliError(f'cannot start {name} ({argv[0]}): {e.strerror}') from None
+                    raise CliError(f'cannot start {planned_process.name} ({planned_process.argv[0]}): '
+                                   f'{e.strerror}') from None
                 sim_process = sim_process or p
             print(f'started {len(planned)} processes (ROS_DOMAIN_ID={os.environ.get("ROS_DOMAIN_ID", "0")}), '
                   f'logs in {group.log_dir}', flush=True)
-            expected = {name for name, _ in planned}
+            expected = {name for planned_process in planned for name in planned_process.nodes}
             deadline = time.monotonic() + args.startup_timeout
             unseen_from = deadline - args.startup_timeout / 2
             unseen_restarted = set()
@@ -568,9 +612,9 @@ def run(args) -> int:
                     break
                 report_dead(starting=True)
                 if time.monotonic() > unseen_from:
-                    for name, process in restart_unseen(expected - up - unseen_restarted).items():
-                        unseen_restarted.add(name)
-                        sim_process = process if name == sim_process.name else sim_process
+                    for process in restart_unseen(expected - up - unseen_restarted):
+                        unseen_restarted.update(process.nodes)
+                        sim_process = process if process.name == sim_process.name else sim_process
                 if sim_process.popen.poll() is not None:
                     raise CliError(f'the simulator exited with code {sim_process.popen.returncode} before all nodes '
                                    f'were up (not up: {sorted(expected - up)}); last lines:\n'
@@ -685,5 +729,5 @@ def run(args) -> int:
                               'waits_ran_out': ran_out}), flush=True)
         return 130 if was_interrupted else 0
     finally:
-        node_main.shut_down(node, executor)
+        node_main.shut_down([node], executor)
 

@@ -13,18 +13,26 @@ from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 
-# the counts every il node logs as it exits (il_msgs_py.node_main.run)
-_ACCEPTED = re.compile(r"\]: accepted (\{[^}]*\}); rejected")
-_RAN_OUT = re.compile(r"\]: waits for inputs that ran out: (\{[^}]*\})")
+# the counts every il node logs as it exits (il_msgs_py.node_main.host), after its logger's name
+_ACCEPTED = r": accepted (\{[^}]*\}); rejected"
+_RAN_OUT = r": waits for inputs that ran out: (\{[^}]*\})"
 
 
 @dataclass
 class NodeProcess:
-    name: str                      # fully qualified node name, e.g. /left/p1/chase
+    name: str                      # fully qualified node name, e.g. /left/p1/chase; a host's: /left, /left/p1
     argv: list[str]
     log_path: Path
+    nodes: tuple[str, ...] = ()    # the nodes it runs: (name,) for a process of one node
     popen: subprocess.Popen | None = None
     reported: bool = False         # its exit was already reported
+
+    def __post_init__(self):
+        self.nodes = self.nodes or (self.name,)
+
+    def describe(self) -> str:
+        """`node /left/p1/skills`, or for a host `/left (23 nodes)`."""
+        return f'node {self.name}' if self.nodes == (self.name,) else f'{self.name} ({len(self.nodes)} nodes)'
 
     def tail(self, lines: int = 5) -> list[str]:
         try:
@@ -33,18 +41,20 @@ class NodeProcess:
         except OSError:
             return []
 
-    def inputs_taken(self) -> dict[str, int] | None:
-        """The messages this node took per input topic, from the summary every il node logs as it exits
-        (il_msgs_py.rejections: "accepted {'percept': 300, 'skill': 0}; ..."), the last one in its log; None
-        for a node that logged none (an external node, one that was killed)."""
-        return self._last_counts(_ACCEPTED)
+    def inputs_taken(self, node: str) -> dict[str, int] | None:
+        """The messages `node` (one this process runs) took per input topic, from the summary every il node
+        logs as it exits (il_msgs_py.rejections: "[left.p1.skills]: accepted {'percept': 300, 'skill': 0};
+        ..."), the last one in the log; None for a node that logged none (an external node, one killed)."""
+        return self._last_counts(_ACCEPTED, node)
 
-    def waits_ran_out(self) -> dict[str, int] | None:
-        """Per input, the waits for it that ran out (il_msgs_py.node_main.CycleInputs), as this node logged
-        them on exit, the last time in its log; None as for inputs_taken."""
-        return self._last_counts(_RAN_OUT)
+    def waits_ran_out(self, node: str) -> dict[str, int] | None:
+        """Per input, the waits for it that ran out (il_msgs_py.node_main.CycleInputs), as `node` logged
+        them on exit, the last time in the log; None as for inputs_taken."""
+        return self._last_counts(_RAN_OUT, node)
 
-    def _last_counts(self, pattern: re.Pattern) -> dict[str, int] | None:
+    def _last_counts(self, counts: str, node: str) -> dict[str, int] | None:
+        logger = node.strip('/').replace('/', '.')       # rclpy's logger name of the node
+        pattern = re.compile(r'\[' + re.escape(logger) + r'\]' + counts)
         try:
             with open(self.log_path, errors='replace') as f:
                 found = [m for m in map(pattern.search, f) if m]
@@ -61,13 +71,39 @@ class NodeProcess:
 
 def python_node(module: str, node_name: str, namespace: str, params: dict) -> list[str]:
     """argv that runs `module`'s main() as a ROS 2 node with a name, namespace and parameters."""
-    argv = [sys.executable, '-m', module, '--ros-args', '-r', f'__node:={node_name}']
+    return [sys.executable, '-m', module, *ros_arguments(node_name, namespace, params)]
+
+
+def ros_arguments(node_name: str, namespace: str, params: dict) -> list[str]:
+    argv = ['--ros-args', '-r', f'__node:={node_name}']
     if namespace:
         argv += ['-r', f'__ns:={namespace}']
     for key, value in params.items():
         if isinstance(value, bool):
             value = 'true' if value else 'false'
         argv += ['-p', f'{key}:={value}']
+    return argv
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """A built-in node: `target` MODULE:CLASS (MODULE's main() runs CLASS alone), name, namespace, parameters."""
+    name: str                      # fully qualified
+    target: str
+    node_name: str
+    namespace: str
+    params: dict
+
+    def argv(self) -> list[str]:
+        """Its own process."""
+        return python_node(self.target.partition(':')[0], self.node_name, self.namespace, self.params)
+
+
+def host_argv(specs: list[NodeSpec]) -> list[str]:
+    """One process that runs every node of `specs` behind one executor (il_msgs_py.host)."""
+    argv = [sys.executable, '-m', 'il_msgs_py.host']
+    for spec in specs:
+        argv += [spec.target, *ros_arguments(spec.node_name, spec.namespace, spec.params), '--']
     return argv
 
 
@@ -80,13 +116,14 @@ class ProcessGroup:
     log_dir: Path
     nodes: list[NodeProcess] = field(default_factory=list)
 
-    def start(self, name: str, argv: list[str], env: dict | None = None, append: bool = False) -> NodeProcess:
-        """Start a node; append: a restart, whose log goes on after the dead one's (nothing recorded is lost).
-        Its ROS log files go to log_dir/ros unless ROS_LOG_DIR is set (not one more file per process in
-        ~/.ros/log: what they hold is in the node's own log too)."""
+    def start(self, name: str, argv: list[str], env: dict | None = None, append: bool = False,
+              nodes: tuple[str, ...] = ()) -> NodeProcess:
+        """Start a node (or a host of `nodes`, il_msgs_py.host); append: a restart, whose log goes on after the
+        dead one's (nothing recorded is lost). Its ROS log files go to log_dir/ros unless ROS_LOG_DIR is set
+        (not one more file per process in ~/.ros/log: what they hold is in the node's own log too)."""
         self.log_dir.mkdir(parents=True, exist_ok=True)
         log_path = self.log_dir / (name.strip('/').replace('/', '.') + '.log')
-        node = NodeProcess(name=name, argv=argv, log_path=log_path)
+        node = NodeProcess(name=name, argv=argv, log_path=log_path, nodes=nodes)
         env = dict(os.environ if env is None else env)
         env.setdefault('ROS_LOG_DIR', str((self.log_dir / 'ros').resolve()))
         with open(log_path, 'a' if append else 'w') as log:
@@ -101,11 +138,11 @@ class ProcessGroup:
         node.reported = True
         _stop([node], grace_s)
         node.popen.wait()
-        return self.start(node.name, node.argv, append=True)
+        return self.start(node.name, node.argv, append=True, nodes=node.nodes)
 
-    def latest(self, name: str) -> NodeProcess | None:
-        """The last process started as node `name` (a restarted node's former processes come before it)."""
-        return next((n for n in reversed(self.nodes) if n.name == name), None)
+    def latest(self, node: str) -> NodeProcess | None:
+        """The last process started to run `node` (a restarted node's former processes come before it)."""
+        return next((n for n in reversed(self.nodes) if node in n.nodes), None)
 
     def newly_dead(self) -> list[NodeProcess]:
         """Processes that exited since the last call."""

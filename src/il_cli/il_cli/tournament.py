@@ -18,7 +18,7 @@ from pathlib import Path
 from il_msgs_py import contract
 
 from .main import CliError, output_folder, seed_flag
-from .match import TEAMS, weights_folder
+from .match import GROUPS, TEAMS, weights_folder
 
 
 def add_parser(sub) -> None:
@@ -40,6 +40,9 @@ def add_parser(sub) -> None:
     for side in contract.SIDES:
         p.add_argument(f'--{side}-weights', type=Path, default=None, metavar='DIR',
                        help=f"every {side} team's learned layers from this folder (il match --{side}-weights)")
+    p.add_argument('--group', choices=GROUPS, default='node',
+                   help="il match --group of every match: node, a process a node; player or side, the same matches "
+                        "in fewer processes (default node)")
     p.add_argument('--json', action='store_true', help='print the table as one JSON line')
     p.set_defaults(run=run)
 
@@ -142,7 +145,7 @@ def matches(args) -> list[dict]:
             log = args.out / f'{left}-vs-{right}' / f'seed{seed}.jsonl'
             argv = [sys.executable, '-m', 'il_cli.main', 'match', '--json', '--left', left, '--right', right,
                     '--seed', str(seed), '--players', str(args.players), '--half-time', str(args.half_time),
-                    '--log', str(log), '--no-pictures', *extra]
+                    '--group', args.group, '--log', str(log), '--no-pictures', *extra]
             jobs.append({'left': left, 'right': right, 'seed': seed, 'argv': argv, 'log': log,
                          'out': log.with_suffix('.out'),
                          **{f'{side}_weights': None if folder is None else str(folder)

@@ -26,7 +26,7 @@ from rclpy.node import Node
 from std_msgs.msg import String
 
 from il_msgs_py import contract, node_main
-from il_msgs_py.node_main import STALE_S, WALL, SayOnce, cycle_inputs
+from il_msgs_py.node_main import STALE_S, SayOnce, cycle_inputs, wall_clock
 from il_msgs_py.messages import Command, IndividualDecision, SkillRequest, TeamStrategy
 from il_msgs_py.qos import topic_qos
 from il_msgs_py.rejections import Rejections
@@ -59,8 +59,11 @@ def heard_formation(heard, side: str, names) -> str | None:
 
 
 class IndividualNode(Node):
-    def __init__(self):
-        super().__init__('individual')
+    # errors of start-up that node_main.host says in one line, with exit code 1
+    START_ERRORS = (WeightsError, formations.FormationError)
+
+    def __init__(self, **options):      # rclpy Node's keyword arguments (il_msgs_py.host gives its own to each)
+        super().__init__('individual', **options)
         self.declare_parameter('side', 'left')
         self.declare_parameter('unum', 1)
         self.declare_parameter('policy', 'learned')
@@ -98,7 +101,7 @@ class IndividualNode(Node):
             String, contract.command_topic(s, u), self.on_command, topic_qos('command')))
         self.inputs.add('strategy', self.create_subscription(
             String, contract.strategy_topic(s), self.on_strategy, topic_qos('strategy')))
-        self.create_timer(STALE_S / 4, self.check_stale, clock=WALL)
+        self.create_timer(STALE_S / 4, self.check_stale, clock=wall_clock(self))
         self.get_logger().info(f'{s} {u}: {self.policy} individual strategy, formation {self.formation}')
 
     def set_formation(self, name: str, source: str) -> None:
@@ -181,7 +184,7 @@ class IndividualNode(Node):
 
 
 def main(args=None):
-    return node_main.run(IndividualNode, 'il_individual', fatal=(WeightsError, formations.FormationError), args=args)
+    return node_main.run(IndividualNode, 'il_individual', args=args)
 
 
 if __name__ == '__main__':

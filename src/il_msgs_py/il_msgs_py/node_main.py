@@ -9,6 +9,7 @@ import math
 import signal
 import sys
 import threading
+import weakref
 
 import rclpy
 import rclpy.clock
@@ -27,36 +28,43 @@ BAD_PARAMETER = (ValueError, ParameterException)
 RCLError = _rclpy.RCLError
 
 
-def run(make_node, prog: str, fatal: tuple = (), args=None) -> int:
-    """Build the node with make_node() and spin it. A `fatal` error at start-up (a missing weights file, a
-    broken formation file) is one line on stderr and exit code 1; a BAD_PARAMETER, or arguments rcl cannot
-    parse, exit code 2. Only start-up is judged so: an error while the node runs is a bug, and goes out as
-    its traceback (exit code 1), not as a bad parameter.
-    On the way out the node's count of refused messages (its `rejections`, if it has one) and of the waits
-    for its inputs that ran out (its `inputs`) are logged."""
-    stop = init_node_process(args, prog)
-    node = ex = None
+def run(node_class, prog: str, args=None) -> int:
+    """Build one node, node_class(), and spin it: a node process's main()."""
+    return host([(node_class, prog, {})], args)
+
+
+def host(nodes: list[tuple[type, str, dict]], args=None) -> int:
+    """Build every node, node_class(**options) for each (node_class, prog, options), and spin them all behind
+    one executor until Ctrl-C or SIGTERM. An error the class lists in its START_ERRORS (a missing weights file,
+    a broken formation file) while a node is built is one line on stderr, `prog: error`, and exit code 1; a
+    BAD_PARAMETER, or arguments rcl cannot parse, exit code 2. Only start-up is judged so: an error while the
+    nodes run is a bug, and goes out as its traceback (exit code 1), not as a bad parameter.
+    On the way out each node's count of refused messages (its `rejections`, if it has one) and of the waits
+    for its inputs that ran out (its `inputs`) are logged, in its own logger's name."""
+    stop = init_node_process(args, nodes[0][1])
+    built, ex = [], None
     try:
-        try:
-            node = make_node()
-        except fatal as e:
-            print(f'{prog}: {e}', file=sys.stderr)
-            return 1
-        except BAD_PARAMETER as e:
-            print(f'{prog}: bad parameter: {e}', file=sys.stderr)
-            return 2
+        for node_class, prog, options in nodes:
+            try:
+                built.append(node_class(**options))
+            except getattr(node_class, 'START_ERRORS', ()) as e:
+                print(f'{prog}: {e}', file=sys.stderr)
+                return 1
+            except BAD_PARAMETER as e:
+                print(f'{prog}: bad parameter: {e}', file=sys.stderr)
+                return 2
         settle()
-        ex = executor(node)
+        ex = executor(*built)
         spin(ex, stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        if node is not None:
+        for node in built:
             if hasattr(node, 'rejections'):
                 node.get_logger().info(node.rejections.summary())
             if hasattr(node, 'inputs'):
                 node.get_logger().info(f'waits for inputs that ran out: {node.inputs.timeouts}')
-        shut_down(node, ex)
+        shut_down(built, ex)
     return 0
 
 
@@ -90,12 +98,13 @@ def settle() -> None:
     gc.freeze()
 
 
-def executor(node) -> EventsExecutor:
+def executor(*nodes) -> EventsExecutor:
     """The executor every il node spins: rclpy's EventsExecutor (C++), which takes each message as its event
     comes instead of rebuilding a wait set over every entity at each spin. A player's nodes spend ~40% less
     CPU per cycle with it (bench/README.md), which is what a 47-process match on two cores is bound by."""
-    ex = EventsExecutor(context=node.context)
-    ex.add_node(node)
+    ex = EventsExecutor(context=nodes[0].context)
+    for node in nodes:
+        ex.add_node(node)
     return ex
 
 
@@ -106,14 +115,15 @@ def spin(ex: EventsExecutor, stop: threading.Event) -> None:
         ex.spin_once(timeout_sec=0.1)
 
 
-def close(node, ex: EventsExecutor | None) -> None:
-    """Destroy the node, its executor first. The EventsExecutor keeps the entities of a node it spins in use, and
+def close(nodes: list, ex: EventsExecutor | None) -> None:
+    """Destroy the nodes, their executor first. The EventsExecutor keeps the entities of a node it spins in use, and
     destroy_node() leaves a node in use standing: the node stays on the graph, its subscriptions still taking
     DDS events, until rclpy's shutdown finalises it in the middle of tearing logging down (where il match hung
     now and then). Shutting the executor down first lets destroy_node() take it off the graph there and then."""
     if ex is not None:
         ex.shutdown()
-    node.destroy_node()
+    for node in nodes:
+        node.destroy_node()
 
 
 # Fast DDS 2.14 can deadlock tearing a participant down while many others leave at once
@@ -124,21 +134,33 @@ def close(node, ex: EventsExecutor | None) -> None:
 SHUTDOWN_TIMEOUT_S = 20.0
 
 
-def shut_down(node, ex: EventsExecutor | None) -> None:
-    """close() the node (None: there is none) and shut rclpy down. A teardown that hangs SHUTDOWN_TIMEOUT_S
+def shut_down(nodes: list, ex: EventsExecutor | None) -> None:
+    """close() the nodes (of which there may be none) and shut rclpy down. A teardown that hangs SHUTDOWN_TIMEOUT_S
     ends the process instead (exit code 1, every thread's traceback on stderr): by then its work is done and
     said, and a process that never exits would hold up whoever waits for it (il match, for the simulator)."""
     # faulthandler's watchdog is a C thread: it fires even while the main thread waits inside C++
     faulthandler.dump_traceback_later(SHUTDOWN_TIMEOUT_S, exit=True)
-    if node is not None:
-        close(node, ex)
+    close(nodes, ex)
     rclpy.try_shutdown()
     faulthandler.cancel_dump_traceback_later()
 
 
-# Player nodes' timers run on wall time: with use_sim_time the ROS clock stops whenever the simulator waits or
-# is gone, and noticing that it is gone is what the staleness timer is for.
-WALL = rclpy.clock.Clock(clock_type=rclpy.clock.ClockType.STEADY_TIME)
+_wall_clocks: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def wall_clock(node) -> rclpy.clock.Clock:
+    """The node's own steady clock, for its timers. Player nodes' timers run on wall time: with use_sim_time the
+    ROS clock stops whenever the simulator waits or is gone, and noticing that it is gone is what the staleness
+    timer is for. A clock a node, not one a process: rclpy's EventsExecutor looks at every timer of a clock
+    whenever one of them fires or is reset (events_executor/timers_manager.cpp), and a player node resets the
+    timer of its wait every cycle, so a host of a side's 23 nodes (il_msgs_py.host) on one clock would look at
+    some 50 timers some 50 times a cycle; the executor also warns on stdout from 8 timers a clock."""
+    clock = _wall_clocks.get(node)
+    if clock is None:
+        clock = _wall_clocks[node] = rclpy.clock.Clock(clock_type=rclpy.clock.ClockType.STEADY_TIME)
+    return clock
+
+
 STALE_S = 0.75          # no percept for this long (wall time): the simulator is gone or the world model stale
 
 
@@ -221,7 +243,7 @@ class CycleInputs:
         self.waiting = None                     # the percept waiting for its inputs
         self.needs: dict[str, int] = {}
         self.queued: collections.deque = collections.deque()    # (percept, needs) whose turn is to come
-        self.timer = node.create_timer(timeout_s, self._timed_out, clock=WALL)
+        self.timer = node.create_timer(timeout_s, self._timed_out, clock=wall_clock(node))
         self.timer.cancel()
 
     def add(self, name: str, subscription) -> None:

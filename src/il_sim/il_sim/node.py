@@ -493,7 +493,7 @@ def main(args=None) -> int:
     except ExternalShutdownException:
         pass
     finally:
-        node_main.shut_down(node, executor)
+        node_main.shut_down([node] if node is not None else [], executor)
     return 0
 
 

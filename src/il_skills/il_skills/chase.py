@@ -52,8 +52,11 @@ def decide(percept: Percept) -> Command:
 
 
 class ChasePlayer(Node):
-    def __init__(self):
-        super().__init__('chase')
+    # errors of start-up that node_main.host says in one line, with exit code 1
+    START_ERRORS = (auth.KeyFileError,)
+
+    def __init__(self, **options):      # rclpy Node's keyword arguments (il_msgs_py.host gives its own to each)
+        super().__init__('chase', **options)
         self.declare_parameter('side', 'left')
         self.declare_parameter('unum', 1)
         self.declare_parameter('key_file', '')          # this player's command key (il_msgs_py.auth); '' = unsigned
@@ -82,7 +85,7 @@ class ChasePlayer(Node):
 
 
 def main(args=None):
-    return node_main.run(ChasePlayer, 'il_skills chase', fatal=(auth.KeyFileError,), args=args)
+    return node_main.run(ChasePlayer, 'il_skills chase', args=args)
 
 
 if __name__ == '__main__':

@@ -18,7 +18,7 @@ from rclpy.node import Node
 from std_msgs.msg import String
 
 from il_msgs_py import auth, contract, node_main
-from il_msgs_py.node_main import STALE_S, WALL, SayOnce, cycle_inputs
+from il_msgs_py.node_main import STALE_S, SayOnce, cycle_inputs, wall_clock
 from il_msgs_py.messages import Command, SkillRequest, WorldModelSummary
 from il_msgs_py.qos import topic_qos
 from il_msgs_py.rejections import Rejections
@@ -33,8 +33,11 @@ REQUEST_STALE_CYCLES = 10
 
 
 class SkillNode(Node):
-    def __init__(self):
-        super().__init__('skills')
+    # errors of start-up that node_main.host says in one line, with exit code 1
+    START_ERRORS = (WeightsError, auth.KeyFileError)
+
+    def __init__(self, **options):      # rclpy Node's keyword arguments (il_msgs_py.host gives its own to each)
+        super().__init__('skills', **options)
         self.declare_parameter('side', 'left')
         self.declare_parameter('unum', 1)
         self.declare_parameter('weights_dir', '')       # '' = the shipped weights
@@ -62,7 +65,7 @@ class SkillNode(Node):
         self.inputs.add('request', self.create_subscription(
             String, contract.skill_topic(s, u), self.on_skill, topic_qos('skill')))
         self.last_percept_wall: float | None = None
-        self.create_timer(STALE_S / 4, self.check_stale, clock=WALL)
+        self.create_timer(STALE_S / 4, self.check_stale, clock=wall_clock(self))
         self.get_logger().info(f'{s} {u}: skills {sorted(self.skills)}')
 
     def check_stale(self) -> None:
@@ -146,7 +149,7 @@ class SkillNode(Node):
 
 
 def main(args=None):
-    return node_main.run(SkillNode, 'il_skills', fatal=(WeightsError, auth.KeyFileError), args=args)
+    return node_main.run(SkillNode, 'il_skills', args=args)
 
 
 if __name__ == '__main__':

@@ -52,8 +52,11 @@ def make_policy(policy: str, policy_path: Path | None, available: list[str], rng
 
 
 class CaptainNode(Node):
-    def __init__(self):
-        super().__init__('captain')
+    # errors of start-up that node_main.host says in one line, with exit code 1
+    START_ERRORS = (nets.WeightsError, formations.FormationError)
+
+    def __init__(self, **options):      # rclpy Node's keyword arguments (il_msgs_py.host gives its own to each)
+        super().__init__('captain', **options)
         self.declare_parameter('side', 'left')
         self.declare_parameter('captain', 6)               # the captain's uniform number
         self.declare_parameter('policy', 'learned')
@@ -123,7 +126,7 @@ class CaptainNode(Node):
 
 
 def main(args=None):
-    return node_main.run(CaptainNode, 'il_team', fatal=(nets.WeightsError, formations.FormationError), args=args)
+    return node_main.run(CaptainNode, 'il_team', args=args)
 
 
 if __name__ == '__main__':
