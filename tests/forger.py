@@ -37,7 +37,7 @@ def main():
         pub.publish(Command(cycle=cycle, body=Turn(90.0), tag='f' * 64).encode())
         pub.publish(Command(cycle=cycle, body=Turn(-90.0)).encode())
         time.sleep(0.005)
-    node_main.shut_down(node, None)     # as every il node ends: a teardown that hangs ends the process
+    node_main.shut_down([node], None)     # as every il node ends: a teardown that hangs ends the process
 
 
 if __name__ == '__main__':

@@ -66,7 +66,7 @@ def main():
             sent[name] += 1
         time.sleep(0.002)
     print(json.dumps(sent))
-    node_main.shut_down(node, None)     # as every il node ends: a teardown that hangs ends the process
+    node_main.shut_down([node], None)     # as every il node ends: a teardown that hangs ends the process
 
 
 if __name__ == '__main__':

@@ -65,6 +65,7 @@ def test_forged_and_replayed_commands_are_ignored_while_the_owners_work(ros_grap
     g.spin_until(lambda: 'w' in box and box['w'].cycle > 5, what='the match to start')
     forger = g.start('/forger', [sys.executable, str(HERE / 'forger.py'), 'left', '1', '6'])
     g.spin_until(lambda: forger.popen.poll() is not None, timeout=30, what='the forger to finish')
+    assert forger.popen.returncode == 0, ''.join(forger.tail(20))     # it sent all it meant to, and ended cleanly
     start = box['w'].players[0].x
     g.spin_until(lambda: box['w'].players[0].x > start + 2.0, what='the owner to keep moving the player')
     r = box['s'].rejected
