@@ -65,12 +65,12 @@ def test_cpu_by_kind_gives_each_process_to_the_kind_of_its_node_name_even_once_i
 
 
 def test_a_matchs_cpu_a_cycle_runs_from_its_first_progress_line_to_the_first_at_its_last_cycle():
-    # (cycle, {kind: (CPU seconds so far, processes)}, processes): the lines after the one at cycle 600 show
-    # the same cycle while the nodes are stopped, whose CPU is the teardown's, not the match's
-    samples = [(100, {'sim': (1.0, 1), 'skills': (2.0, 2)}, 3),
-               (350, {'sim': (2.0, 1), 'skills': (4.5, 2)}, 3),
-               (600, {'sim': (3.0, 1), 'skills': (7.0, 2), 'other': (0.5, 1)}, 4),
-               (600, {'sim': (9.0, 1), 'skills': (20.0, 2), 'other': (0.9, 1)}, 4)]
+    # (cycle, {kind: (CPU seconds so far, processes)}): the lines after the one at cycle 600 show the same
+    # cycle while the nodes are stopped, whose CPU is the teardown's, not the match's
+    samples = [(100, {'sim': (1.0, 1), 'skills': (2.0, 2)}),
+               (350, {'sim': (2.0, 1), 'skills': (4.5, 2)}),
+               (600, {'sim': (3.0, 1), 'skills': (7.0, 2), 'other': (0.5, 1)}),
+               (600, {'sim': (9.0, 1), 'skills': (20.0, 2), 'other': (0.9, 1)})]
     assert cpu_ms_per_cycle_by_kind(samples) == {'other': {'ms': 1.0, 'processes': 1},
                                                  'sim': {'ms': 4.0, 'processes': 1},
                                                  'skills': {'ms': 10.0, 'processes': 2}}

@@ -11,7 +11,7 @@ import pytest
 
 from conftest import played
 from il_cli.match import Side, inputs_without_messages
-from il_cli.processes import NodeProcess
+from il_cli.processes import NodeProcess, ProcessGroup
 from il_msgs_py.messages import SkillRequest
 from il_msgs_py.rejections import Rejections
 from std_msgs.msg import String
@@ -77,24 +77,27 @@ def test_a_host_of_several_nodes_gives_each_node_its_own_summary_from_their_one_
     assert host.inputs_taken('/left/p1/individual') == {'percept': 10}
     assert host.waits_ran_out('/left/p1/individual') == {'command': 2}
     assert host.waits_ran_out('/left/p1/skills') is None
+    restarted = NodeProcess(name='/left', argv=[], log_path=log, nodes=host.nodes)
+    group = ProcessGroup(log_dir=tmp_path, nodes=[host, NodeProcess('/sim', [], log), restarted])
+    assert group.last_processes() == [(name, restarted) for name in host.nodes] + [('/sim', group.nodes[1])]
 
 
 def test_inputs_without_messages_names_them_but_not_those_of_a_layer_run_as_none(tmp_path):
-    class Group:
-        nodes = [_node(tmp_path, '/left/p1/skills',
-                       "[INFO] [1] [left.p1.skills]: accepted {'percept': 9, 'skill': 0}; rejected 0\n"),
-                 _node(tmp_path, '/left/p1/individual',
-                       "[INFO] [1] [left.p1.individual]: accepted {'percept': 9, 'strategy': 9, 'command': 9}; "
-                       "rejected 0\n"),
-                 _node(tmp_path, '/right/p1/skills',
-                       "[INFO] [1] [right.p1.skills]: accepted {'percept': 9, 'skill': 0}; rejected 0\n"),
-                 _node(tmp_path, '/right/p1/individual',
-                       "[INFO] [1] [right.p1.individual]: accepted {'percept': 0, 'strategy': 0, 'command': 9}; "
-                       "rejected 0\n"),
-                 _node(tmp_path, '/right/p1/external', 'an external node logs what it likes\n')]
+    nodes = [_node(tmp_path, '/left/p1/skills',
+                   "[INFO] [1] [left.p1.skills]: accepted {'percept': 9, 'skill': 0}; rejected 0\n"),
+             _node(tmp_path, '/left/p1/individual',
+                   "[INFO] [1] [left.p1.individual]: accepted {'percept': 9, 'strategy': 9, 'command': 9}; "
+                   "rejected 0\n"),
+             _node(tmp_path, '/right/p1/skills',
+                   "[INFO] [1] [right.p1.skills]: accepted {'percept': 9, 'skill': 0}; rejected 0\n"),
+             _node(tmp_path, '/right/p1/individual',
+                   "[INFO] [1] [right.p1.individual]: accepted {'percept': 0, 'strategy': 0, 'command': 9}; "
+                   "rejected 0\n"),
+             _node(tmp_path, '/right/p1/external', 'an external node logs what it likes\n')]
+    group = ProcessGroup(log_dir=tmp_path, nodes=nodes)
     teams = [Side('left', 'learned', 'learned', 'learned', []), Side('right', 'learned', 'none', 'none', [])]
     # right runs no individual layer and no captain: nobody publishes its requests and strategy
-    assert inputs_without_messages(Group, teams) == {'/left/p1/skills': ['skill'], '/right/p1/individual': ['percept']}
+    assert inputs_without_messages(group, teams) == {'/left/p1/skills': ['skill'], '/right/p1/individual': ['percept']}
 
 
 @pytest.mark.node

@@ -157,8 +157,11 @@ def _cpu_seconds_by_kind(pids, kinds: dict[int, str]) -> dict[str, tuple[float, 
     process counts as 'other'."""
     out: dict[str, tuple[float, int]] = {}
     for pid in pids:
-        if pid not in kinds and '__node' in (remaps := _remaps(pid)):
-            kinds[pid] = 'host' if remaps.get('host') else remaps['__node']
+        if pid not in kinds:
+            argv = _cmdline(pid)
+            names = [a[len('__node:='):] for a in argv if a.startswith('__node:=')]
+            if names:
+                kinds[pid] = 'host' if 'il_msgs_py.host' in argv else names[0]
         kind = kinds.get(pid, 'other')
         seconds, count = out.get(kind, (0.0, 0))
         out[kind] = (seconds + _cpu_seconds([pid]), count + 1)
@@ -167,28 +170,30 @@ def _cpu_seconds_by_kind(pids, kinds: dict[int, str]) -> dict[str, tuple[float, 
 
 def cpu_ms_per_cycle_by_kind(cpu_at) -> dict[str, dict] | None:
     """The CPU a cycle takes, by kind of process ({kind: {'ms', 'processes'}}; their sum is the match's, what a
-    match on few cores is bound by), from samples (cycle, {kind: (CPU seconds, processes)}, ...) taken at the
+    match on few cores is bound by), from samples (cycle, {kind: (CPU seconds, processes)}) taken at the
     match's progress lines: from the first to the first that shows the last cycle, so that start-up and the
     teardown (which the lines after that one span, at the same cycle) are left out. None without two cycles."""
     if not cpu_at:
         return None
-    last = next(i for i, (c, *_) in enumerate(cpu_at) if c == cpu_at[-1][0])
-    (c0, k0, *_), (c1, k1, *_) = cpu_at[0], cpu_at[last]
+    last = next(i for i, (c, _) in enumerate(cpu_at) if c == cpu_at[-1][0])
+    (c0, k0), (c1, k1) = cpu_at[0], cpu_at[last]
     if c1 <= c0:
         return None
     return {k: {'ms': round((s - k0.get(k, (0.0, 0))[0]) / (c1 - c0) * 1e3, 1), 'processes': n}
             for k, (s, n) in sorted(k1.items())}
 
 
-def _remaps(pid: int) -> dict[str, str]:
-    """The name remappings of a node process's command line ('__node', '__ns': their values, the last ones of
-    a host of several nodes, which has 'host' too); {} if none."""
+def _cmdline(pid: int) -> list[str]:
+    """A process's command line; [] once it has exited (or is gone)."""
     try:
-        argv = open(f'/proc/{pid}/cmdline', 'rb').read().decode(errors='replace').split('\0')
+        return open(f'/proc/{pid}/cmdline', 'rb').read().decode(errors='replace').split('\0')
     except OSError:
-        return {}
-    remaps = dict(a.split(':=', 1) for a in argv if a.startswith(('__node:=', '__ns:=')))
-    return {**remaps, 'host': 'il_msgs_py.host'} if 'il_msgs_py.host' in argv and remaps else remaps
+        return []
+
+
+def _remaps(pid: int) -> dict[str, str]:
+    """The name remappings of a node process's command line ('__node', '__ns': their values); {} if none."""
+    return dict(a.split(':=', 1) for a in _cmdline(pid) if a.startswith(('__node:=', '__ns:=')))
 
 
 def group_list_flag(text: str) -> list[str]:
@@ -223,8 +228,8 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
                             start_new_session=True)
     try:
         # at each progress line of the match (every 2 s): (cycle, CPU seconds and processes by kind, for il match
-        # and the node processes it started, how many of those there are)
-        cpu_at: list[tuple[int, dict[str, tuple[float, int]], int]] = []
+        # and the node processes it started)
+        cpu_at: list[tuple[int, dict[str, tuple[float, int]]]] = []
         kinds = {proc.pid: 'il match'}
 
         def read_progress():
@@ -232,7 +237,7 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
                 found = re.match(r'cycle\s+(\d+)', line)
                 if found:
                     nodes = _children(proc.pid)
-                    cpu_at.append((int(found.group(1)), _cpu_seconds_by_kind(nodes | {proc.pid}, kinds), len(nodes)))
+                    cpu_at.append((int(found.group(1)), _cpu_seconds_by_kind(nodes | {proc.pid}, kinds)))
         reader = threading.Thread(target=read_progress, daemon=True)
         reader.start()
         peak: dict[int, tuple[str, float, float]] = {}       # pid -> kind, peak RSS, peak PSS
@@ -270,7 +275,8 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
     late = re.search(r'(\d+) commands, (\d+) late', sim_log)
     rate = float(m.group(3)) if m else 0.0
     row = {'players_per_side': players, 'mode': mode, 'seed': seed, 'group': group,
-           'processes': max((k for _, _, k in cpu_at), default=0),
+           'processes': max((sum(n for kind, (_, n) in by_kind.items() if kind != 'il match')
+                             for _, by_kind in cpu_at), default=0),
            'cycles_per_s': rate, 'realtime_ratio': round(rate / REAL_TIME, 2),
            'latency_median_ms': float(m.group(4)) if m else None, 'latency_p99_ms': float(m.group(5)) if m else None,
            'late_fraction': round(int(late.group(2)) / max(int(late.group(1)), 1), 4) if late else None,

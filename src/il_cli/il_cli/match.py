@@ -355,13 +355,12 @@ def inputs_without_messages(group: ProcessGroup, teams: list[Side]) -> dict[str,
     unpublished = {s.name: {topic for topic, layer in (('skill', s.individual), ('strategy', s.captain))
                             if layer == 'none'} for s in teams}
     out = {}
-    for process in {p.log_path: p for p in group.nodes}.values():   # a restarted node: its last process
-        for name in process.nodes:
-            side = name.strip('/').split('/')[0]
-            taken = process.inputs_taken(name) or {}
-            missing = sorted(t for t, count in taken.items() if count == 0 and t not in unpublished.get(side, ()))
-            if missing:
-                out[name] = missing
+    for name, process in group.last_processes():
+        side = name.strip('/').split('/')[0]
+        taken = process.inputs_taken(name) or {}
+        missing = sorted(t for t, count in taken.items() if count == 0 and t not in unpublished.get(side, ()))
+        if missing:
+            out[name] = missing
     return out
 
 
@@ -370,11 +369,10 @@ def waits_ran_out(group: ProcessGroup, sim_timeouts: int) -> dict[str, dict[str,
     '/sim' -> 'command' -> the cycles the simulator stepped without every command; only the non-zero ones. In
     sync mode the match reproduces its seed only if this is empty."""
     out = {'/sim': {'command': sim_timeouts}} if sim_timeouts else {}
-    for process in {p.log_path: p for p in group.nodes}.values():   # a restarted node: its last process
-        for name in process.nodes:
-            ran_out = {topic: count for topic, count in (process.waits_ran_out(name) or {}).items() if count}
-            if ran_out:
-                out[name] = ran_out
+    for name, process in group.last_processes():
+        ran_out = {topic: count for topic, count in (process.waits_ran_out(name) or {}).items() if count}
+        if ran_out:
+            out[name] = ran_out
     return out
 
 
@@ -545,7 +543,7 @@ def run(args) -> int:
         logged is left to --startup-timeout: it is still starting, or it makes no node. Returns the processes
         started in their place."""
         restarted_now = []
-        for process in {group.latest(name).name: group.latest(name) for name in sorted(names)}.values():
+        for process in {p.name: p for p in map(group.latest, sorted(names))}.values():
             try:
                 log = process.log_path.stat()
             except OSError:

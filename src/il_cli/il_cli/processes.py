@@ -144,6 +144,11 @@ class ProcessGroup:
         """The last process started to run `node` (a restarted node's former processes come before it)."""
         return next((n for n in reversed(self.nodes) if node in n.nodes), None)
 
+    def last_processes(self) -> list[tuple[str, NodeProcess]]:
+        """(node, the last process started to run it) for every node started: a restarted node's former
+        processes are left out."""
+        return list({node: process for process in self.nodes for node in process.nodes}.items())
+
     def newly_dead(self) -> list[NodeProcess]:
         """Processes that exited since the last call."""
         dead = []

@@ -101,7 +101,7 @@ class IndividualNode(Node):
             String, contract.command_topic(s, u), self.on_command, topic_qos('command')))
         self.inputs.add('strategy', self.create_subscription(
             String, contract.strategy_topic(s), self.on_strategy, topic_qos('strategy')))
-        self.create_timer(STALE_S / 4, self.check_stale, clock=wall_clock(self))
+        self.create_timer(STALE_S / 4, self.check_stale, clock=wall_clock())
         self.get_logger().info(f'{s} {u}: {self.policy} individual strategy, formation {self.formation}')
 
     def set_formation(self, name: str, source: str) -> None:

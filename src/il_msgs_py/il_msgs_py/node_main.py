@@ -9,7 +9,6 @@ import math
 import signal
 import sys
 import threading
-import weakref
 
 import rclpy
 import rclpy.clock
@@ -145,20 +144,14 @@ def shut_down(nodes: list, ex: EventsExecutor | None) -> None:
     faulthandler.cancel_dump_traceback_later()
 
 
-_wall_clocks: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
-def wall_clock(node) -> rclpy.clock.Clock:
-    """The node's own steady clock, for its timers. Player nodes' timers run on wall time: with use_sim_time the
+def wall_clock() -> rclpy.clock.Clock:
+    """A steady clock of its own, for one timer. Player nodes' timers run on wall time: with use_sim_time the
     ROS clock stops whenever the simulator waits or is gone, and noticing that it is gone is what the staleness
-    timer is for. A clock a node, not one a process: rclpy's EventsExecutor looks at every timer of a clock
+    timer is for. A clock a timer, not one a process: rclpy's EventsExecutor looks at every timer of a clock
     whenever one of them fires or is reset (events_executor/timers_manager.cpp), and a player node resets the
     timer of its wait every cycle, so a host of a side's 23 nodes (il_msgs_py.host) on one clock would look at
     some 50 timers some 50 times a cycle; the executor also warns on stdout from 8 timers a clock."""
-    clock = _wall_clocks.get(node)
-    if clock is None:
-        clock = _wall_clocks[node] = rclpy.clock.Clock(clock_type=rclpy.clock.ClockType.STEADY_TIME)
-    return clock
+    return rclpy.clock.Clock(clock_type=rclpy.clock.ClockType.STEADY_TIME)
 
 
 STALE_S = 0.75          # no percept for this long (wall time): the simulator is gone or the world model stale
@@ -243,7 +236,7 @@ class CycleInputs:
         self.waiting = None                     # the percept waiting for its inputs
         self.needs: dict[str, int] = {}
         self.queued: collections.deque = collections.deque()    # (percept, needs) whose turn is to come
-        self.timer = node.create_timer(timeout_s, self._timed_out, clock=wall_clock(node))
+        self.timer = node.create_timer(timeout_s, self._timed_out, clock=wall_clock())
         self.timer.cancel()
 
     def add(self, name: str, subscription) -> None:

@@ -65,7 +65,7 @@ class SkillNode(Node):
         self.inputs.add('request', self.create_subscription(
             String, contract.skill_topic(s, u), self.on_skill, topic_qos('skill')))
         self.last_percept_wall: float | None = None
-        self.create_timer(STALE_S / 4, self.check_stale, clock=wall_clock(self))
+        self.create_timer(STALE_S / 4, self.check_stale, clock=wall_clock())
         self.get_logger().info(f'{s} {u}: skills {sorted(self.skills)}')
 
     def check_stale(self) -> None:
