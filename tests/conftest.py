@@ -111,6 +111,19 @@ class RosGraph:
         logs = '\n'.join(f'--- {n.name}:\n' + ''.join(n.tail(15)) for n in self.processes.nodes)
         raise AssertionError(f'timed out after {timeout} s waiting for {what}\n{logs}')
 
+    def answer(self, request, what, tries=4, wait=5.0):
+        """The result of the service call that `request()` makes, sent again while unanswered: a service is
+        "ready" once it has matched this client's requests, but Fast DDS drops the reply when the service has
+        not also matched the client's reply reader within 100 ms (rmw_fastrtps#390, #467), which a loaded
+        machine's discovery can take."""
+        for _ in range(tries):
+            future = request()
+            resend_at = time.monotonic() + wait
+            self.spin_until(lambda: future.done() or time.monotonic() > resend_at, timeout=wait + 1, what=what)
+            if future.done():
+                return future.result()
+        raise AssertionError(f'no answer to {tries} requests, {wait} s apart, for {what}')
+
     def node_names(self):
         return {ns.rstrip('/') + '/' + n for n, ns in self.node.get_node_names_and_namespaces()}
 

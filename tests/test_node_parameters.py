@@ -8,9 +8,10 @@ from il_cli.main import build_parser
 from il_cli.processes import python_node
 
 # (fully qualified node name, module, node name, namespace, parameters given): one player's nodes and the
-# simulator, given only what the README's commands give
+# simulator, given only what the README's commands give; the simulator waits for the right's player, which is
+# not started, so that it answers for as long as the test asks (a match would end, and the simulator with it)
 NODES = (
-    ('/sim', 'il_sim.node', 'sim', '', {'players_left': 1, 'players_right': 0, 'wait_for_players': 1}),
+    ('/sim', 'il_sim.node', 'sim', '', {'players_left': 1, 'players_right': 1, 'wait_for_players': 2}),
     ('/left/p1/skills', 'il_skills.node', 'skills', '/left/p1', {'side': 'left', 'unum': 1}),
     ('/left/p1/individual', 'il_individual.node', 'individual', '/left/p1', {'side': 'left', 'unum': 1}),
     ('/left/captain', 'il_team.node', 'captain', '/left', {'side': 'left', 'captain': 1}),
@@ -26,11 +27,6 @@ DOCUMENTED = {
 }
 
 
-def _result(graph, future, what):
-    graph.spin_until(future.done, timeout=20, what=what)
-    return future.result()
-
-
 def test_nodes_started_by_hand_list_their_parameters_and_wait_as_long_as_il_match(ros_graph):
     for name, module, node_name, namespace, params in NODES:
         ros_graph.start(name, python_node(module, node_name, namespace, params))
@@ -38,10 +34,10 @@ def test_nodes_started_by_hand_list_their_parameters_and_wait_as_long_as_il_matc
     for name, *_ in NODES:
         client = AsyncParameterClient(ros_graph.node, name)
         ros_graph.spin_until(client.services_are_ready, timeout=60, what=f'the parameter services of {name}')
-        listed = set(_result(ros_graph, client.list_parameters(), f'{name} parameter list').result.names)
+        listed = set(ros_graph.answer(client.list_parameters, f'{name} parameter list').result.names)
         assert DOCUMENTED[name] <= listed, (name, DOCUMENTED[name] - listed)
         timeout = 'command_timeout' if name == '/sim' else 'input_timeout'
-        (value,) = _result(ros_graph, client.get_parameters([timeout]), f'{name} {timeout}').values
+        (value,) = ros_graph.answer(lambda: client.get_parameters([timeout]), f'{name} {timeout}').values
         seconds = parameter_value_to_python(value)
         if name == '/sim':
             assert seconds == match_defaults.command_timeout, 'a by-hand simulator waits as long as il match'

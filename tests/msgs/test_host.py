@@ -62,9 +62,8 @@ def test_hosted_nodes_are_each_in_the_ros_graph_with_their_own_parameters(ros_gr
     for spec in specs:
         client = AsyncParameterClient(ros_graph.node, spec.name)
         ros_graph.spin_until(client.services_are_ready, timeout=60, what=f'the parameter services of {spec.name}')
-        future = client.get_parameters(list(spec.params))
-        ros_graph.spin_until(future.done, timeout=20, what=f'the parameters of {spec.name}')
-        got = [parameter_value_to_python(v) for v in future.result().values]
+        answer = ros_graph.answer(lambda: client.get_parameters(list(spec.params)), f'the parameters of {spec.name}')
+        got = [parameter_value_to_python(v) for v in answer.values]
         assert got == list(spec.params.values()), spec.name
     process.popen.send_signal(signal.SIGINT)
     assert process.popen.wait(timeout=30) == 0
