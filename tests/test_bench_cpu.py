@@ -1,11 +1,13 @@
-"""The bench's CPU figures: a match's CPU a cycle (/proc) and the CPU of one message delivery."""
+"""The bench's CPU figures: a match's CPU a cycle (/proc), what else took the machine's cores meanwhile, and the
+CPU of one message delivery."""
 import json
 import os
 import subprocess
 import sys
 import time
 
-from il_cli.bench import _cpu_seconds, _cpu_seconds_by_kind, cpu_ms_per_cycle_by_kind
+from il_cli.bench import (_cpu_seconds, _cpu_seconds_by_kind, cpu_ms_per_cycle_by_kind, machine_during,
+                          machine_seconds, reference_loop_ms)
 
 
 def test_cpu_seconds_counts_what_a_busy_process_used_and_nothing_for_one_that_is_gone():
@@ -76,6 +78,51 @@ def test_a_matchs_cpu_a_cycle_runs_from_its_first_progress_line_to_the_first_at_
                                                  'skills': {'ms': 10.0, 'processes': 2}}
     assert cpu_ms_per_cycle_by_kind(samples[:1]) is None and cpu_ms_per_cycle_by_kind([]) is None
     assert cpu_ms_per_cycle_by_kind([samples[2], samples[3]]) is None        # no cycle played between them
+
+
+def test_how_the_machine_ran_is_read_over_the_same_played_window():
+    # as above, with the machine's (busy, stolen, in all) seconds of all cores and the reference loop's ms at
+    # each sample: over cycles 100-600 the match used 7.5 s of the 10 s the cores were busy, 20 s of their time
+    # in all, 1 s of it stolen, and the loop took 8, 15 and 9 ms (the teardown's 30 is left out)
+    samples = [(100, {'sim': (1.0, 1), 'skills': (2.0, 2)}),
+               (350, {'sim': (2.0, 1), 'skills': (4.5, 2)}),
+               (600, {'sim': (3.0, 1), 'skills': (7.0, 2), 'other': (0.5, 1)}),
+               (600, {'sim': (9.0, 1), 'skills': (20.0, 2), 'other': (0.9, 1)})]
+    machine = [(100.0, 1.0, 200.0, 8.0), (104.0, 1.5, 210.0, 15.0), (110.0, 2.0, 220.0, 9.0),
+               (150.0, 9.0, 240.0, 30.0)]
+    assert machine_during(samples, machine) == {'stolen': 0.05, 'outside': 0.125, 'loop_ms': 9.0}
+    # the match's processes can count a tick more than the machine did (each rounds on its own): never below 0
+    assert machine_during(samples[:3], [(100.0, 1.0, 200.0, 8.0), (104.0, 1.5, 210.0, 8.0),
+                                        (107.0, 1.0, 220.0, 8.0)]) == {'stolen': 0.0, 'outside': 0.0, 'loop_ms': 8.0}
+    assert machine_during(samples[2:], machine[2:]) is None and machine_during([], []) is None
+
+
+def test_the_reference_loop_counts_its_own_cpu_not_the_time_it_waits_for_a_core():
+    """With every core taken by busy processes, the loop's wall time grows with the wait for a core, its CPU
+    time does not: the figure says how fast the machine runs code, not how busy it is."""
+    busy = [subprocess.Popen([sys.executable, '-c', 'while True: pass']) for _ in range(2 * os.cpu_count())]
+    try:
+        time.sleep(1.0)                     # each of them spinning
+        t = time.perf_counter()
+        cpu = reference_loop_ms(repeats=5)
+        wall = (time.perf_counter() - t) * 1e3 / 5
+    finally:
+        for p in busy:
+            p.kill()
+            p.wait()
+    # a third of a core each: the loop waits for one about twice as long as it runs
+    assert 0.0 < cpu and wall > 1.5 * cpu, (cpu, wall)
+
+
+def test_the_machines_cpu_seconds_count_a_busy_process_and_every_cores_time():
+    busy = subprocess.Popen([sys.executable, '-c', 'import time\nt = time.process_time()\n'
+                             'while time.process_time() - t < 0.6: pass'])
+    t0, (b0, s0, a0) = time.monotonic(), machine_seconds()
+    busy.wait(timeout=60)
+    t1, (b1, s1, a1) = time.monotonic(), machine_seconds()
+    assert b1 - b0 >= 0.5 and s1 >= s0 and b1 - b0 <= a1 - a0
+    # each core's time counts, busy, idle or stolen: the wall time times the cores, to within /proc's ticks
+    assert 0.5 * (t1 - t0) * os.cpu_count() < a1 - a0 < 1.5 * (t1 - t0) * os.cpu_count() + 0.05
 
 
 def test_bench_messaging_measures_the_cpu_of_a_delivery_against_the_10x_budget(ros_domain):

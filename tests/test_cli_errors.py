@@ -76,6 +76,7 @@ def il(*args, timeout=60, cwd=None):
     (['eval', 'dribble-pass', '--episodes', '-3'], '--episodes must be at least 1, got -3'),
     (['bench', 'sim', '--batches', '0'], '--batches must be batch sizes of at least 1'),
     (['bench', 'match', '--sizes', '12'], '--sizes must be players a side, 1..11'),
+    (['bench', 'match', '--repeat', '0'], '--cycles and --repeat at least 1, got [1, 5, 11], 300, 0'),
     (['bench', 'decisions', '--seed', '-1'], 'argument --seed: must be 0 or more'),
     (['train', 'dribble-pass', '--configurations', '0'], 'configurations (--configurations) must be in [1, inf)'),
     (['train', 'captain', '--lr', '1'], 'unrecognized arguments: --lr'),

@@ -32,6 +32,9 @@ def add_parser(sub) -> None:
     m.add_argument('--groups', type=group_list_flag, default=['node'], metavar='GROUP,...',
                    help=f"il match --group of each measured match, {'|'.join(GROUPS)}, comma-separated: each size is "
                         "played once each, and each is compared with node's speed (default node)")
+    m.add_argument('--repeat', type=int, default=1, metavar='N',
+                   help='play every size and group N times, interleaved, each compared with the node run the machine '
+                        'ran closest in speed to (its speed changes by up to 2x from minute to minute here; default 1)')
     m.add_argument('--json', action='store_true', help='print one JSON line {"results": [...]}')
     m.set_defaults(run=run_match)
     g = which.add_parser('messaging', help="CPU a message delivery costs between two node processes, against the "
@@ -168,19 +171,103 @@ def _cpu_seconds_by_kind(pids, kinds: dict[int, str]) -> dict[str, tuple[float, 
     return out
 
 
-def cpu_ms_per_cycle_by_kind(cpu_at) -> dict[str, dict] | None:
-    """The CPU a cycle takes, by kind of process ({kind: {'ms', 'processes'}}; their sum is the match's, what a
-    match on few cores is bound by), from samples (cycle, {kind: (CPU seconds, processes)}) taken at the
-    match's progress lines: from the first to the first that shows the last cycle, so that start-up and the
-    teardown (which the lines after that one span, at the same cycle) are left out. None without two cycles."""
+def _played_window(cpu_at) -> tuple[int, int] | None:
+    """The samples (cycle, ...) taken at a match's progress lines that bound its play: the first and the first
+    that shows the last cycle, so that start-up and the teardown (which the lines after that one span, at the
+    same cycle) are left out. None without two cycles between them."""
     if not cpu_at:
         return None
     last = next(i for i, (c, _) in enumerate(cpu_at) if c == cpu_at[-1][0])
-    (c0, k0), (c1, k1) = cpu_at[0], cpu_at[last]
-    if c1 <= c0:
+    return (0, last) if cpu_at[last][0] > cpu_at[0][0] else None
+
+
+def cpu_ms_per_cycle_by_kind(cpu_at) -> dict[str, dict] | None:
+    """The CPU a cycle takes, by kind of process ({kind: {'ms', 'processes'}}; their sum is the match's, what a
+    match on few cores is bound by), from samples (cycle, {kind: (CPU seconds, processes)}) over the played
+    window. None without two cycles."""
+    window = _played_window(cpu_at)
+    if window is None:
         return None
+    (c0, k0), (c1, k1) = (cpu_at[i] for i in window)
     return {k: {'ms': round((s - k0.get(k, (0.0, 0))[0]) / (c1 - c0) * 1e3, 1), 'processes': n}
             for k, (s, n) in sorted(k1.items())}
+
+
+def machine_seconds() -> tuple[float, float, float]:
+    """This machine's CPU time since boot, all cores together, in seconds: (busy, stolen by the hypervisor, in
+    all), from /proc/stat's first line."""
+    user, nice, system, idle, iowait, irq, softirq, steal = (
+        int(f) for f in open('/proc/stat').readline().split()[1:9])
+    busy = user + nice + system + irq + softirq
+    tick = os.sysconf('SC_CLK_TCK')
+    return busy / tick, steal / tick, (busy + idle + iowait + steal) / tick
+
+
+def reference_loop_ms(repeats: int = 1) -> float:
+    """The CPU time a fixed piece of pure-Python work takes (ms, the least of `repeats`): how fast this machine
+    runs code now. CPU time, not wall time, so that a match's processes taking turns with it on the cores do not
+    count; a virtual machine whose host runs it slower (other tenants on its cores and caches, a CPU quota)
+    makes the loop's CPU time grow as it does every process's, with nothing stolen to show for it."""
+    import time
+    least = float('inf')
+    for _ in range(repeats):
+        t = time.thread_time()
+        sum(i * i for i in range(200_000))
+        least = min(least, time.thread_time() - t)
+    return round(least * 1e3, 2)
+
+
+def machine_sample() -> tuple[float, float, float, float]:
+    """machine_seconds() and reference_loop_ms(), taken with each of a match's CPU samples."""
+    return (*machine_seconds(), reference_loop_ms())
+
+
+def machine_during(cpu_at, machine_at) -> dict | None:
+    """How the machine ran while the match played, over the played window of cpu_at (machine_at: a
+    machine_sample() taken with each sample): the shares of all the cores' time 'stolen' by the hypervisor
+    (another virtual machine on the same host) and busy 'outside' the match's processes (another job here),
+    and the reference loop's median 'loop_ms'. A slow run with neither share and the usual loop was slow in
+    the match's own processes. None without two cycles."""
+    window = _played_window(cpu_at)
+    if window is None:
+        return None
+    (b0, s0, t0, _), (b1, s1, t1, _) = (machine_at[i] for i in window)
+    (_, k0), (_, k1) = (cpu_at[i] for i in window)
+    match = sum(s for s, _ in k1.values()) - sum(s for s, _ in k0.values())
+    elapsed = max(t1 - t0, 1e-9)
+    loops = sorted(m[3] for m in machine_at[window[0]:window[1] + 1])
+    return {'stolen': round((s1 - s0) / elapsed, 3), 'outside': round(max(b1 - b0 - match, 0.0) / elapsed, 3),
+            'loop_ms': loops[len(loops) // 2]}
+
+
+def closest_node_run(row: dict, results: list[dict]) -> dict | None:
+    """Of the runs so far with a process a node at row's size and mode, the one whose machine ran closest in
+    speed to row's (its reference loop; the first such run where a loop is missing): with --repeat, a grouping
+    is compared with a node run at the machine's speed of its own, where one was played."""
+    same = [r for r in results if (r['players_per_side'], r['mode'], r['group'])
+            == (row['players_per_side'], row['mode'], 'node')]
+    timed = [r for r in same if r['machine']] if row['machine'] else []
+    if timed:
+        return min(timed, key=lambda r: abs(r['machine']['loop_ms'] - row['machine']['loop_ms']))
+    return same[0] if same else None
+
+
+def loop_against(row: dict, base: dict) -> float | None:
+    """The reference loop's median in one run against another's (over 1: the machine ran slower in `row`)."""
+    if not (row['machine'] and base['machine']):
+        return None
+    return round(row['machine']['loop_ms'] / base['machine']['loop_ms'], 2)
+
+
+def machine_line(row: dict, first: dict) -> str:
+    """How the machine ran beside one measured match, its reference loop against the bench's own before its
+    first match."""
+    start, during = first['reference_loop_ms_at_start'], row['machine']
+    if during is None:
+        return f'machine: the reference loop {start} ms at the start (no cycles played to measure beside)'
+    return (f"machine: the reference loop {during['loop_ms']} ms (median while it played; "
+            f"x{during['loop_ms'] / start:.2f} the {start} ms at the start), {during['stolen']:.1%} of the cores' "
+            f"time stolen by the hypervisor, {during['outside']:.1%} busy outside the match")
 
 
 def _cmdline(pid: int) -> list[str]:
@@ -218,6 +305,7 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
     import threading
     import time
     from pathlib import Path
+    loop_at_start = reference_loop_ms(repeats=5)
     out_dir = Path(tempfile.mkdtemp(prefix='il-bench-'))     # the match's log and run folder, removed once read
     argv = [sys.executable, '-m', 'il_cli.main', 'match', '--players', str(players), '--cycles', str(cycles),
             '--mode', mode, '--seed', str(seed), '--group', group, '--log', str(out_dir / 'match.jsonl'),
@@ -230,6 +318,7 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
         # at each progress line of the match (every 2 s): (cycle, CPU seconds and processes by kind, for il match
         # and the node processes it started)
         cpu_at: list[tuple[int, dict[str, tuple[float, int]]]] = []
+        machine_at: list[tuple[float, float, float, float]] = []      # a machine_sample() with each of those
         kinds = {proc.pid: 'il match'}
 
         def read_progress():
@@ -237,7 +326,10 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
                 found = re.match(r'cycle\s+(\d+)', line)
                 if found:
                     nodes = _children(proc.pid)
-                    cpu_at.append((int(found.group(1)), _cpu_seconds_by_kind(nodes | {proc.pid}, kinds)))
+                    machine = machine_sample()
+                    by_kind = _cpu_seconds_by_kind(nodes | {proc.pid}, kinds)
+                    machine_at.append(machine)      # first: a cpu_at sample always has its machine_at one
+                    cpu_at.append((int(found.group(1)), by_kind))
         reader = threading.Thread(target=read_progress, daemon=True)
         reader.start()
         peak: dict[int, tuple[str, float, float]] = {}       # pid -> kind, peak RSS, peak PSS
@@ -286,6 +378,8 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
     # none where no CPU tick fell between the samples (/proc counts in ticks): no bound to tell
     row['cpu_bound_cycles_per_s'] = (round(os.cpu_count() * 1e3 / row['cpu_ms_per_cycle'], 1)
                                      if row['cpu_ms_per_cycle'] else None)
+    row['reference_loop_ms_at_start'] = loop_at_start
+    row['machine'] = machine_during(cpu_at, machine_at)
     if memory:
         by_kind: dict[str, list[tuple[float, float]]] = {}
         for kind, rss, pss in peak.values():
@@ -300,19 +394,25 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
 
 
 def run_match(args) -> int:
-    if not args.sizes or not all(1 <= n <= MAX_PLAYERS for n in args.sizes) or args.cycles < 1:
-        raise CliError(f'match: --sizes must be players a side, 1..{MAX_PLAYERS}, and --cycles at least 1, got '
-                       f'{args.sizes}, {args.cycles}')
+    if not args.sizes or not all(1 <= n <= MAX_PLAYERS for n in args.sizes) or args.cycles < 1 or args.repeat < 1:
+        raise CliError(f'match: --sizes must be players a side, 1..{MAX_PLAYERS}, and --cycles and --repeat at least '
+                       f'1, got {args.sizes}, {args.cycles}, {args.repeat}')
     results = []
     out = sys.stderr if args.json else sys.stdout
     runs = [(n, 'sync', g) for n in args.sizes for g in args.groups]
-    for n, mode, group in runs + [(max(args.sizes), 'realtime', g) for g in args.groups if args.realtime]:
+    runs += [(max(args.sizes), 'realtime', g) for g in args.groups if args.realtime]
+    for n, mode, group in runs * args.repeat:
         row = measure_match(n, args.cycles, mode, seed=args.seed, group=group)
-        base = next((r for r in results if (r['players_per_side'], r['mode'], r['group']) == (n, mode, 'node')), None)
+        base = closest_node_run(row, results) if group != 'node' else None
         row['speed_against_node'] = (round(row['cycles_per_s'] / base['cycles_per_s'], 2)
-                                     if base and base['cycles_per_s'] and group != 'node' else None)
+                                     if base and base['cycles_per_s'] else None)
+        row['loop_against_node'] = loop_against(row, base) if row['speed_against_node'] else None
         results.append(row)
-        against = f" (x{row['speed_against_node']} --group node's)" if row['speed_against_node'] else ''
+        against = f" (x{row['speed_against_node']} --group node's" if row['speed_against_node'] else ''
+        if row['loop_against_node'] and not 0.8 <= row['loop_against_node'] <= 1.25:
+            against += (f"; its reference loop x{row['loop_against_node']} node's run's: the machine ran at "
+                        f"another speed, so this ratio is not the grouping's alone")
+        against += ')' if against else ''
         print(f"{n:2d} v {n:<2d} {mode:8s} --group {group:6s} {row['processes']:2d} processes  "
               f"{row['cycles_per_s']:7.1f} cycles/s = x{row['realtime_ratio']:<5} real time{against}  latency median "
               f"{row['latency_median_ms']} ms p99 {row['latency_p99_ms']} ms  late {row['late_fraction']}  "
@@ -322,6 +422,7 @@ def run_match(args) -> int:
             print('        CPU a cycle by kind: ' + ', '.join(
                 f"{kind} {v['ms']} ms ({v['processes']} x {v['ms'] / v['processes']:.2f})"
                 for kind, v in row['cpu_ms_per_cycle_by_kind'].items()), file=out, flush=True)
+        print('        ' + machine_line(row, results[0]), file=out, flush=True)
     n = max(args.sizes)
     row = measure_match(n, args.cycles, 'sync', memory=True, seed=args.seed)
     results.append(row)
@@ -329,6 +430,7 @@ def run_match(args) -> int:
           f"RSS {row['player_two_processes_rss_mb']} MB, together {row['player_two_processes_union_mb']} MB "
           f"(PSS {row['player_two_processes_pss_mb']} MB)  peak RSS {row['rss_mb_max']}  "
           f"(a run of its own: {row['cycles_per_s']:.1f} cycles/s while sampled)", file=out, flush=True)
+    print('        ' + machine_line(row, results[0]), file=out, flush=True)
     if args.json:
         print(json.dumps({'results': results}))
     return 0
