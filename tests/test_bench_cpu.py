@@ -110,7 +110,8 @@ def test_the_reference_loop_counts_its_own_cpu_not_the_time_it_waits_for_a_core(
         for p in busy:
             p.kill()
             p.wait()
-    # a third of a core each: the loop waits for one about twice as long as it runs
+    # twice as many busy processes as cores, and the loop: each gets under half a core, so the loop's wall time
+    # is over twice its CPU time
     assert 0.0 < cpu and wall > 1.5 * cpu, (cpu, wall)
 
 

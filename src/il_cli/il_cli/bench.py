@@ -31,7 +31,7 @@ def add_parser(sub) -> None:
     m.add_argument('--seed', type=seed_flag, default=0, help='random seed of every measured match (default 0)')
     m.add_argument('--groups', type=group_list_flag, default=['node'], metavar='GROUP,...',
                    help=f"il match --group of each measured match, {'|'.join(GROUPS)}, comma-separated: each size is "
-                        "played once each, and each is compared with node's speed (default node)")
+                        "played under each (--repeat times), and each is compared with node's speed (default node)")
     m.add_argument('--repeat', type=int, default=1, metavar='N',
                    help='play every size and group N times, interleaved, each compared with the node run the machine '
                         'ran closest in speed to (its speed changes by up to 2x from minute to minute here; default 1)')
