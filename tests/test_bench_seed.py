@@ -34,19 +34,20 @@ def test_bench_match_plays_each_size_with_each_group_and_compares_its_speed_with
 
     def measure(players, cycles, mode='sync', memory=False, seed=0, group='node'):
         played.append((players, mode, group, memory))
-        # the reference loop takes 10 ms at the bench's start; while the matches play, 10 ms, but 15 ms in the
-        # second side run and 25 ms in the memory run
+        # the reference loop takes 10 ms at the bench's start (below); while the matches play, 10 ms, but 15 ms
+        # in the second side run and 25 ms in the memory run
         loop = 25.0 if memory else 15.0 if (players, group) == (2, 'side') else 10.0
         machine = {'stolen': 0.25 if memory else 0.0, 'outside': 0.125 if memory else 0.0, 'loop_ms': loop}
         machine = None if (players, group) == (1, 'side') else machine      # as a run too short to tell
         return {'players_per_side': players, 'mode': mode, 'group': group, 'processes': 3,
-                'reference_loop_ms_at_start': 10.0 * len(played), 'machine': machine,
+                'machine': machine,
                 'cycles_per_s': {'node': 10.0, 'side': 25.0}[group], 'realtime_ratio': 1.0,
                 'latency_median_ms': 1.0, 'latency_p99_ms': 2.0, 'late_fraction': 0.0, 'cpu_ms_per_cycle': 50.0,
                 'cpu_bound_cycles_per_s': 40.0, 'cpu_ms_per_cycle_by_kind': None, 'rss_mb_max': {},
                 'player_two_processes_rss_mb': 0, 'player_two_processes_union_mb': 0,
                 'player_two_processes_pss_mb': 0}
     monkeypatch.setattr(bench, 'measure_match', measure)
+    monkeypatch.setattr(bench, 'reference_loop_ms', lambda repeats=1: 10.0)
     assert main(['bench', 'match', '--sizes', '1,2', '--cycles', '5', '--groups', 'node,side']) == 0
     # the memory run measures the graph: a process a node
     assert played == [(1, 'sync', 'node', False), (1, 'sync', 'side', False), (2, 'sync', 'node', False),
@@ -84,13 +85,16 @@ def test_bench_match_repeated_compares_each_grouping_with_the_node_run_the_machi
                 'realtime_ratio': rate / 10, 'latency_median_ms': 1.0, 'latency_p99_ms': 2.0, 'late_fraction': 0.0,
                 'cpu_ms_per_cycle': 50.0, 'cpu_bound_cycles_per_s': 40.0, 'cpu_ms_per_cycle_by_kind': None,
                 'rss_mb_max': {}, 'player_two_processes_rss_mb': 0, 'player_two_processes_union_mb': 0,
-                'player_two_processes_pss_mb': 0, 'reference_loop_ms_at_start': 10.0,
+                'player_two_processes_pss_mb': 0,
                 'machine': {'stolen': 0.0, 'outside': 0.0, 'loop_ms': loop}}
     monkeypatch.setattr(bench, 'measure_match', measure)
+    monkeypatch.setattr(bench, 'reference_loop_ms', lambda repeats=1: 10.0)
     assert main(['bench', 'match', '--sizes', '1', '--cycles', '5', '--groups', 'node,side', '--repeat', '2',
                  '--json']) == 0
     assert played == ['node', 'side', 'node', 'side', 'node']                # interleaved, then the memory run
-    results = json.loads(capsys.readouterr().out)['results']
+    printed = json.loads(capsys.readouterr().out)
+    results = printed['results']
+    assert printed['reference_loop_ms_at_start'] == 10.0
     # the first side run has one node run to compare with, at another speed; the second, the one at its own
     assert len(results) == 5 and [(r['speed_against_node'], r['loop_against_node']) for r in results[:4]] == \
         [(None, None), (2.4, 0.67), (None, None), (2.5, 1.0)]

@@ -259,10 +259,10 @@ def loop_against(row: dict, base: dict) -> float | None:
     return round(row['machine']['loop_ms'] / base['machine']['loop_ms'], 2)
 
 
-def machine_line(row: dict, first: dict) -> str:
+def machine_line(row: dict, start: float) -> str:
     """How the machine ran beside one measured match, its reference loop against the bench's own before its
-    first match."""
-    start, during = first['reference_loop_ms_at_start'], row['machine']
+    first match (`start`, ms)."""
+    during = row['machine']
     if during is None:
         return f'machine: the reference loop {start} ms at the start (no cycles played to measure beside)'
     return (f"machine: the reference loop {during['loop_ms']} ms (median while it played; "
@@ -305,7 +305,6 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
     import threading
     import time
     from pathlib import Path
-    loop_at_start = reference_loop_ms(repeats=5)
     out_dir = Path(tempfile.mkdtemp(prefix='il-bench-'))     # the match's log and run folder, removed once read
     argv = [sys.executable, '-m', 'il_cli.main', 'match', '--players', str(players), '--cycles', str(cycles),
             '--mode', mode, '--seed', str(seed), '--group', group, '--log', str(out_dir / 'match.jsonl'),
@@ -378,7 +377,6 @@ def measure_match(players: int, cycles: int, mode: str = 'sync', memory: bool = 
     # none where no CPU tick fell between the samples (/proc counts in ticks): no bound to tell
     row['cpu_bound_cycles_per_s'] = (round(os.cpu_count() * 1e3 / row['cpu_ms_per_cycle'], 1)
                                      if row['cpu_ms_per_cycle'] else None)
-    row['reference_loop_ms_at_start'] = loop_at_start
     row['machine'] = machine_during(cpu_at, machine_at)
     if memory:
         by_kind: dict[str, list[tuple[float, float]]] = {}
@@ -399,6 +397,7 @@ def run_match(args) -> int:
                        f'1, got {args.sizes}, {args.cycles}, {args.repeat}')
     results = []
     out = sys.stderr if args.json else sys.stdout
+    loop_at_start = reference_loop_ms(repeats=5)        # what each run's machine line is against
     runs = [(n, 'sync', g) for n in args.sizes for g in args.groups]
     runs += [(max(args.sizes), 'realtime', g) for g in args.groups if args.realtime]
     for n, mode, group in runs * args.repeat:
@@ -408,11 +407,11 @@ def run_match(args) -> int:
                                      if base and base['cycles_per_s'] else None)
         row['loop_against_node'] = loop_against(row, base) if row['speed_against_node'] else None
         results.append(row)
-        against = f" (x{row['speed_against_node']} --group node's" if row['speed_against_node'] else ''
+        against = [f"x{row['speed_against_node']} --group node's"] if row['speed_against_node'] else []
         if row['loop_against_node'] and not 0.8 <= row['loop_against_node'] <= 1.25:
-            against += (f"; its reference loop x{row['loop_against_node']} node's run's: the machine ran at "
-                        f"another speed, so this ratio is not the grouping's alone")
-        against += ')' if against else ''
+            against.append(f"its reference loop x{row['loop_against_node']} node's run's: the machine ran at "
+                           f"another speed, so this ratio is not the grouping's alone")
+        against = f" ({'; '.join(against)})" if against else ''
         print(f"{n:2d} v {n:<2d} {mode:8s} --group {group:6s} {row['processes']:2d} processes  "
               f"{row['cycles_per_s']:7.1f} cycles/s = x{row['realtime_ratio']:<5} real time{against}  latency median "
               f"{row['latency_median_ms']} ms p99 {row['latency_p99_ms']} ms  late {row['late_fraction']}  "
@@ -422,7 +421,7 @@ def run_match(args) -> int:
             print('        CPU a cycle by kind: ' + ', '.join(
                 f"{kind} {v['ms']} ms ({v['processes']} x {v['ms'] / v['processes']:.2f})"
                 for kind, v in row['cpu_ms_per_cycle_by_kind'].items()), file=out, flush=True)
-        print('        ' + machine_line(row, results[0]), file=out, flush=True)
+        print('        ' + machine_line(row, loop_at_start), file=out, flush=True)
     n = max(args.sizes)
     row = measure_match(n, args.cycles, 'sync', memory=True, seed=args.seed)
     results.append(row)
@@ -430,9 +429,9 @@ def run_match(args) -> int:
           f"RSS {row['player_two_processes_rss_mb']} MB, together {row['player_two_processes_union_mb']} MB "
           f"(PSS {row['player_two_processes_pss_mb']} MB)  peak RSS {row['rss_mb_max']}  "
           f"(a run of its own: {row['cycles_per_s']:.1f} cycles/s while sampled)", file=out, flush=True)
-    print('        ' + machine_line(row, results[0]), file=out, flush=True)
+    print('        ' + machine_line(row, loop_at_start), file=out, flush=True)
     if args.json:
-        print(json.dumps({'results': results}))
+        print(json.dumps({'results': results, 'reference_loop_ms_at_start': loop_at_start}))
     return 0
 
 
